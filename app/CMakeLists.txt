@@ -1,0 +1,6 @@
+add_executable(softcontact main.cpp)
+target_link_libraries(softcontact PRIVATE sim CLI11::CLI11 softcontact_warnings)
+if(TARGET render)
+  target_link_libraries(softcontact PRIVATE render)
+  target_compile_definitions(softcontact PRIVATE SOFTCONTACT_HAVE_RENDER=1)
+endif()

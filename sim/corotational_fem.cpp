@@ -1,0 +1,217 @@
+// Co-rotational linear FEM (Müller & Gross 2004 warped stiffness), implicit Euler, PCG.
+// Per tet: R from F = Ds·Dm⁻¹ by Müller et al. 2016's robust rotation extraction (warm started,
+// survives inverted tets); force f_a = −V·R·σ(sym(RᵀF) − I)·g_a; stiffness blocks
+// K_ab = V(λ ĝ_a ĝ_bᵀ + μ(ĝ_a·ĝ_b)I + μ ĝ_b ĝ_aᵀ), ĝ = R g (rest shape-function gradients).
+// Step: (M(1 + hα) + (hβ + h²)K) v⁺ = M v + h (f_e(x) + f_ext + M g), x⁺ = x + h v⁺.
+#include <cmath>
+
+#include "deformable.hpp"
+#include "xpbd.hpp"
+
+namespace sim {
+namespace {
+
+void extract_rotation(const Mat3& A, Eigen::Quaterniond& q, int max_iter) {
+  for (int it = 0; it < max_iter; ++it) {
+    Mat3 R = q.matrix();
+    Vec3 omega = R.col(0).cross(A.col(0)) + R.col(1).cross(A.col(1)) + R.col(2).cross(A.col(2));
+    double denom = std::abs(R.col(0).dot(A.col(0)) + R.col(1).dot(A.col(1)) + R.col(2).dot(A.col(2))) + 1e-9;
+    omega /= denom;
+    double w = omega.norm();
+    if (w < 1e-12) break;
+    q = Eigen::Quaterniond(Eigen::AngleAxisd(w, omega / w)) * q;
+    q.normalize();
+  }
+}
+
+class CorotationalFEM final : public DeformableModel {
+ public:
+  CorotationalFEM(const TetMesh& rest, const RestData& rd, const Material& mat, const SolverOptions& opt)
+      : T_(rest.T), X0_(rest.V), rd_(rd), mu_(mat.lame_mu()), lambda_(mat.lame_lambda()),
+        alpha_(mat.rayleigh_alpha), beta_(mat.rayleigh_beta), opt_(opt) {
+    const int nv = static_cast<int>(X0_.rows()), nt = static_cast<int>(T_.rows());
+    q_.assign(nt, Eigen::Quaterniond::Identity());
+    grads_.resize(nt);
+    for (int t = 0; t < nt; ++t) {
+      const Mat3& Di = rd_.Dm_inv[t];
+      for (int a = 1; a < 4; ++a) grads_[t][a] = Di.row(a - 1).transpose();
+      grads_[t][0] = -(grads_[t][1] + grads_[t][2] + grads_[t][3]);
+    }
+    // Block-CSR pattern: row i holds i and its edge neighbours, ascending.
+    row_.assign(nv + 1, 0);
+    for (int i = 0; i < nv; ++i) row_[i + 1] = row_[i] + 1 + static_cast<int>(rd_.adj.of(i).size());
+    col_.resize(row_[nv]);
+    for (int i = 0; i < nv; ++i) {
+      int k = row_[i];
+      bool placed = false;
+      for (int j : rd_.adj.of(i)) {
+        if (!placed && j > i) { col_[k++] = i; placed = true; }
+        col_[k++] = j;
+      }
+      if (!placed) col_[k++] = i;
+    }
+    diag_.resize(nv);
+    for (int i = 0; i < nv; ++i)
+      for (int k = row_[i]; k < row_[i + 1]; ++k)
+        if (col_[k] == i) diag_[i] = k;
+    slot_.resize(static_cast<size_t>(nt) * 16);
+    for (int t = 0; t < nt; ++t)
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) {
+          int i = T_(t, a), j = T_(t, b);
+          int k = row_[i];
+          while (col_[k] != j) ++k;
+          slot_[static_cast<size_t>(t) * 16 + a * 4 + b] = k;
+        }
+    A_.resize(col_.size());
+  }
+
+  const char* name() const override { return "corotational"; }
+
+  void elastic_forces(const MatX3& x, MatX3& f) const override {
+    f.setZero(x.rows(), 3);
+    for (int t = 0; t < T_.rows(); ++t) {
+      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+      Mat3 F = deformation_gradient(x, t);
+      extract_rotation(F, q, 100);
+      add_tet_force(t, F, q.matrix(), f);
+    }
+  }
+
+  double elastic_energy(const MatX3& x) const override {
+    double e = 0;
+    for (int t = 0; t < T_.rows(); ++t) {
+      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+      Mat3 F = deformation_gradient(x, t);
+      extract_rotation(F, q, 100);
+      Mat3 S = q.matrix().transpose() * F;
+      Mat3 eps = 0.5 * (S + S.transpose()) - Mat3::Identity();
+      e += rd_.volume[t] * (mu_ * eps.squaredNorm() + 0.5 * lambda_ * eps.trace() * eps.trace());
+    }
+    return e;
+  }
+
+  StepStats step(BodyState& s, const StepInputs& in) override {
+    const int nv = static_cast<int>(s.x.rows()), nt = static_cast<int>(T_.rows());
+    const double h = in.dt;
+    const double cK = h * beta_ + h * h;
+    fe_.setZero(nv, 3);
+    for (auto& B : A_) B.setZero();
+    for (int t = 0; t < nt; ++t) {
+      Mat3 F = deformation_gradient(s.x, t);
+      extract_rotation(F, q_[t], opt_.rotation_iterations);
+      Mat3 R = q_[t].matrix();
+      add_tet_force(t, F, R, fe_);
+      Vec3 g[4];
+      for (int a = 0; a < 4; ++a) g[a] = R * grads_[t][a];
+      const double V = rd_.volume[t] * cK;
+      const size_t base = static_cast<size_t>(t) * 16;
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) {
+          Mat3& B = A_[slot_[base + a * 4 + b]];
+          B.noalias() += V * (lambda_ * g[a] * g[b].transpose() + mu_ * g[b] * g[a].transpose());
+          B.diagonal().array() += V * mu_ * g[a].dot(g[b]);
+        }
+    }
+    const auto& M = rd_.mass;
+    rhs_.resize(nv, 3);
+    for (int i = 0; i < nv; ++i) {
+      A_[diag_[i]].diagonal().array() += M[i] * (1.0 + h * alpha_);
+      Eigen::RowVector3d f = fe_.row(i);
+      if (in.f_ext) f += in.f_ext->row(i);
+      if (in.gravity_on) f += M[i] * in.gravity.transpose();
+      rhs_.row(i) = M[i] * s.v.row(i) + h * f;
+    }
+    StepStats st = solve(s.v, in);
+    s.x += h * s.v;
+    if (!s.x.allFinite()) throw NumericalError("corotational FEM: non-finite positions after the step");
+    return st;
+  }
+
+ private:
+  Mat3 deformation_gradient(const MatX3& x, int t) const {
+    Vec3 x0 = row3(x, T_(t, 0));
+    Mat3 Ds;
+    for (int k = 0; k < 3; ++k) Ds.col(k) = row3(x, T_(t, k + 1)) - x0;
+    return Ds * rd_.Dm_inv[t];
+  }
+  void add_tet_force(int t, const Mat3& F, const Mat3& R, MatX3& f) const {
+    Mat3 S = R.transpose() * F;
+    Mat3 eps = 0.5 * (S + S.transpose()) - Mat3::Identity();
+    Mat3 sigma = 2.0 * mu_ * eps + lambda_ * eps.trace() * Mat3::Identity();
+    Mat3 P = R * sigma;
+    for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (rd_.volume[t] * P * grads_[t][a]).transpose();
+  }
+  void matvec(const MatX3& p, MatX3& out) const {
+    const int nv = static_cast<int>(p.rows());
+    for (int i = 0; i < nv; ++i) {
+      Vec3 acc = Vec3::Zero();
+      for (int k = row_[i]; k < row_[i + 1]; ++k) acc.noalias() += A_[k] * row3(p, col_[k]);
+      out.row(i) = acc.transpose();
+    }
+  }
+  StepStats solve(MatX3& v, const StepInputs& in) {
+    const int nv = static_cast<int>(v.rows());
+    const auto* fixed = in.fixed;
+    auto is_fixed = [&](int i) { return fixed && (*fixed)[i]; };
+    for (int i = 0; i < nv; ++i)
+      if (is_fixed(i)) v.row(i) = in.v_fixed ? Eigen::RowVector3d(in.v_fixed->row(i)) : Eigen::RowVector3d::Zero();
+    Pinv_.resize(nv);
+    for (int i = 0; i < nv; ++i) Pinv_[i] = A_[diag_[i]].inverse();
+    r_.resize(nv, 3); z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
+    matvec(v, q_v_);
+    r_ = rhs_ - q_v_;
+    double bnorm2 = 0;
+    for (int i = 0; i < nv; ++i) {
+      if (is_fixed(i)) { r_.row(i).setZero(); continue; }
+      bnorm2 += rhs_.row(i).squaredNorm();
+    }
+    for (int i = 0; i < nv; ++i) z_.row(i) = (Pinv_[i] * row3(r_, i)).transpose();
+    p_ = z_;
+    double rz = (r_.array() * z_.array()).sum();
+    const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * std::max(bnorm2, 1e-300);
+    StepStats st;
+    double rr = r_.squaredNorm();
+    while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
+      matvec(p_, q_v_);
+      for (int i = 0; i < nv; ++i)
+        if (is_fixed(i)) q_v_.row(i).setZero();
+      double pq = (p_.array() * q_v_.array()).sum();
+      if (!(pq > 0)) break;  // not positive definite along p (cannot happen for SPD A): stop
+      double a = rz / pq;
+      v += a * p_;
+      r_ -= a * q_v_;
+      for (int i = 0; i < nv; ++i) z_.row(i) = (Pinv_[i] * row3(r_, i)).transpose();
+      double rz2 = (r_.array() * z_.array()).sum();
+      p_ = z_ + (rz2 / rz) * p_;
+      rz = rz2;
+      rr = r_.squaredNorm();
+      ++st.iterations;
+    }
+    st.residual = std::sqrt(rr / std::max(bnorm2, 1e-300));
+    if (!v.allFinite()) throw NumericalError("corotational FEM: the linear solve produced non-finite velocities");
+    return st;
+  }
+
+  MatX4i T_;
+  MatX3 X0_;
+  const RestData& rd_;
+  double mu_, lambda_, alpha_, beta_;
+  SolverOptions opt_;
+  std::vector<Eigen::Quaterniond> q_;
+  std::vector<std::array<Vec3, 4>> grads_;
+  std::vector<int> row_, col_, diag_, slot_;
+  std::vector<Mat3> A_, Pinv_;
+  MatX3 fe_, rhs_, r_, z_, p_, q_v_;
+};
+
+}  // namespace
+
+std::unique_ptr<DeformableModel> make_model(const std::string& kind, const TetMesh& rest, const RestData& rd,
+                                            const Material& mat, const SolverOptions& opt) {
+  if (kind == "corotational") return std::make_unique<CorotationalFEM>(rest, rd, mat, opt);
+  if (kind == "xpbd") return make_xpbd(rest, rd, mat, opt);
+  throw InputError("model: expected 'corotational' or 'xpbd', found '" + kind + "'");
+}
+
+}  // namespace sim

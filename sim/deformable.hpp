@@ -1,0 +1,51 @@
+// Deformable-model interface: the paper's response is independent of the model, so is ours.
+// In: state (x, v), external forces f_ext, per-vertex fixed flags with prescribed velocity,
+// time step. Out: the new state. Invariants: fixed vertices move only with their prescribed
+// velocity; a step never writes NaN/Inf (a failed solve throws NumericalError instead).
+#pragma once
+#include <memory>
+
+#include "material.hpp"
+#include "mesh.hpp"
+
+namespace sim {
+
+struct NumericalError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct BodyState {
+  MatX3 x;  // #V×3 positions (m)
+  MatX3 v;  // #V×3 velocities (m/s)
+};
+
+struct StepInputs {
+  double dt = 1e-3;                       // s
+  const MatX3* f_ext = nullptr;           // #V×3 external forces (N), may be null
+  const std::vector<uint8_t>* fixed = nullptr;  // #V flags, may be null
+  const MatX3* v_fixed = nullptr;         // prescribed velocities of fixed vertices, null = 0
+  Vec3 gravity = Vec3::Zero();            // m/s², applied when gravity_on
+  bool gravity_on = false;
+};
+
+struct StepStats {
+  int iterations = 0;
+  double residual = 0;
+};
+
+class DeformableModel {
+ public:
+  virtual ~DeformableModel() = default;
+  virtual const char* name() const = 0;
+  // Internal elastic forces at positions x (N), #V×3. Equals −∂E/∂x.
+  virtual void elastic_forces(const MatX3& x, MatX3& f) const = 0;
+  virtual double elastic_energy(const MatX3& x) const = 0;
+  virtual StepStats step(BodyState& s, const StepInputs& in) = 0;
+};
+
+// "corotational" (implicit co-rotational linear FEM) or "xpbd" (XPBD edge + volume constraints).
+std::unique_ptr<DeformableModel> make_model(const std::string& kind, const TetMesh& rest,
+                                            const RestData& rd, const Material& mat,
+                                            const SolverOptions& opt);
+
+}  // namespace sim

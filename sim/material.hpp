@@ -1,0 +1,28 @@
+// Material and solver parameters with documented defaults and SI units.
+#pragma once
+#include <string>
+
+namespace sim {
+
+struct Material {
+  double young_modulus = 20e3;  // E, Pa (soft tissue: 1e3 .. 1e5)
+  double poisson_ratio = 0.45;  // ν, dimensionless, in [0, 0.49]
+  double density = 1050.0;      // ρ, kg/m³
+  double rayleigh_alpha = 0.5;  // mass damping α, 1/s   (D = αM + βK)
+  double rayleigh_beta = 0.005;  // stiffness damping β, s
+  double friction = 1.0;        // λ of the paper's equation (2), √(N·s/m) per body; the product
+                                // of two bodies' values is the damping coefficient in N·s/m
+  double lame_mu() const { return young_modulus / (2.0 * (1.0 + poisson_ratio)); }
+  double lame_lambda() const {
+    return young_modulus * poisson_ratio / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio));
+  }
+};
+
+struct SolverOptions {
+  int cg_max_iterations = 60;      // conjugate-gradient cap per step
+  double cg_tolerance = 1e-5;      // relative residual ‖r‖/‖b‖
+  int rotation_iterations = 8;     // warm-started rotation-extraction iterations per tet
+  int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
+};
+
+}  // namespace sim

@@ -1,0 +1,28 @@
+// Basic numeric types shared by all of sim/: flat row-major Eigen arrays (one vertex per row).
+// Contract: V is #V×3 double (metres), T is #T×4 int (vertex indices), F is #F×3 int.
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace sim {
+
+using Vec3 = Eigen::Vector3d;
+using Vec4 = Eigen::Vector4d;
+using Mat3 = Eigen::Matrix3d;
+using MatX3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using MatX3i = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using MatX4i = Eigen::Matrix<int, Eigen::Dynamic, 4, Eigen::RowMajor>;
+
+// Bad user input (mesh file, scene file, parameter). what() is one line:
+// "<file>:<line or JSON pointer>: <what was expected>".
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+inline Vec3 row3(const MatX3& M, int i) { return M.row(i).transpose(); }
+
+}  // namespace sim

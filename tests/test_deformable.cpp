@@ -1,0 +1,179 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "sim/deformable.hpp"
+#include "sim/mesher.hpp"
+
+using namespace sim;
+
+namespace {
+struct Fixture {
+  TetMesh mesh;
+  RestData rd;
+  Material mat;
+  SolverOptions opt;
+  std::unique_ptr<DeformableModel> model;
+  Fixture(const std::string& kind, TetMesh m, Material mt = Material{}) : mesh(std::move(m)), mat(mt) {
+    validate_mesh(mesh, "test");
+    rd = compute_rest_data(mesh, mat.density);
+    model = make_model(kind, mesh, rd, mat, opt);
+  }
+};
+TetMesh small_sphere() { return mesh_shape(ShapeSpec{"sphere", Vec3(0.01, 0, 0), 0.004}); }
+double kinetic(const BodyState& s, const RestData& rd) {
+  double e = 0;
+  for (int i = 0; i < s.v.rows(); ++i) e += 0.5 * rd.mass[i] * s.v.row(i).squaredNorm();
+  return e;
+}
+}  // namespace
+
+class Models : public ::testing::TestWithParam<std::string> {};
+INSTANTIATE_TEST_SUITE_P(All, Models, ::testing::Values("corotational", "xpbd"));
+
+TEST_P(Models, RigidMotionGivesZeroElasticForce) {
+  Fixture f(GetParam(), small_sphere());
+  Mat3 R = Eigen::AngleAxisd(1.1, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  MatX3 x = (f.mesh.V * R.transpose()).rowwise() + Eigen::RowVector3d(0.3, -0.2, 0.1);
+  MatX3 fe;
+  f.model->elastic_forces(x, fe);
+  const double scale = f.mat.young_modulus * f.rd.mean_edge * f.rd.mean_edge;  // force scale
+  EXPECT_LT(fe.cwiseAbs().maxCoeff(), 1e-8 * scale);
+  EXPECT_LT(f.model->elastic_energy(x), 1e-14 * scale * f.rd.mean_edge);
+}
+
+TEST_P(Models, ForcesAreNegativeEnergyGradient) {
+  Fixture f(GetParam(), small_sphere());
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  MatX3 x = f.mesh.V;
+  Mat3 A = Mat3::Identity() + 0.15 * Mat3::NullaryExpr([&](Eigen::Index, Eigen::Index) { return U(rng); });
+  x = x * A.transpose();
+  for (int i = 0; i < x.rows(); ++i)
+    for (int k = 0; k < 3; ++k) x(i, k) += 0.05 * f.rd.mean_edge * U(rng);
+  MatX3 fe;
+  f.model->elastic_forces(x, fe);
+  const double h = 1e-7 * f.rd.mean_edge;
+  double max_err = 0, max_f = fe.cwiseAbs().maxCoeff();
+  for (int i = 0; i < x.rows(); i += 3)
+    for (int k = 0; k < 3; ++k) {
+      MatX3 xp = x, xm = x;
+      xp(i, k) += h;
+      xm(i, k) -= h;
+      double g = (f.model->elastic_energy(xp) - f.model->elastic_energy(xm)) / (2 * h);
+      max_err = std::max(max_err, std::abs(-g - fe(i, k)));
+    }
+  EXPECT_LT(max_err, 1e-5 * max_f) << "max |f| " << max_f;
+}
+
+TEST_P(Models, EnergyDecreasesWithDamping) {
+  Fixture f(GetParam(), small_sphere());
+  BodyState s{f.mesh.V * 1.2, MatX3::Zero(f.mesh.V.rows(), 3)};
+  s.x.col(2) *= 0.7;
+  StepInputs in;
+  in.dt = 1e-3;
+  double prev = f.model->elastic_energy(s.x) + kinetic(s, f.rd);
+  const double e0 = prev;
+  for (int n = 0; n < 300; ++n) {
+    f.model->step(s, in);
+    double e = f.model->elastic_energy(s.x) + kinetic(s, f.rd);
+    EXPECT_LE(e, prev * (1 + 1e-9) + 1e-15) << "step " << n;
+    prev = e;
+  }
+  EXPECT_LT(prev, 0.5 * e0);
+}
+
+TEST_P(Models, InvertedConfigurationRecovers) {
+  Fixture f(GetParam(), small_sphere());
+  BodyState s{f.mesh.V, MatX3::Zero(f.mesh.V.rows(), 3)};
+  s.x.col(2) *= -0.05;  // crushed flat and inverted: every tet negative
+  StepInputs in;
+  in.dt = 1e-3;
+  for (int n = 0; n < 1500; ++n) f.model->step(s, in);
+  ASSERT_TRUE(s.x.allFinite());
+  int inverted = 0;
+  for (int t = 0; t < f.mesh.T.rows(); ++t)
+    inverted += tet_signed_volume(row3(s.x, f.mesh.T(t, 0)), row3(s.x, f.mesh.T(t, 1)), row3(s.x, f.mesh.T(t, 2)),
+                                  row3(s.x, f.mesh.T(t, 3))) <= 0;
+  EXPECT_EQ(inverted, 0);
+  double vol = 0;
+  for (int t = 0; t < f.mesh.T.rows(); ++t)
+    vol += std::abs(tet_signed_volume(row3(s.x, f.mesh.T(t, 0)), row3(s.x, f.mesh.T(t, 1)), row3(s.x, f.mesh.T(t, 2)),
+                                      row3(s.x, f.mesh.T(t, 3))));
+  EXPECT_NEAR(vol, f.rd.total_volume, 0.1 * f.rd.total_volume);
+}
+
+// Bitwise stillness is the World's job (it does not integrate a body at rest touching nothing);
+// the model alone may only drift by round-off.
+TEST_P(Models, GravityOffKeepsRestBodyStillToRoundoff) {
+  Fixture f(GetParam(), small_sphere());
+  BodyState s{f.mesh.V, MatX3::Zero(f.mesh.V.rows(), 3)};
+  StepInputs in;
+  in.gravity = Vec3(0, 0, -9.81);
+  in.gravity_on = false;
+  for (int n = 0; n < 20; ++n) f.model->step(s, in);
+  EXPECT_LT((s.x - f.mesh.V).cwiseAbs().maxCoeff(), 1e-12 * f.rd.mean_edge);
+}
+
+TEST(Corotational, PatchTestAffineDeformationGivesUniformStress) {
+  Fixture f("corotational", grid_box(Vec3(0, 0, 0), Vec3(0.02, 0.02, 0.02), 4, 4, 4));
+  Mat3 A;
+  A << 1.05, 0.02, 0.0, -0.01, 0.97, 0.03, 0.0, 0.01, 1.02;
+  MatX3 x = (f.mesh.V * A.transpose()).rowwise() + Eigen::RowVector3d(0.001, 0, 0);
+  MatX3 fe;
+  f.model->elastic_forces(x, fe);
+  // Interior vertices are in equilibrium under uniform stress; boundary ones carry the traction.
+  std::vector<char> surf(x.rows(), 0);
+  for (int v : f.rd.surface_verts) surf[v] = 1;
+  double max_int = 0, max_bnd = 0;
+  for (int i = 0; i < x.rows(); ++i) (surf[i] ? max_bnd : max_int) = std::max(surf[i] ? max_bnd : max_int, fe.row(i).norm());
+  EXPECT_GT(max_bnd, 0);
+  EXPECT_LT(max_int, 1e-9 * max_bnd);
+}
+
+// Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).
+// Static equilibrium by implicit steps with a very large time step (h²K dominates M).
+static double cantilever_error(int n_thick) {
+  const double L = 0.1, b = 0.01;
+  Material mat;
+  mat.young_modulus = 1e7;
+  mat.poisson_ratio = 0.3;
+  mat.density = 1000;
+  mat.rayleigh_alpha = mat.rayleigh_beta = 0;
+  Fixture f("corotational", grid_box(Vec3(0, -b / 2, -b / 2), Vec3(L, b / 2, b / 2), 10 * n_thick, n_thick, n_thick), mat);
+  f.opt.cg_max_iterations = 20000;
+  f.opt.cg_tolerance = 1e-10;
+  f.opt.rotation_iterations = 20;
+  f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+  std::vector<uint8_t> fixed(f.mesh.V.rows(), 0);
+  for (int i = 0; i < f.mesh.V.rows(); ++i) fixed[i] = f.mesh.V(i, 0) < 1e-9;
+  BodyState s{f.mesh.V, MatX3::Zero(f.mesh.V.rows(), 3)};
+  StepInputs in;
+  in.dt = 1e3;
+  in.fixed = &fixed;
+  in.gravity = Vec3(0, 0, -9.81);
+  in.gravity_on = true;
+  for (int k = 0; k < 4; ++k) {
+    f.model->step(s, in);
+    s.v.setZero();
+  }
+  double tip = 0;
+  int cnt = 0;
+  for (int i = 0; i < f.mesh.V.rows(); ++i)
+    if (f.mesh.V(i, 0) > L - 1e-9) { tip += s.x(i, 2) - f.mesh.V(i, 2); ++cnt; }
+  tip /= cnt;
+  const double q = mat.density * 9.81 * b * b, I = b * b * b * b / 12.0;
+  const double exact = q * L * L * L * L / (8 * mat.young_modulus * I);
+  return std::abs(-tip - exact) / exact;
+}
+
+TEST(Corotational, CantileverConvergesToEulerBernoulli) {
+  double prev = 1e9;
+  for (int n : {1, 2, 4, 6}) {
+    double err = cantilever_error(n);
+    std::printf("cantilever: %d elements through the thickness: relative tip error %.4f\n", n, err);
+    EXPECT_LT(err, prev);
+    prev = err;
+  }
+  EXPECT_LT(prev, 0.15);
+}
