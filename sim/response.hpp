@@ -1,0 +1,34 @@
+// Response-method parameters shared by stages 2–4 and the baselines, with defaults and units.
+#pragma once
+#include <string>
+
+#include "penetration.hpp"
+
+namespace sim {
+
+enum class Method {
+  Paper,        // stages 1–4
+  Intersected,  // stage-2 force on the colliding points only (stages 3, 4 off)
+  Linear,       // k·d on the colliding points only
+  Exponential,  // k·(e^{αd} − 1) on the colliding points only
+};
+Method parse_method(const std::string& s);  // throws InputError
+const char* method_name(Method m);
+
+struct ResponseParams {
+  Method method = Method::Paper;
+  double attenuation = 0.5;  // λ of eq. (4): the fraction of its force a visited point keeps, [0, 1]
+  double mu = 0.3;           // μ of stage 4: proportion of a body's points that respond, [0, 1]
+  double depth_steps = 2.0;  // n_s: a penetration d is removed at separation speed d/(n_s·Δt), >= 1
+  double stiffness = 200.0;  // k of the linear / exponential baselines, N/m
+  double alpha = 300.0;      // α of the exponential baseline, 1/m
+  DepthMethod depth = DepthMethod::CloseFeatures;
+  bool friction = true;      // the friction/damping term f of eq. (2) (an effect a scene may drop)
+  // m_i of eq. (1): "point" = the lumped vertex mass (the paper as printed); "effective" = the
+  // point's inertia in an implicit step, m_i + Δt²·k_ii (k_ii: its diagonal elastic stiffness).
+  bool effective_mass = true;
+  bool stage3() const { return method == Method::Paper; }
+  bool stage4() const { return method == Method::Paper; }
+};
+
+}  // namespace sim

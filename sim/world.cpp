@@ -1,0 +1,347 @@
+#include "world.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+namespace sim {
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+}  // namespace
+
+StageTimes& StageTimes::operator+=(const StageTimes& o) {
+  detect += o.detect; depth += o.depth; penalty += o.penalty;
+  stage3 += o.stage3; stage4 += o.stage4; integrate += o.integrate;
+  return *this;
+}
+
+World::World(WorldConfig cfg) : cfg_(std::move(cfg)) {
+  if (!(cfg_.dt > 0) || !std::isfinite(cfg_.dt)) throw InputError("dt: expected a positive time step");
+}
+
+int World::add_body(BodyConfig bc) {
+  const int idx = static_cast<int>(bodies_.size());
+  auto b = std::make_unique<Body>();
+  const int nv = static_cast<int>(bc.mesh.V.rows());
+  if (!bc.fixed.empty() && static_cast<int>(bc.fixed.size()) != nv)
+    throw InputError(bc.name + ": expected one fixed flag per vertex");
+  if (bc.fixed.empty()) bc.fixed.assign(nv, 0);
+  if (!bc.attachments.empty()) {
+    if (bc.attach_to < 0 || bc.attach_to >= idx)
+      throw InputError(bc.name + ": attachments: expected a target body added before this one");
+    for (auto& a : bc.attachments) {
+      if (a.vertex < 0 || a.vertex >= nv || a.tet < 0 || a.tet >= bodies_[bc.attach_to]->cfg.mesh.T.rows())
+        throw InputError(bc.name + ": attachments: expected vertex and tet indices in range");
+      bc.fixed[a.vertex] = 1;
+    }
+  }
+  Material mat = bc.material;
+  if (!cfg_.effects.damping) mat.rayleigh_alpha = mat.rayleigh_beta = 0;
+  b->rest = compute_rest_data(bc.mesh, mat.density);
+  b->k_diag = Eigen::VectorXd::Zero(nv);
+  for (int t = 0; t < bc.mesh.T.rows(); ++t) {
+    const Mat3& Di = b->rest.Dm_inv[t];
+    Vec3 g[4];
+    for (int a = 1; a < 4; ++a) g[a] = Di.row(a - 1).transpose();
+    g[0] = -(g[1] + g[2] + g[3]);
+    for (int a = 0; a < 4; ++a)
+      b->k_diag[bc.mesh.T(t, a)] += b->rest.volume[t] * g[a].squaredNorm() * (mat.lame_lambda() + 4 * mat.lame_mu()) / 3.0;
+  }
+  b->state.x = bc.mesh.V;
+  b->state.v = MatX3::Zero(nv, 3);
+  b->cfg = std::move(bc);
+  b->model = make_model(b->cfg.model, b->cfg.mesh, b->rest, mat, cfg_.solver);
+  b->response = MatX3::Zero(nv, 3);
+  b->all_fixed = std::all_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
+  // A body starts in its rest shape at rest: with no gravity that is an equilibrium.
+  b->asleep = !cfg_.effects.gravity;
+  bodies_.push_back(std::move(b));
+  order_.push_back(idx);
+  contacts_.emplace_back();
+  own_force_.push_back(MatX3::Zero(nv, 3));
+  reaction_.push_back(MatX3::Zero(nv, 3));
+  normals_.emplace_back();
+  return idx;
+}
+
+void World::set_probe(Probe p) {
+  probe_ = std::move(p);
+  has_probe_ = true;
+  probe_pos_ = probe_prev_ = probe_.path.position(t_);
+}
+
+void World::add_pair(int a, int b) {
+  const int n = static_cast<int>(bodies_.size());
+  if (a < 0 || a >= n || (b != kProbe && (b < 0 || b >= n)))
+    throw InputError("collision pair: expected existing bodies");
+  if (a == b) throw InputError("collision pair: self-collision is not supported");
+  if (b == kProbe && !has_probe_) throw InputError("collision pair: expected a probe to be defined");
+  if (b != kProbe && b < a) std::swap(a, b);
+  for (auto& p : pairs_)
+    if (p == std::make_pair(a, b)) return;
+  pairs_.emplace_back(a, b);
+}
+
+std::vector<Attachment> World::bind_points(const MatX3& XT, const MatX4i& TT, const std::vector<int>& verts,
+                                           const MatX3& XP) {
+  std::vector<Attachment> out;
+  const double ell = mean_edge_length(XT, TT);
+  for (int v : verts) {
+    Vec3 p = row3(XP, v);
+    double best = -1e300;
+    Attachment a{v, -1, Vec4::Zero()};
+    for (int t = 0; t < TT.rows(); ++t) {
+      auto w = barycentric(p, row3(XT, TT(t, 0)), row3(XT, TT(t, 1)), row3(XT, TT(t, 2)), row3(XT, TT(t, 3)), 1e-12 * ell * ell * ell);
+      if (!w) continue;
+      double m = w->minCoeff();
+      if (m > best) { best = m; a.tet = t; a.bary = *w; }
+    }
+    if (a.tet >= 0) out.push_back(a);
+  }
+  return out;
+}
+
+StepReport World::step() {
+  StepReport rep;
+  const double dt = cfg_.dt;
+  const ResponseParams& rp = cfg_.response;
+  ResponseParams params = rp;
+  params.friction = rp.friction && cfg_.effects.friction;
+  const int nb = static_cast<int>(bodies_.size());
+  Vec3 v_probe = Vec3::Zero();
+  if (has_probe_) {
+    probe_prev_ = probe_pos_;
+    probe_pos_ = probe_.path.position(t_ + dt);
+    v_probe = probe_.path.velocity(t_ + dt);
+    rep.probe_tunnelling = (probe_pos_ - probe_prev_).norm() > probe_.radius;
+  }
+  for (auto& c : contacts_) c.clear();
+  std::vector<char> normals_ready(nb, 0);
+
+  // Stage 1: detection and depths, only for the declared pairs whose boxes overlap.
+  for (auto [a, b] : pairs_) {
+    Body& A = *bodies_[a];
+    const Aabb boxA = bounds(A.state.x);
+    if (b == kProbe) {
+      auto t0 = Clock::now();
+      Aabb sb{probe_pos_.array() - probe_.radius, probe_pos_.array() + probe_.radius};
+      if (sb.overlaps(boxA)) {
+        probe_contacts(A.state.x, probe_pos_, probe_.radius, -v_probe, sphere_hits_);
+        for (auto& h : sphere_hits_) contacts_[a].push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
+      }
+      rep.ms.detect += ms_since(t0);
+      continue;
+    }
+    Body& B = *bodies_[b];
+    const Aabb region = boxA.intersect(bounds(B.state.x));
+    if (region.empty()) continue;
+    for (int dir = 0; dir < 2; ++dir) {
+      const int ia = dir ? b : a, ib = dir ? a : b;
+      Body& P = *bodies_[ia];
+      Body& Q = *bodies_[ib];
+      auto t0 = Clock::now();
+      const double cell = 0.5 * (P.rest.mean_edge + Q.rest.mean_edge);
+      const double ellq = Q.rest.mean_edge;
+      detect_points_in_tets(P.state.x, Q.state.x, Q.cfg.mesh.T, region, cell, 1e-12 * ellq * ellq * ellq, hash_,
+                            scratch_, hits_);
+      rep.ms.detect += ms_since(t0);
+      if (hits_.empty()) continue;
+      t0 = Clock::now();
+      if (!normals_ready[ib]) {
+        normals_[ib] = vertex_normals(Q.state.x, Q.rest.faces);
+        normals_ready[ib] = 1;
+      }
+      SurfaceView sv{&Q.state.x, &Q.rest.faces, &normals_[ib]};
+      if (rp.depth == DepthMethod::CloseFeatures) {
+        close_feature_depths(P.state.x, P.rest.adj, P.rest.mean_edge, hits_, sv, region, tri_hash_, depths_);
+      } else {
+        depths_.resize(hits_.size());
+        for (size_t k = 0; k < hits_.size(); ++k)
+          depths_[k] = closest_surface_depth(row3(P.state.x, hits_[k].vertex), sv, P.rest.mean_edge);
+      }
+      for (size_t k = 0; k < hits_.size(); ++k) {
+        contacts_[ia].push_back({hits_[k].vertex, ib, hits_[k].tet, hits_[k].bary, depths_[k]});
+        rep.depth_fallbacks += depths_[k].fallback;
+      }
+      rep.ms.depth += ms_since(t0);
+    }
+  }
+
+  // Stage 2: one contact per colliding point (the deepest), its force and the reaction.
+  auto t2 = Clock::now();
+  std::vector<char> touched(nb, 0);
+  for (int i = 0; i < nb; ++i) {
+    auto& cs = contacts_[i];
+    Body& A = *bodies_[i];
+    A.colliding.clear();
+    A.depth.clear();
+    if (cs.empty()) continue;
+    std::stable_sort(cs.begin(), cs.end(), [](const Contact& x, const Contact& y) {
+      return x.vertex != y.vertex ? x.vertex < y.vertex : x.d.depth > y.d.depth;
+    });
+    cs.erase(std::unique(cs.begin(), cs.end(), [](const Contact& x, const Contact& y) { return x.vertex == y.vertex; }),
+             cs.end());
+    touched[i] = 1;
+    for (auto& c : cs) {
+      PenaltyInputs in;
+      in.dt = dt;
+      in.depth = c.d.depth;
+      in.dir = c.d.dir;
+      in.v_point = row3(A.state.v, c.vertex);
+      const double dt2 = dt * dt;
+      in.mass = A.rest.mass[c.vertex] + (rp.effective_mass ? dt2 * A.k_diag[c.vertex] : 0.0);
+      in.friction_i = A.cfg.material.friction;
+      if (c.other == kProbe) {
+        in.v_contact = v_probe;
+        in.mass_other = 0;
+        in.friction_j = probe_.friction;
+      } else {
+        const Body& B = *bodies_[c.other];
+        in.v_contact.setZero();
+        in.mass_other = 0;
+        for (int k = 0; k < 4; ++k) {
+          const int u = B.cfg.mesh.T(c.tet, k);
+          in.v_contact += c.bary[k] * row3(B.state.v, u);
+          in.mass_other += c.bary[k] * (B.rest.mass[u] + (rp.effective_mass ? dt2 * B.k_diag[u] : 0.0));
+        }
+        in.friction_j = B.cfg.material.friction;
+        // A fixed or attached contact point cannot take momentum: treat it as kinematic.
+        bool any_free = false;
+        for (int k = 0; k < 4; ++k) any_free |= !B.cfg.fixed[B.cfg.mesh.T(c.tet, k)];
+        if (!any_free) in.mass_other = 0;
+      }
+      const Vec3 F = penalty_force(in, params);
+      own_force_[i].row(c.vertex) += F.transpose();
+      if (c.other == kProbe) {
+        rep.probe_force -= F;
+      } else {
+        touched[c.other] = 1;
+        for (int k = 0; k < 4; ++k)
+          reaction_[c.other].row(bodies_[c.other]->cfg.mesh.T(c.tet, k)) -= c.bary[k] * F.transpose();
+      }
+      A.colliding.push_back(c.vertex);
+      A.depth.push_back(c.d.depth);
+      rep.max_depth = std::max(rep.max_depth, c.d.depth);
+    }
+  }
+  rep.ms.penalty += ms_since(t2);
+
+  // Stages 3 and 4 on each body's own penalty forces.
+  for (int i = 0; i < nb; ++i) {
+    Body& A = *bodies_[i];
+    A.border.clear();
+    A.stage4.clear();
+    if (A.colliding.empty()) continue;
+    MatX3& F = own_force_[i];
+    Vec3 before = Vec3::Zero();
+    double mag = 0;
+    for (int v : A.colliding) { before += row3(F, v); mag += F.row(v).norm(); }
+    auto t3 = Clock::now();
+    if (rp.stage3()) stage3(A.state.x, A.rest.adj, A.colliding, A.depth, rp.attenuation, A.rest.mean_edge, F, rscratch_, roots_);
+    border_points(A.rest.adj, A.colliding, rscratch_, A.border);
+    rep.ms.stage3 += ms_since(t3);
+    auto t4 = Clock::now();
+    if (rp.stage4())
+      stage4(A.state.x, A.rest.adj, A.colliding, A.border, rp.attenuation,
+             stage4_budget(rp.mu, A.num_vertices(), static_cast<int>(A.colliding.size())), A.rest.mean_edge, F,
+             rscratch_, A.stage4);
+    Vec3 after = Vec3::Zero();
+    for (int v : A.colliding) after += row3(F, v);
+    for (int v : A.stage4) after += row3(F, v);
+    rep.ms.stage4 += ms_since(t4);
+    if (mag > 0) rep.conservation_error = std::max(rep.conservation_error, (after - before).norm() / mag);
+    rep.n_colliding += static_cast<int>(A.colliding.size());
+    rep.n_border += static_cast<int>(A.border.size());
+    rep.n_stage4 += static_cast<int>(A.stage4.size());
+  }
+
+  // Integrate (attachment targets come first in order_).
+  auto t5 = Clock::now();
+  for (int i : order_) {
+    Body& B = *bodies_[i];
+    if (touched[i]) B.response = own_force_[i] + reaction_[i];
+    else if (B.response.size() && B.response.cwiseAbs().maxCoeff() > 0) B.response.setZero();
+    integrate(B, i, rep);
+    if (touched[i]) {
+      own_force_[i].setZero();
+      reaction_[i].setZero();
+    }
+  }
+  rep.ms.integrate += ms_since(t5);
+  t_ += dt;
+  ++step_;
+  rep.t = t_;
+  rep.step = step_;
+  if (!rep.probe_force.allFinite()) throw NumericalError("non-finite probe feedback force");
+  return rep;
+}
+
+void World::integrate(Body& B, int idx, StepReport& rep) {
+  (void)idx;
+  if (B.all_fixed) return;
+  const double dt = cfg_.dt;
+  const bool has_force = !B.colliding.empty() || B.response.cwiseAbs().maxCoeff() > 0;
+  MatX3 v_fixed;
+  bool moving_attach = false;
+  if (!B.cfg.attachments.empty()) {
+    const Body& T = *bodies_[B.cfg.attach_to];
+    v_fixed = MatX3::Zero(B.num_vertices(), 3);
+    for (auto& a : B.cfg.attachments) {
+      Vec3 target = Vec3::Zero();
+      for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
+      Eigen::RowVector3d v = (target - row3(B.state.x, a.vertex)).transpose() / dt;
+      v_fixed.row(a.vertex) = v;
+      moving_attach |= v.squaredNorm() > 0;
+    }
+  }
+  if (B.asleep && !has_force && !moving_attach) return;
+  B.asleep = false;
+  StepInputs in;
+  in.dt = dt;
+  in.f_ext = has_force ? &B.response : nullptr;
+  in.fixed = &B.cfg.fixed;
+  in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
+  in.gravity = cfg_.effects.g;
+  in.gravity_on = cfg_.effects.gravity;
+  B.model->step(B.state, in);
+  if (!B.cfg.attachments.empty()) {
+    // Attached vertices land exactly on their targets (no drift from h·v round-off).
+    const Body& T = *bodies_[B.cfg.attach_to];
+    for (auto& a : B.cfg.attachments) {
+      Vec3 target = Vec3::Zero();
+      for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
+      B.state.x.row(a.vertex) = target.transpose();
+    }
+  }
+  ++rep.bodies_integrated;
+  double vmax2 = 0;
+  for (int i = 0; i < B.num_vertices(); ++i) vmax2 = std::max(vmax2, B.state.v.row(i).squaredNorm());
+  if (!has_force && !moving_attach && vmax2 < cfg_.sleep_velocity * cfg_.sleep_velocity) {
+    if (++B.slow_steps >= cfg_.sleep_steps) {
+      B.asleep = true;
+      B.state.v.setZero();
+    }
+  } else {
+    B.slow_steps = 0;
+  }
+}
+
+uint64_t World::state_hash() const {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const void* p, size_t n) {
+    const unsigned char* c = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) { h ^= c[i]; h *= 1099511628211ull; }
+  };
+  mix(&t_, sizeof t_);
+  for (auto& b : bodies_) {
+    mix(b->state.x.data(), sizeof(double) * static_cast<size_t>(b->state.x.size()));
+    mix(b->state.v.data(), sizeof(double) * static_cast<size_t>(b->state.v.size()));
+  }
+  return h;
+}
+
+}  // namespace sim

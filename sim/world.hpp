@@ -1,0 +1,143 @@
+// sim::World: bodies, the probe, declared collision pairs and effects; one step runs
+// detect → depth → penalty (stage 2) → redistribute (stages 3, 4) → integrate.
+// In: a WorldConfig and bodies added once. Out per step: a StepReport (counts, feedback force,
+// timings) and per-body contact sets/forces for rendering. Invariants: only declared pairs are
+// tested; a fixed body, or one asleep and touching nothing, is not integrated; no NaN/Inf leaves
+// a step (a NumericalError is thrown instead); forces over all bodies and the probe sum to zero.
+#pragma once
+#include <array>
+#include <memory>
+
+#include "deformable.hpp"
+#include "penalty.hpp"
+#include "probe.hpp"
+#include "redistribute.hpp"
+#include "response.hpp"
+
+namespace sim {
+
+constexpr int kProbe = -1;
+
+struct Attachment {
+  int vertex;  // vertex of the attached body
+  int tet;     // tet of the target body
+  Vec4 bary;
+};
+
+struct BodyConfig {
+  std::string name;
+  TetMesh mesh;  // rest positions in world space (validated)
+  Material material;
+  std::string model = "corotational";
+  std::vector<uint8_t> fixed;  // #V flags, empty = none
+  int attach_to = -1;          // target body of `attachments`
+  std::vector<Attachment> attachments;
+};
+
+struct Effects {
+  bool gravity = false;
+  Vec3 g = Vec3(0, 0, -9.81);  // m/s²
+  bool damping = true;         // Rayleigh damping (off: α = β = 0)
+  bool friction = true;        // the f term of eq. (2)
+};
+
+struct WorldConfig {
+  double dt = 1e-3;  // s
+  ResponseParams response;
+  Effects effects;
+  SolverOptions solver;
+  double sleep_velocity = 1e-5;  // m/s: a body slower than this for sleep_steps, touching nothing, sleeps
+  int sleep_steps = 20;
+};
+
+struct StageTimes {
+  double detect = 0, depth = 0, penalty = 0, stage3 = 0, stage4 = 0, integrate = 0;  // ms
+  double contact() const { return detect + depth + penalty + stage3 + stage4; }
+  double total() const { return contact() + integrate; }
+  StageTimes& operator+=(const StageTimes& o);
+};
+
+struct StepReport {
+  int step = 0;                      // steps done after this one
+  double t = 0;                      // simulated time after the step, s
+  Vec3 probe_force = Vec3::Zero();   // haptic feedback on the probe, N
+  int n_colliding = 0, n_border = 0, n_stage4 = 0;
+  double max_depth = 0;              // deepest penetration this step, m
+  double conservation_error = 0;     // max over bodies: |ΣF after − ΣF before| / Σ|F| of redistribution
+  int depth_fallbacks = 0;           // colliding points whose close-feature depth fell back
+  bool probe_tunnelling = false;     // the probe moved more than its radius this step
+  int bodies_integrated = 0;
+  StageTimes ms;
+};
+
+// One body's state and its contact output of the last step.
+struct Body {
+  BodyConfig cfg;
+  RestData rest;
+  Eigen::VectorXd k_diag;     // #V diagonal elastic stiffness (N/m), trace(K_ii)/3 at rest
+  std::unique_ptr<DeformableModel> model;
+  BodyState state;
+  // Last step's contact output (ascending vertex lists).
+  std::vector<int> colliding, border, stage4;
+  std::vector<double> depth;  // per colliding point
+  MatX3 response;             // #V×3 total response force of the last step (N)
+  bool asleep = false;
+  int slow_steps = 0;
+  bool all_fixed = false;
+  int num_vertices() const { return static_cast<int>(state.x.rows()); }
+};
+
+class World {
+ public:
+  explicit World(WorldConfig cfg);
+  int add_body(BodyConfig b);                  // throws InputError
+  void set_probe(Probe p);
+  void add_pair(int a, int b);                 // b = kProbe for the probe; throws InputError
+  StepReport step();
+
+  const std::vector<std::unique_ptr<Body>>& bodies() const { return bodies_; }
+  Body& body(int i) { return *bodies_[i]; }
+  const WorldConfig& config() const { return cfg_; }
+  bool has_probe() const { return has_probe_; }
+  const Probe& probe() const { return probe_; }
+  Vec3 probe_position() const { return probe_pos_; }
+  double time() const { return t_; }
+  int steps() const { return step_; }
+  uint64_t state_hash() const;  // FNV-1a over t and every body's x and v bits
+
+  // For attachments: the tet of `target` that best contains each point (largest minimum
+  // barycentric coordinate), with its barycentric coordinates.
+  static std::vector<Attachment> bind_points(const MatX3& X_target, const MatX4i& T_target,
+                                             const std::vector<int>& vertices, const MatX3& X_points);
+
+ private:
+  struct Contact {
+    int vertex, other, tet;
+    Vec4 bary;
+    DepthResult d;
+  };
+  void integrate(Body& b, int index, StepReport& rep);
+
+  WorldConfig cfg_;
+  std::vector<std::unique_ptr<Body>> bodies_;
+  std::vector<std::pair<int, int>> pairs_;
+  Probe probe_;
+  bool has_probe_ = false;
+  Vec3 probe_pos_ = Vec3::Zero(), probe_prev_ = Vec3::Zero();
+  double t_ = 0;
+  int step_ = 0;
+  std::vector<int> order_;  // integration order (attachment targets first)
+  // Scratch reused across steps.
+  SpatialHash hash_, tri_hash_;
+  std::vector<int> scratch_;
+  std::vector<PointInTet> hits_;
+  std::vector<SphereHit> sphere_hits_;
+  std::vector<DepthResult> depths_;
+  std::vector<std::vector<Contact>> contacts_;
+  std::vector<MatX3> own_force_, reaction_;
+  std::vector<MatX3> normals_;
+  RedistScratch rscratch_;
+  std::vector<int> roots_;
+};
+
+}  // namespace sim

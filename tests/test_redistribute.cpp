@@ -1,0 +1,137 @@
+#include <gtest/gtest.h>
+
+#include "sim/mesher.hpp"
+#include "sim/redistribute.hpp"
+
+using namespace sim;
+
+namespace {
+// Adjacency from an explicit edge list.
+Adjacency graph(int n, std::vector<std::pair<int, int>> edges) {
+  std::vector<std::vector<int>> l(n);
+  for (auto [a, b] : edges) { l[a].push_back(b); l[b].push_back(a); }
+  Adjacency adj;
+  adj.offsets.push_back(0);
+  for (auto& v : l) {
+    std::sort(v.begin(), v.end());
+    adj.nbrs.insert(adj.nbrs.end(), v.begin(), v.end());
+    adj.offsets.push_back(static_cast<int>(adj.nbrs.size()));
+  }
+  return adj;
+}
+Vec3 total(const MatX3& F) { return F.colwise().sum().transpose(); }
+}  // namespace
+
+TEST(Stage3, PathGraphHandComputed) {
+  // 0 — 1 — 2 — 3 on the x axis at 0, 1, 2, 4; colliding {0,1,2}, deepest is 1.
+  Adjacency adj = graph(4, {{0, 1}, {1, 2}, {2, 3}});
+  MatX3 X(4, 3);
+  X << 0, 0, 0, 1, 0, 0, 2, 0, 0, 4, 0, 0;
+  MatX3 F = MatX3::Zero(4, 3);
+  F.row(0) << 1, 0, 0;
+  F.row(1) << 2, 0, 0;
+  F.row(2) << 0, 4, 0;
+  RedistScratch s;
+  std::vector<int> roots, border, reached;
+  std::vector<int> col = {0, 1, 2};
+  stage3(X, adj, col, {0.1, 0.3, 0.2}, 0.5, 1.0, F, s, roots);
+  ASSERT_EQ(roots, std::vector<int>{1});
+  // The root keeps λ·F = (1,0,0) and passes (1,0,0) split equally (ω = 1 for both).
+  EXPECT_TRUE(F.row(1).isApprox(Eigen::RowVector3d(1, 0, 0)));
+  EXPECT_TRUE(F.row(0).isApprox(Eigen::RowVector3d(1.5, 0, 0)));
+  EXPECT_TRUE(F.row(2).isApprox(Eigen::RowVector3d(0.5, 4, 0)));
+  EXPECT_EQ(F.row(3).norm(), 0.0);  // stage 3 stays within the colliding points
+  border_points(adj, col, s, border);
+  EXPECT_EQ(border, std::vector<int>{2});
+  stage4(X, adj, col, border, 0.5, 10, 1.0, F, s, reached);
+  EXPECT_EQ(reached, std::vector<int>{3});
+  EXPECT_TRUE(F.row(3).isApprox(Eigen::RowVector3d(0.25, 2, 0)));
+  EXPECT_TRUE(F.row(2).isApprox(Eigen::RowVector3d(0.25, 2, 0)));
+  EXPECT_TRUE(total(F).isApprox(Vec3(3, 4, 0), 1e-14));
+}
+
+TEST(Stage3, InverseSquareWeights) {
+  // Star: root 0 with colliding children at distance 1 and 2: ω = 1 and 1/4 → 0.8 / 0.2.
+  Adjacency adj = graph(3, {{0, 1}, {0, 2}});
+  MatX3 X(3, 3);
+  X << 0, 0, 0, 1, 0, 0, 0, 2, 0;
+  MatX3 F = MatX3::Zero(3, 3);
+  F.row(0) << 0, 0, 10;
+  RedistScratch s;
+  std::vector<int> roots;
+  stage3(X, adj, {0, 1, 2}, {0.5, 0.1, 0.1}, 0.2, 1.0, F, s, roots);
+  EXPECT_NEAR(F(0, 2), 2.0, 1e-12);
+  EXPECT_NEAR(F(1, 2), 8.0 * 0.8, 1e-12);
+  EXPECT_NEAR(F(2, 2), 8.0 * 0.2, 1e-12);
+}
+
+TEST(Stage3, OneRootPerRegionAndCoincidentPointsStayFinite) {
+  // Two separate colliding regions {0,1} and {3,4}; 1 and 0 coincide (ω clamped).
+  Adjacency adj = graph(5, {{0, 1}, {1, 2}, {2, 3}, {3, 4}});
+  MatX3 X(5, 3);
+  X << 0, 0, 0, 0, 0, 0, 1, 0, 0, 2, 0, 0, 3, 0, 0;
+  MatX3 F = MatX3::Zero(5, 3);
+  F.row(0) << 1, 1, 1;
+  F.row(4) << 0, 2, 0;
+  RedistScratch s;
+  std::vector<int> roots;
+  stage3(X, adj, {0, 1, 3, 4}, {0.2, 0.1, 0.1, 0.3}, 0.5, 1.0, F, s, roots);
+  EXPECT_EQ(roots, (std::vector<int>{0, 4}));
+  EXPECT_TRUE(F.allFinite());
+  EXPECT_TRUE(total(F).isApprox(Vec3(1, 3, 1), 1e-14));
+}
+
+TEST(Stage4, BudgetBoundsTheBluePointsAndConserves) {
+  TetMesh m = grid_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 6, 6, 6);
+  RestData rd = compute_rest_data(m, 1.0);
+  std::vector<int> col;
+  for (int i = 0; i < m.V.rows(); ++i)
+    if (m.V(i, 2) > 0.99) col.push_back(i);  // top layer collides
+  MatX3 F = MatX3::Zero(m.V.rows(), 3);
+  for (int v : col) F.row(v) << 0, 0, -1.0 - 0.01 * v;
+  std::vector<double> depth(col.size());
+  for (size_t k = 0; k < col.size(); ++k) depth[k] = 0.001 * double((col[k] * 7) % 13);
+  const Vec3 before = total(F);
+  RedistScratch s;
+  std::vector<int> roots, border, reached;
+  stage3(m.V, rd.adj, col, depth, 0.6, rd.mean_edge, F, s, roots);
+  EXPECT_EQ(roots.size(), 1u);
+  border_points(rd.adj, col, s, border);
+  EXPECT_EQ(border.size(), col.size());  // every top point touches the layer below
+  for (double mu : {0.0, 0.1, 0.3, 1.0}) {
+    MatX3 G = F;
+    long long budget = stage4_budget(mu, static_cast<int>(m.V.rows()), static_cast<int>(col.size()));
+    EXPECT_EQ(budget, std::max(0LL, static_cast<long long>(std::floor(mu * m.V.rows() - col.size()))));
+    stage4(m.V, rd.adj, col, border, 0.6, budget, rd.mean_edge, G, s, reached);
+    EXPECT_LE(static_cast<long long>(reached.size()), budget);
+    if (budget > 0) { EXPECT_EQ(static_cast<long long>(reached.size()), std::min<long long>(budget, m.V.rows() - col.size())); }
+    for (int v : reached) EXPECT_LT(m.V(v, 2), 0.99);
+    EXPECT_LT((total(G) - before).norm(), 1e-12 * before.norm());
+  }
+}
+
+TEST(Stage34, LambdaOneLeavesForcesUntouchedAndRunsAreDeterministic) {
+  TetMesh m = grid_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 4, 4, 4);
+  RestData rd = compute_rest_data(m, 1.0);
+  std::vector<int> col;
+  for (int i = 0; i < m.V.rows(); ++i)
+    if (m.V(i, 0) + m.V(i, 2) > 1.6) col.push_back(i);
+  MatX3 F0 = MatX3::Zero(m.V.rows(), 3);
+  for (int v : col) F0.row(v) << 0.1 * v, -1, 0.5;
+  std::vector<double> depth(col.size(), 0.1);
+  RedistScratch s;
+  std::vector<int> roots, border, reached;
+  MatX3 F = F0;
+  stage3(m.V, rd.adj, col, depth, 1.0, rd.mean_edge, F, s, roots);
+  border_points(rd.adj, col, s, border);
+  stage4(m.V, rd.adj, col, border, 1.0, 100, rd.mean_edge, F, s, reached);
+  EXPECT_TRUE((F.array() == F0.array()).all());
+  EXPECT_TRUE(reached.empty());
+  MatX3 G1 = F0, G2 = F0;
+  for (MatX3* G : {&G1, &G2}) {
+    stage3(m.V, rd.adj, col, depth, 0.3, rd.mean_edge, *G, s, roots);
+    stage4(m.V, rd.adj, col, border, 0.3, 20, rd.mean_edge, *G, s, reached);
+  }
+  EXPECT_TRUE((G1.array() == G2.array()).all());
+  EXPECT_LT((total(G1) - total(F0)).norm(), 1e-12 * total(F0).norm());
+}

@@ -1,0 +1,153 @@
+#include <gtest/gtest.h>
+
+#include "sim/mesher.hpp"
+#include "sim/world.hpp"
+
+using namespace sim;
+
+namespace {
+BodyConfig sphere_body(const std::string& name, double r, double h, const Vec3& at) {
+  BodyConfig b;
+  b.name = name;
+  b.mesh = mesh_shape(ShapeSpec{"sphere", Vec3(r, 0, 0), h});
+  b.mesh.V.rowwise() += at.transpose();
+  b.material.young_modulus = 5e3;
+  return b;
+}
+Vec3 centroid(const Body& b) { return b.state.x.colwise().mean().transpose(); }
+Vec3 momentum(const World& w) {
+  Vec3 p = Vec3::Zero();
+  for (auto& b : w.bodies())
+    for (int i = 0; i < b->num_vertices(); ++i) p += b->rest.mass[i] * row3(b->state.v, i);
+  return p;
+}
+}  // namespace
+
+TEST(World, TwoTumoursWithLargeInitialPenetrationSeparate) {
+  for (Method m : {Method::Paper, Method::Intersected, Method::Linear, Method::Exponential}) {
+    WorldConfig cfg;
+    cfg.response.method = m;
+    World w(cfg);
+    int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.005, 0, 0)));
+    int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.005, 0, 0)));
+    w.add_pair(a, b);
+    const double d0 = (centroid(w.body(b)) - centroid(w.body(a))).norm();
+    StepReport first = w.step();
+    EXPECT_GT(first.n_colliding, 0);
+    if (m == Method::Paper) EXPECT_GT(first.n_stage4, 0);
+    else EXPECT_EQ(first.n_stage4, 0);
+    for (int s = 0; s < 400; ++s) {
+      StepReport r = w.step();
+      ASSERT_TRUE(w.body(a).state.x.allFinite());
+      EXPECT_LT(r.conservation_error, 1e-12);
+    }
+    const double d1 = (centroid(w.body(b)) - centroid(w.body(a))).norm();
+    EXPECT_GT(d1, d0 + 0.003) << method_name(m);
+  }
+}
+
+TEST(World, ForcesOverAllBodiesAndTheProbeSumToZero) {
+  WorldConfig cfg;
+  World w(cfg);
+  int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.006, 0, 0)));
+  int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.006, 0, 0)));
+  Probe p;
+  p.radius = 0.006;
+  p.path = ProbePath({{0, Vec3(0, 0, 0.012)}, {1, Vec3(0, 0, 0.0)}}, Interp::Linear, false);
+  w.set_probe(p);
+  w.add_pair(a, b);
+  w.add_pair(a, kProbe);
+  w.add_pair(b, kProbe);
+  bool probed = false;
+  for (int s = 0; s < 200; ++s) {
+    StepReport r = w.step();
+    Vec3 sum = r.probe_force;
+    double mag = r.probe_force.norm();
+    for (auto& body : w.bodies()) {
+      sum += body->response.colwise().sum().transpose();
+      mag += body->response.rowwise().norm().sum();
+    }
+    if (r.probe_force.norm() > 0) probed = true;
+    EXPECT_LE(sum.norm(), 1e-12 * std::max(mag, 1e-300)) << "step " << s;
+  }
+  EXPECT_TRUE(probed);
+}
+
+TEST(World, ProbePushesAndFeelsTheReaction) {
+  WorldConfig cfg;
+  World w(cfg);
+  BodyConfig bc = sphere_body("t", 0.01, 0.003, Vec3::Zero());
+  bc.fixed.assign(bc.mesh.V.rows(), 0);
+  for (int i = 0; i < bc.mesh.V.rows(); ++i) bc.fixed[i] = bc.mesh.V(i, 2) < -0.007;
+  int t = w.add_body(bc);
+  Probe p;
+  p.radius = 0.005;
+  p.path = ProbePath({{0, Vec3(0, 0, 0.016)}, {0.2, Vec3(0, 0, 0.011)}}, Interp::Linear, false);
+  w.set_probe(p);
+  w.add_pair(t, kProbe);
+  StepReport r;
+  for (int s = 0; s < 300; ++s) r = w.step();
+  EXPECT_GT(r.probe_force.z(), 0);  // the tissue pushes the probe back up
+  EXPECT_GT(r.n_colliding, 0);
+  // The residual penetration stays small against the 4 mm of indentation.
+  EXPECT_LT(r.max_depth, 0.0015);
+  const Body& B = w.body(t);
+  EXPECT_FALSE(B.stage4.empty());
+}
+
+TEST(World, OnlyDeclaredPairsCollide) {
+  WorldConfig cfg;
+  World w(cfg);
+  w.add_body(sphere_body("a", 0.01, 0.004, Vec3(-0.005, 0, 0)));
+  w.add_body(sphere_body("b", 0.01, 0.004, Vec3(0.005, 0, 0)));
+  StepReport r = w.step();
+  EXPECT_EQ(r.n_colliding, 0);
+  EXPECT_EQ(r.bodies_integrated, 0);  // nothing touches them, no gravity: nothing to integrate
+  EXPECT_THROW(w.add_pair(0, 0), InputError);
+  EXPECT_THROW(w.add_pair(0, 7), InputError);
+  EXPECT_THROW(w.add_pair(0, kProbe), InputError);  // no probe defined
+}
+
+TEST(World, GravityOffRestBodyStaysPutToTheLastBit) {
+  WorldConfig cfg;
+  cfg.effects.gravity = false;
+  World w(cfg);
+  int a = w.add_body(sphere_body("a", 0.01, 0.004, Vec3::Zero()));
+  const MatX3 x0 = w.body(a).state.x;
+  for (int s = 0; s < 50; ++s) w.step();
+  EXPECT_TRUE((w.body(a).state.x.array() == x0.array()).all());
+}
+
+TEST(World, MomentumConservedWithoutDampingFixedVerticesOrGravity) {
+  WorldConfig cfg;
+  cfg.effects.damping = false;
+  cfg.effects.friction = true;
+  cfg.solver.cg_tolerance = 1e-12;
+  cfg.solver.cg_max_iterations = 500;
+  World w(cfg);
+  int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.006, 0, 0)));
+  int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.006, 0.002, 0)));
+  w.add_pair(a, b);
+  double pmax = 0, drift = 0;
+  for (int s = 0; s < 100; ++s) {
+    w.step();
+    for (auto& body : w.bodies())
+      for (int i = 0; i < body->num_vertices(); ++i) pmax = std::max(pmax, body->rest.mass[i] * body->state.v.row(i).norm());
+    drift = std::max(drift, momentum(w).norm());
+  }
+  EXPECT_GT(pmax, 0);
+  EXPECT_LT(drift, 1e-9 * pmax * (w.body(a).num_vertices() + w.body(b).num_vertices()));
+}
+
+TEST(World, DeterministicStateHash) {
+  auto run = [] {
+    WorldConfig cfg;
+    World w(cfg);
+    int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.005, 0, 0)));
+    int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.005, 0, 0)));
+    w.add_pair(a, b);
+    for (int s = 0; s < 50; ++s) w.step();
+    return w.state_hash();
+  };
+  EXPECT_EQ(run(), run());
+}
