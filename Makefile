@@ -24,5 +24,9 @@ bench: build
 asan: deps
 	cmake --preset asan >/dev/null && cmake --build build-asan -j $(JOBS) && cd build-asan && ctest --output-on-failure -j $(JOBS)
 
+# Re-render the golden images in screenshots/ (review them, then commit).
+goldens: build
+	SOFTCONTACT_UPDATE_GOLDENS=1 $(BUILD)/bin/render_tests --gtest_filter='Goldens.OsMesa*'
+
 clean:
 	rm -rf $(BUILD) build-asan

@@ -1,5 +1,6 @@
-add_executable(softcontact main.cpp)
+add_executable(softcontact main.cpp runner.cpp)
 target_link_libraries(softcontact PRIVATE sim CLI11::CLI11 softcontact_warnings)
+target_compile_definitions(softcontact PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET render)
   target_link_libraries(softcontact PRIVATE render)
   target_compile_definitions(softcontact PRIVATE SOFTCONTACT_HAVE_RENDER=1)

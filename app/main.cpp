@@ -1,17 +1,28 @@
-// softcontact CLI: a thin layer over sim/ and render/. Exit codes: 0 done, 1 run failed,
-// 2 bad input or usage (one line on stderr).
+// softcontact CLI: a thin layer over sim/ and render/. Exit codes: 0 done, 1 run failed (or
+// interrupted, or images differ for `diff`), 2 bad input or usage (one line on stderr).
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "runner.hpp"
 #include "sim/mesh_io.hpp"
 #include "sim/mesher.hpp"
+#include "sim/scene.hpp"
+#ifdef SOFTCONTACT_HAVE_RENDER
+#include "render/image.hpp"
+#endif
+
+#ifndef SOFTCONTACT_SOURCE_DIR
+#define SOFTCONTACT_SOURCE_DIR "."
+#endif
 
 namespace {
+using nlohmann::json;
 
-nlohmann::json stats_json(const sim::MeshStats& s) {
-  auto v3 = [](const sim::Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
+json stats_json(const sim::MeshStats& s) {
+  auto v3 = [](const sim::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); };
   return {{"vertices", s.vertices},
           {"tets", s.tets},
           {"boundary_faces", s.boundary_faces},
@@ -24,18 +35,54 @@ nlohmann::json stats_json(const sim::MeshStats& s) {
           {"reoriented_tets", s.reoriented_tets}};
 }
 
-int cmd_info(const std::string& file) {
+int cmd_info_scene(const std::string& file, const std::vector<std::string>& sets) {
+  const sim::Scene s = sim::load_scene(file, sets);
+  json j;
+  j["scene"] = file;
+  j["name"] = s.name;
+  j["description"] = s.description;
+  j["bodies"] = json::array();
+  for (size_t i = 0; i < s.bodies.size(); ++i) {
+    const auto& b = s.bodies[i];
+    int fixed = 0;
+    for (auto f : b.fixed) fixed += f != 0;
+    auto st = sim::mesh_stats(b.mesh);
+    json jb = stats_json(st);
+    jb["name"] = b.name;
+    jb["model"] = b.model;
+    jb["fixed_vertices"] = fixed;
+    jb["attached_vertices"] = b.attachments.size();
+    if (b.attach_to >= 0) jb["attached_to"] = s.bodies[b.attach_to].name;
+    jb["node"] = s.body_node[i] >= 0 ? s.nodes[s.body_node[i]].name : "";
+    j["bodies"].push_back(jb);
+  }
+  j["pairs"] = json::array();
+  for (auto [a, b] : s.pairs)
+    j["pairs"].push_back({s.bodies[a].name, b == sim::kProbe ? std::string("probe") : s.bodies[b].name});
+  j["effects"] = s.normalized["simulation"]["effects"];
+  j["method"] = s.normalized["simulation"]["method"];
+  j["dt"] = s.world.dt;
+  j["duration"] = s.duration;
+  j["steps"] = s.steps();
+  j["frames"] = s.frames();
+  j["probe"] = s.probe ? s.normalized["probe"] : json(nullptr);
+  std::cout << j.dump(2) << "\n";
+  return 0;
+}
+
+int cmd_info(const std::string& file, const std::vector<std::string>& sets) {
+  if (std::filesystem::path(file).extension() == ".json") return cmd_info_scene(file, sets);
   auto lm = sim::read_mesh(file);
   auto st = sim::mesh_stats(lm.mesh);
   st.reoriented_tets = lm.report.reoriented_tets;
   auto j = stats_json(st);
   j["file"] = file;
   j["removed_unreferenced_vertices"] = lm.report.removed_unreferenced_vertices;
-  std::cout << j.dump() << "\n";
+  std::cout << j.dump(2) << "\n";
   return 0;
 }
 
-int cmd_mesh_stats(const std::string& shape, double h) {
+int cmd_mesh_stats(const std::string& shape, double h, const std::string& out) {
   sim::ShapeSpec s;
   s.shape = shape;
   s.size = shape == "kidney" ? sim::Vec3(1, 1, 1) : sim::Vec3(0.01, 0.01, 0.01);
@@ -47,36 +94,134 @@ int cmd_mesh_stats(const std::string& shape, double h) {
   auto j = stats_json(st);
   j["shape"] = shape;
   j["h"] = h;
+  if (!out.empty()) {
+    sim::write_tetgen(out, m);
+    j["written"] = out;
+  }
   std::cout << j.dump(2) << "\n";
   return 0;
+}
+
+#ifdef SOFTCONTACT_HAVE_RENDER
+int cmd_diff(const std::string& a, const std::string& b, const std::string& out, int tol, double frac) {
+  const render::Image A = render::read_png(a), B = render::read_png(b);
+  render::DiffOptions o;
+  o.channel_tolerance = tol;
+  o.max_fraction = frac;
+  render::Image d;
+  const auto r = render::compare_images(A, B, o, out.empty() ? nullptr : &d);
+  if (!r.same_size) {
+    std::cout << "differ: sizes " << A.width << "x" << A.height << " and " << B.width << "x" << B.height << "\n";
+    return 1;
+  }
+  if (!out.empty()) render::write_png(out, d);
+  std::printf("%s: %lld of %lld pixels differ (%.4f%%, limit %.4f%%), max channel difference %d (tolerance %d)\n",
+              r.match ? "match" : "differ", r.differing, static_cast<long long>(A.width) * A.height, 100 * r.fraction,
+              100 * frac, r.max_channel_diff, tol);
+  return r.match ? 0 : 1;
+}
+#endif
+
+std::vector<sim::Method> parse_methods(const std::string& list) {
+  std::vector<sim::Method> m;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) m.push_back(sim::parse_method(item));
+  if (m.empty()) throw sim::InputError("--methods: expected a comma-separated list of paper, linear, exponential, intersected");
+  return m;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"softcontact: collision response between deformable tissues (Wang et al.), off-screen"};
+  CLI::App app{"softcontact: collision response between deformable tissues (Wang et al.), rendered off-screen"};
   app.require_subcommand(1);
   std::string file;
-  auto* info = app.add_subcommand("info", "Print statistics of a mesh file as one JSON object");
-  info->add_option("FILE", file, "mesh file (.node/.ele, .msh, .vtk)")->required();
-  std::string shape = "kidney";
+  std::vector<std::string> sets;
+
+  auto* info = app.add_subcommand("info", "Print a mesh file's or a scene's statistics as JSON");
+  info->add_option("FILE", file, "mesh (.node/.ele, .msh, .vtk) or scene (.json)")->required();
+  info->add_option("--set", sets, "override a scene value: /json/pointer=VALUE (repeatable)");
+
+  std::string shape = "kidney", mesh_out;
   double h = 0.005;
-  auto* mesh = app.add_subcommand("mesh", "Mesh a procedural shape and print its statistics");
+  auto* mesh = app.add_subcommand("mesh", "Mesh a procedural shape, print its statistics, optionally write it");
   mesh->add_option("--shape", shape, "sphere | ellipsoid | kidney | box")->capture_default_str();
   mesh->add_option("--h", h, "lattice spacing (m)")->capture_default_str()->check(CLI::PositiveNumber);
-  std::string out = "out/demo";
-  auto* demo = app.add_subcommand("demo", "The demo: mesh the procedural kidney and print its statistics");
-  demo->add_option("--out", out, "output folder");
+  mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele");
+
+  app::RunOptions ro;
+  int frames = 0, width = 0, height = 0;
+  bool no_hud = false, no_images = false;
+  std::string methods = "paper,linear,exponential,intersected", method;
+  auto add_run_opts = [&](CLI::App* c) {
+    c->add_option("SCENE", file, "scene file (.json)")->required();
+    c->add_option("--out", ro.out, "output folder")->capture_default_str();
+    c->add_option("--frames", frames, "number of frames (overrides the scene's duration)")->check(CLI::Range(1, 10000000));
+    c->add_option("--set", sets, "override a scene value: /json/pointer=VALUE (repeatable)");
+    c->add_option("--backend", ro.backend, "off-screen GL: osmesa | egl")->capture_default_str()->check(CLI::IsMember({"osmesa", "egl"}));
+    c->add_option("--width", width, "image width (px)")->check(CLI::Range(16, 8192));
+    c->add_option("--height", height, "image height (px)")->check(CLI::Range(16, 8192));
+    c->add_flag("--no-hud", no_hud, "no HUD overlay");
+    c->add_flag("--no-images", no_images, "simulate and write CSV/JSON only");
+    c->add_flag("-q,--quiet", ro.quiet, "no progress output");
+  };
+  auto* run = app.add_subcommand("run", "Simulate a scene and render DIR/frame_NNNNN.png, forces.csv, run.json");
+  add_run_opts(run);
+  run->add_option("--method", method, "override the scene's response method");
+  auto* compare = app.add_subcommand("compare", "Simulate a scene with several methods, side by side");
+  add_run_opts(compare);
+  compare->add_option("--methods", methods, "comma-separated methods")->capture_default_str();
+
+  std::string da, db, dout;
+  int tol = 24;
+  double frac = 0.002;
+  auto* diff = app.add_subcommand("diff", "Compare two PNGs within tolerance: exit 0 match, 1 differ, 2 bad input");
+  diff->add_option("A", da, "first PNG")->required();
+  diff->add_option("B", db, "second PNG")->required();
+  diff->add_option("--out", dout, "write a diff image (differing pixels red)");
+  diff->add_option("--tolerance", tol, "per-channel tolerance (0-255)")->capture_default_str()->check(CLI::Range(0, 255));
+  diff->add_option("--max-fraction", frac, "fraction of pixels allowed to differ")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+
+  std::string demo_out = "out/demo";
+  auto* demo = app.add_subcommand("demo", "Render the kidney-probe scene (scenes/fig6_kidney_probe.json)");
+  demo->add_option("--out", demo_out, "output folder")->capture_default_str();
+  demo->add_option("--frames", frames, "number of frames")->check(CLI::Range(1, 10000000));
+  demo->add_option("--backend", ro.backend, "osmesa | egl")->capture_default_str()->check(CLI::IsMember({"osmesa", "egl"}));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::cerr << "softcontact: " << e.what() << " (see softcontact --help)\n";
+    return 2;
   }
   try {
-    if (*info) return cmd_info(file);
-    if (*mesh) return cmd_mesh_stats(shape, h);
-    if (*demo) return cmd_mesh_stats("kidney", 0.005);
+    if (*info) return cmd_info(file, sets);
+    if (*mesh) return cmd_mesh_stats(shape, h, mesh_out);
+#ifdef SOFTCONTACT_HAVE_RENDER
+    if (*diff) return cmd_diff(da, db, dout, tol, frac);
+#else
+    if (*diff) throw sim::InputError("diff: this build has no renderer/PNG support");
+#endif
+    if (*run || *compare || *demo) {
+      if (*demo) {
+        file = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json";
+        ro.out = demo_out;
+      }
+      if (frames > 0) sets.push_back("/render/frames=" + std::to_string(frames));
+      if (width > 0) sets.push_back("/render/width=" + std::to_string(width));
+      if (height > 0) sets.push_back("/render/height=" + std::to_string(height));
+      if (no_hud) sets.push_back("/render/hud=false");
+      if (!method.empty()) sets.push_back("/simulation/method=\"" + method + "\"");
+      const sim::Scene scene = sim::load_scene(file, sets);
+      ro.images = !no_images;
+      ro.compare = compare->parsed();
+      ro.methods = ro.compare ? parse_methods(methods) : std::vector<sim::Method>{scene.world.response.method};
+      app::install_interrupt_handler();
+      return app::run_scene(scene, ro);
+    }
   } catch (const sim::InputError& e) {
     std::cerr << "softcontact: " << e.what() << "\n";
     return 2;

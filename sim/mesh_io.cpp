@@ -137,6 +137,12 @@ TetMesh build(std::vector<double>& xyz, std::vector<int>& tets) {
 }  // namespace
 
 std::string read_text_file(const std::string& path, size_t max_bytes) {
+  std::string s = read_binary_file(path, max_bytes);
+  if (s.find('\0') != std::string::npos) throw InputError(path + ":1: expected a text file, found binary data");
+  return s;
+}
+
+std::string read_binary_file(const std::string& path, size_t max_bytes) {
   std::error_code ec;
   auto st = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(st)) throw InputError(path + ": expected an existing file, found none");
@@ -152,7 +158,6 @@ std::string read_text_file(const std::string& path, size_t max_bytes) {
   std::string s(static_cast<size_t>(size), '\0');
   in.read(s.data(), size);
   if (!in) throw InputError(path + ": expected a readable file (read failed)");
-  if (s.find('\0') != std::string::npos) throw InputError(path + ":1: expected a text file, found binary data");
   return s;
 }
 

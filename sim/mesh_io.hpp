@@ -26,6 +26,8 @@ TetMesh parse_vtk(const std::string& text, const std::string& name);
 
 // Whole-file read with clear errors (missing file, directory, unreadable).
 std::string read_text_file(const std::string& path, size_t max_bytes = size_t(1) << 31);
+// The same checks, binary content allowed.
+std::string read_binary_file(const std::string& path, size_t max_bytes = size_t(1) << 31);
 
 // Writers (used by tests and `softcontact mesh`): 0-based TetGen, Gmsh 2.2, VTK.
 void write_tetgen(const std::string& base_path, const TetMesh& m, int first_index = 0);

@@ -27,8 +27,11 @@ struct ResponseParams {
   // m_i of eq. (1): "point" = the lumped vertex mass (the paper as printed); "effective" = the
   // point's inertia in an implicit step, m_i + Δt²·k_ii (k_ii: its diagonal elastic stiffness).
   bool effective_mass = true;
-  bool stage3() const { return method == Method::Paper; }
-  bool stage4() const { return method == Method::Paper; }
+  // Effects a scene may switch off (they only matter for the paper's method).
+  bool stage3_on = true;     // redistribution among the colliding points
+  bool stage4_on = true;     // diffusion into the non-colliding points
+  bool stage3() const { return method == Method::Paper && stage3_on; }
+  bool stage4() const { return method == Method::Paper && stage4_on; }
 };
 
 }  // namespace sim

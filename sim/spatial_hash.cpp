@@ -50,10 +50,12 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
   // Pass 1: hash the A vertices inside the region.
   hash.begin(cell, static_cast<size_t>(na));
   int inserted = 0;
+  std::vector<int> in_region;
   for (int i = 0; i < na; ++i) {
     Vec3 p = row3(XA, i);
     if (!region.contains(p)) continue;
     hash.insert(hash.cell_of(p), i);
+    in_region.push_back(i);
     ++inserted;
   }
   if (!inserted) return;
@@ -69,10 +71,7 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
     Eigen::Vector3i lo = hash.cell_of(box.lo), hi = hash.cell_of(box.hi);
     bool have_inverse = false, degenerate = false;
     Mat3 Minv;
-    for (int i = lo.x(); i <= hi.x(); ++i)
-      for (int j = lo.y(); j <= hi.y(); ++j)
-        for (int k = lo.z(); k <= hi.z(); ++k) {
-          hash.for_each(Eigen::Vector3i(i, j, k), [&](int v) {
+    auto test = [&](int v) {
             if (hit_tet[v] >= 0 && hit_tet[v] <= t) return;  // already inside a lower tet
             if (degenerate) return;
             Vec3 p = row3(XA, v);
@@ -90,8 +89,17 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
             if (!inside_bary(w)) return;
             hit_tet[v] = t;
             found.emplace_back(v, w);
-          });
-        }
+    };
+    // A stretched tet spanning more cells than there are hashed points: test those directly
+    // (bounds the work by the point count, whatever the deformation).
+    const double cells = double(hi.x() - lo.x() + 1) * double(hi.y() - lo.y() + 1) * double(hi.z() - lo.z() + 1);
+    if (cells > double(inserted)) {
+      for (int v : in_region) test(v);
+      continue;
+    }
+    for (int i = lo.x(); i <= hi.x(); ++i)
+      for (int j = lo.y(); j <= hi.y(); ++j)
+        for (int k = lo.z(); k <= hi.z(); ++k) hash.for_each(Eigen::Vector3i(i, j, k), test);
   }
   // A vertex is reported once, with its lowest tet (the pairs are in tet order; keep the first).
   std::stable_sort(found.begin(), found.end(), [](auto& x, auto& y) { return x.first < y.first; });

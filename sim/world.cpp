@@ -42,6 +42,7 @@ int World::add_body(BodyConfig bc) {
   Material mat = bc.material;
   if (!cfg_.effects.damping) mat.rayleigh_alpha = mat.rayleigh_beta = 0;
   b->rest = compute_rest_data(bc.mesh, mat.density);
+  b->faces = std::make_shared<const MatX3i>(b->rest.faces);
   b->k_diag = Eigen::VectorXd::Zero(nv);
   for (int t = 0; t < bc.mesh.T.rows(); ++t) {
     const Mat3& Di = b->rest.Dm_inv[t];
@@ -50,6 +51,10 @@ int World::add_body(BodyConfig bc) {
     g[0] = -(g[1] + g[2] + g[3]);
     for (int a = 0; a < 4; ++a)
       b->k_diag[bc.mesh.T(t, a)] += b->rest.volume[t] * g[a].squaredNorm() * (mat.lame_lambda() + 4 * mat.lame_mu()) / 3.0;
+  }
+  {
+    const Aabb bb = bounds(bc.mesh.V);
+    b->rest_diag = (bb.hi - bb.lo).norm();
   }
   b->state.x = bc.mesh.V;
   b->state.v = MatX3::Zero(nv, 3);
@@ -308,6 +313,14 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
   in.gravity = cfg_.effects.g;
   in.gravity_on = cfg_.effects.gravity;
   B.model->step(B.state, in);
+  {
+    // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
+    // too stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.
+    const Aabb bb = bounds(B.state.x);
+    if (!((bb.hi - bb.lo).norm() <= 10.0 * B.rest_diag))
+      throw NumericalError("body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
+                           " s: it grew to more than 10x its rest size (the response is too stiff for this time step)");
+  }
   if (!B.cfg.attachments.empty()) {
     // Attached vertices land exactly on their targets (no drift from h·v round-off).
     const Body& T = *bodies_[B.cfg.attach_to];

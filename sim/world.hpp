@@ -74,6 +74,7 @@ struct StepReport {
 struct Body {
   BodyConfig cfg;
   RestData rest;
+  std::shared_ptr<const MatX3i> faces;  // = rest.faces, shared with frame snapshots
   Eigen::VectorXd k_diag;     // #V diagonal elastic stiffness (N/m), trace(K_ii)/3 at rest
   std::unique_ptr<DeformableModel> model;
   BodyState state;
@@ -84,6 +85,7 @@ struct Body {
   bool asleep = false;
   int slow_steps = 0;
   bool all_fixed = false;
+  double rest_diag = 0;       // rest bounding-box diagonal (m), for the divergence guard
   int num_vertices() const { return static_cast<int>(state.x.rows()); }
 };
 
@@ -106,7 +108,8 @@ class World {
   uint64_t state_hash() const;  // FNV-1a over t and every body's x and v bits
 
   // For attachments: the tet of `target` that best contains each point (largest minimum
-  // barycentric coordinate), with its barycentric coordinates.
+  // barycentric coordinate), with its barycentric coordinates. X_points is the attached body's
+  // full #V×3 position matrix, indexed by the entries of `vertices`.
   static std::vector<Attachment> bind_points(const MatX3& X_target, const MatX4i& T_target,
                                              const std::vector<int>& vertices, const MatX3& X_points);
 

@@ -1,6 +1,27 @@
 add_executable(sim_tests test_main.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp
-  test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp)
+  test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp
+  test_scene.cpp)
 target_link_libraries(sim_tests PRIVATE sim GTest::gtest softcontact_warnings)
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(sim_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)
+
+if(TARGET render)
+  add_executable(render_tests test_main.cpp test_render.cpp)
+  target_link_libraries(render_tests PRIVATE render sim GTest::gtest softcontact_warnings)
+  target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(render_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SOFTCONTACT_BINARY_DIR="${PROJECT_BINARY_DIR}" SOFTCONTACT_CLI="$<TARGET_FILE:softcontact>" SOFTCONTACT_NO_FP_TRAPS=1)
+  add_dependencies(render_tests softcontact)
+  gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+endif()
+
+# The CLI end to end: run each shipped scene for a few frames, bad input, diff.
+add_executable(cli_tests test_main.cpp test_cli.cpp)
+target_link_libraries(cli_tests PRIVATE sim GTest::gtest softcontact_warnings)
+target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(cli_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SOFTCONTACT_CLI="$<TARGET_FILE:softcontact>" $<$<TARGET_EXISTS:render>:SOFTCONTACT_HAVE_RENDER=1>)
+add_dependencies(cli_tests softcontact)
+gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)

@@ -5,6 +5,8 @@
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
+#ifndef SOFTCONTACT_NO_FP_TRAPS  // render tests: llvmpipe's JIT code computes with inf/NaN by design
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+#endif
   return RUN_ALL_TESTS();
 }

@@ -59,7 +59,9 @@ TEST(Penalty, Baselines) {
   p.method = Method::Linear;
   EXPECT_NEAR(penalty_force(in, p).y(), 2.0, 1e-12);
   p.method = Method::Exponential;
-  EXPECT_NEAR(penalty_force(in, p).y(), 100 * (std::exp(0.2) - 1), 1e-12);
+  EXPECT_NEAR(penalty_force(in, p).y(), 100.0 / 10 * (std::exp(0.2) - 1), 1e-12);
+  in.depth = 1e-9;  // same slope as linear at d = 0
+  EXPECT_NEAR(penalty_force(in, p).y() / 1e-9, 100.0, 1e-3);
   in.depth = 1e6;  // clamped: finite
   EXPECT_TRUE(penalty_force(in, p).allFinite());
   EXPECT_THROW(parse_method("bogus"), InputError);

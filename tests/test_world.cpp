@@ -27,6 +27,8 @@ TEST(World, TwoTumoursWithLargeInitialPenetrationSeparate) {
   for (Method m : {Method::Paper, Method::Intersected, Method::Linear, Method::Exponential}) {
     WorldConfig cfg;
     cfg.response.method = m;
+    // The explicit baselines are stable only for k < 4·m/Δt² ≈ 56 N/m on these 14 mg vertices.
+    cfg.response.stiffness = 40;
     World w(cfg);
     int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.005, 0, 0)));
     int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.005, 0, 0)));
@@ -43,7 +45,33 @@ TEST(World, TwoTumoursWithLargeInitialPenetrationSeparate) {
     }
     const double d1 = (centroid(w.body(b)) - centroid(w.body(a))).norm();
     EXPECT_GT(d1, d0 + 0.003) << method_name(m);
+    // Separated, not blown apart: each body keeps about its rest size.
+    for (int i : {a, b}) {
+      const Aabb bb = bounds(w.body(i).state.x);
+      EXPECT_LT((bb.hi - bb.lo).norm(), 1.5 * w.body(i).rest_diag) << method_name(m);
+    }
   }
+}
+
+TEST(World, ADivergingBaselineStopsWithAClearErrorNotNaNOrAHang) {
+  WorldConfig cfg;
+  cfg.response.method = Method::Linear;
+  cfg.response.stiffness = 5000;  // far above 4·m/Δt²: the explicit penalty must blow up
+  World w(cfg);
+  int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.005, 0, 0)));
+  int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.005, 0, 0)));
+  w.add_pair(a, b);
+  bool threw = false;
+  try {
+    for (int s = 0; s < 200; ++s) {
+      w.step();
+      ASSERT_TRUE(w.body(a).state.x.allFinite());
+    }
+  } catch (const NumericalError& e) {
+    threw = true;
+    EXPECT_NE(std::string(e.what()).find("diverged"), std::string::npos);
+  }
+  EXPECT_TRUE(threw);
 }
 
 TEST(World, ForcesOverAllBodiesAndTheProbeSumToZero) {

@@ -1,0 +1,368 @@
+#include "runner.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "sim/atomic_file.hpp"
+#include "sim/snapshot.hpp"
+#ifdef SOFTCONTACT_HAVE_RENDER
+#include "render/context.hpp"
+#include "render/png_writer.hpp"
+#include "render/renderer.hpp"
+#endif
+
+namespace app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+volatile std::sig_atomic_t g_interrupted = 0;
+void on_sigint(int) { g_interrupted = 1; }
+
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+std::string hex64(uint64_t h) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+// One method's simulation and what it records.
+struct Track {
+  Track(const sim::Scene& s, sim::Method m) : method(m), name(sim::method_name(m)), world(sim::build_world(s, m)) {}
+  sim::Method method;
+  std::string name;
+  sim::World world;
+  std::ostringstream csv;
+  std::vector<double> t, fx, fy, fz;
+  sim::StageTimes ms;
+  double max_depth = 0, last_depth = 0, conservation = 0;
+  long long nan_count = 0;
+  std::deque<float> history;  // |F| per step over the HUD window
+  sim::StepReport last;
+  std::string failed;         // non-empty: this method diverged and stopped (its message)
+};
+
+class Progress {
+ public:
+  Progress(bool quiet, int frames) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), frames_(frames), t0_(Clock::now()) {}
+  void update(int done, double sim_t) {
+    if (quiet_) return;
+    const double el = ms_between(t0_, Clock::now()) / 1000.0;
+    const double eta = done > 0 ? el / done * (frames_ - done) : 0;
+    if (tty_) {
+      const int width = 30, filled = frames_ > 0 ? width * done / frames_ : width;
+      std::fprintf(stderr, "\r[%s%s] frame %d/%d  t = %.3f s  ETA %.0f s ", std::string(filled, '#').c_str(),
+                   std::string(width - filled, '.').c_str(), done, frames_, sim_t, eta);
+      if (done == frames_) std::fprintf(stderr, "\n");
+    } else {
+      const int pct = frames_ > 0 ? 100 * done / frames_ : 100;
+      if (pct >= next_pct_ || done == frames_) {
+        std::fprintf(stderr, "softcontact: frame %d/%d (%d%%), t = %.3f s, ETA %.0f s\n", done, frames_, pct, sim_t, eta);
+        next_pct_ = pct + 10;
+      }
+    }
+  }
+  void abort_line() {
+    if (!quiet_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool quiet_, tty_;
+  int frames_, next_pct_ = 0;
+  Clock::time_point t0_;
+};
+
+json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, double total_ms) {
+  return {{"detect", s.detect},   {"depth", s.depth},   {"penalty", s.penalty}, {"stage3", s.stage3},
+          {"stage4", s.stage4},   {"integrate", s.integrate}, {"render", render_ms}, {"encode", encode_ms},
+          {"total", total_ms}};
+}
+
+std::string csv_header() { return "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth\n"; }
+
+void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const fs::path& out) {
+  std::ostringstream os;
+  os << "method,max_jump_N,rms_jump_N,mean_force_N,max_force_N,rms_jump_over_mean,samples\n";
+  for (const auto& tr : tracks) {
+    const Continuity c = force_continuity(tr->fx, tr->fy, tr->fz);
+    char line[256];
+    std::snprintf(line, sizeof line, "%s,%.9g,%.9g,%.9g,%.9g,%.6g,%d\n", tr->name.c_str(), c.max_jump, c.rms_jump,
+                  c.mean_force, c.max_force, c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0, c.samples);
+    os << line;
+  }
+  sim::write_file_atomic((out / "force_continuity.csv").string(), os.str());
+}
+
+}  // namespace
+
+void install_interrupt_handler() { std::signal(SIGINT, on_sigint); }
+bool interrupted() { return g_interrupted != 0; }
+
+Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz) {
+  Continuity c;
+  const size_t n = std::min({fx.size(), fy.size(), fz.size()});
+  c.samples = static_cast<int>(n);
+  double sum_sq = 0, sum_f = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double f = std::sqrt(fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i]);
+    sum_f += f;
+    c.max_force = std::max(c.max_force, f);
+    if (i == 0) continue;
+    const double dx = fx[i] - fx[i - 1], dy = fy[i] - fy[i - 1], dz = fz[i] - fz[i - 1];
+    const double j = std::sqrt(dx * dx + dy * dy + dz * dz);
+    c.max_jump = std::max(c.max_jump, j);
+    sum_sq += j * j;
+  }
+  if (n > 1) c.rms_jump = std::sqrt(sum_sq / double(n - 1));
+  if (n > 0) c.mean_force = sum_f / double(n);
+  return c;
+}
+
+int run_scene(const sim::Scene& scene, const RunOptions& opt) {
+  if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
+  const fs::path out(opt.out);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec || !fs::is_directory(out)) throw sim::InputError("--out " + opt.out + ": expected a folder that can be created (" + ec.message() + ")");
+  // Stale frames of an earlier run would mix with this one's.
+  for (const auto& e : fs::directory_iterator(out, ec))
+    if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png") fs::remove(e.path(), ec);
+
+  std::vector<std::unique_ptr<Track>> tracks;
+  for (auto m : opt.methods) tracks.push_back(std::make_unique<Track>(scene, m));
+  const double dt = scene.world.dt;
+  const int frames = scene.frames();
+  const int spf = std::max(1, static_cast<int>(std::llround(1.0 / (scene.render.fps * dt))));
+  const int steps = frames * spf;
+  const size_t hist_len = static_cast<size_t>(std::max(1.0, std::round(2.0 / dt)));  // HUD plot: last 2 s
+  for (auto& tr : tracks) tr->csv << csv_header();
+
+#ifdef SOFTCONTACT_HAVE_RENDER
+  std::unique_ptr<render::GlContext> ctx;
+  std::unique_ptr<render::Renderer> renderer;
+  std::unique_ptr<render::PngWriter> writer;
+  render::RenderOptions ro;
+  if (opt.images) {
+    ctx = render::create_context(opt.backend);
+    renderer = std::make_unique<render::Renderer>(*ctx);
+    writer = std::make_unique<render::PngWriter>(4);
+    ro.width = scene.render.width;
+    ro.height = scene.render.height;
+    ro.hud = scene.render.hud;
+    ro.point_size = static_cast<float>(scene.render.point_size);
+    ro.show_colliding = scene.render.show_colliding;
+    ro.show_stage4 = scene.render.show_stage4;
+    ro.show_border = scene.render.show_border;
+    ro.wireframe = scene.render.wireframe;
+    ro.force_arrows = scene.render.force_arrows;
+    ro.force_arrow_scale = scene.render.force_arrow_scale;
+    // Comparisons: a near-square grid, so each panel keeps the scene's aspect ratio (2×2 for four).
+    const int n = static_cast<int>(opt.methods.size());
+    ro.columns = n <= 2 ? n : static_cast<int>(std::ceil(std::sqrt(double(n))));
+  }
+  std::optional<render::Camera> camera;
+#else
+  if (opt.images) throw sim::InputError("this build has no renderer: use --no-images");
+#endif
+
+  Progress progress(opt.quiet, frames);
+  const auto t_start = Clock::now();
+  double render_ms = 0;
+  int frames_done = 0, steps_done = 0;
+  std::string error;
+  bool stopped = false;
+  try {
+    for (int f = 0; f < frames && !stopped; ++f) {
+      for (int k = 0; k < spf; ++k) {
+        for (auto& tr : tracks) {
+          if (!tr->failed.empty()) continue;
+          try {
+            tr->last = tr->world.step();
+          } catch (const sim::NumericalError& e) {
+            tr->failed = e.what();
+            if (!opt.quiet) std::cerr << "\nsoftcontact: method " << tr->name << " stopped: " << e.what() << "\n";
+            if (!opt.compare) throw;
+            continue;
+          }
+          const sim::StepReport& r = tr->last;
+          tr->ms += r.ms;
+          const sim::Vec3& F = r.probe_force;
+          if (!F.allFinite()) ++tr->nan_count;
+          tr->max_depth = std::max(tr->max_depth, r.max_depth);
+          tr->last_depth = r.max_depth;
+          tr->conservation = std::max(tr->conservation, r.conservation_error);
+          tr->t.push_back(r.t);
+          tr->fx.push_back(F.x()), tr->fy.push_back(F.y()), tr->fz.push_back(F.z());
+          char line[256];
+          std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
+                        r.n_colliding, r.n_border, r.n_stage4, r.max_depth);
+          tr->csv << line;
+          tr->history.push_back(static_cast<float>(F.norm()));
+          if (tr->history.size() > hist_len) tr->history.pop_front();
+        }
+        ++steps_done;
+      }
+#ifdef SOFTCONTACT_HAVE_RENDER
+      if (opt.images) {
+        std::vector<sim::FrameSnapshot> snaps;
+        for (auto& tr : tracks) {
+          snaps.push_back(sim::make_snapshot(tr->world, tr->last));
+          for (const auto& b : snaps.back().bodies) tr->nan_count += (b.x.array().isFinite() == false).count();
+        }
+        const int cols = std::max(1, ro.columns), rows = (static_cast<int>(tracks.size()) + cols - 1) / cols;
+        const double aspect = (double(ro.width) / cols) / (double(ro.height) / rows);
+        if (!camera) {
+          if (scene.render.camera.set) {
+            camera = render::Camera{scene.render.camera.position, scene.render.camera.target, scene.render.camera.up,
+                                    scene.render.camera.fov_deg};
+          } else {
+            camera = render::frame_all(snaps[0], 35, aspect);
+          }
+        }
+        std::vector<render::Panel> panels(tracks.size());
+        for (size_t i = 0; i < tracks.size(); ++i) {
+          panels[i].frame = &snaps[i];
+          panels[i].camera = *camera;
+          if (opt.compare)
+            panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
+          panels[i].hud.scene = scene.name;
+          panels[i].hud.method = tracks[i]->name;
+          panels[i].hud.history_seconds = hist_len * dt;
+          // At most ~300 plot samples: the max over each bucket keeps the spikes visible.
+          const auto& h = tracks[i]->history;
+          const size_t bucket = std::max<size_t>(1, (h.size() + 299) / 300);
+          for (size_t a = 0; a < h.size(); a += bucket) {
+            float m = 0;
+            for (size_t b = a; b < std::min(h.size(), a + bucket); ++b) m = std::max(m, h[b]);
+            panels[i].hud.force_history.push_back(m);
+          }
+        }
+        const auto r0 = Clock::now();
+        render::Image img = renderer->render(panels, ro);
+        render_ms += ms_between(r0, Clock::now());
+        char name[32];
+        std::snprintf(name, sizeof name, "frame_%05d.png", f);
+        writer->push((out / name).string(), std::move(img));
+      }
+#endif
+      ++frames_done;
+      progress.update(frames_done, tracks[0]->world.time());
+      if (interrupted()) stopped = true;
+    }
+  } catch (const sim::NumericalError& e) {
+    error = std::string("numerical failure: ") + e.what();
+  }
+  double encode_ms = 0;
+#ifdef SOFTCONTACT_HAVE_RENDER
+  if (writer) {
+    writer->finish();
+    encode_ms = writer->encode_ms();
+  }
+#endif
+  const double total_ms = ms_between(t_start, Clock::now());
+  if (stopped || !error.empty()) progress.abort_line();
+
+  // Per-method outputs.
+  json methods = json::array();
+  for (auto& tr : tracks) {
+    const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
+    sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
+    methods.push_back({{"method", tr->name},
+                       {"forces_csv", csv_name},
+                       {"steps", tr->world.steps()},
+                       {"sim_time_s", tr->world.time()},
+                       {"wall_ms", times_json(tr->ms, render_ms / tracks.size(), encode_ms / tracks.size(), tr->ms.total())},
+                       {"max_residual_penetration_m", tr->last_depth},
+                       {"max_penetration_m", tr->max_depth},
+                       {"force_conservation_error", tr->conservation},
+                       {"nan_count", tr->nan_count},
+                       {"state_hash", hex64(tr->world.state_hash())},
+                       {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
+                       {"force_continuity",
+                        [&] {
+                          const Continuity c = force_continuity(tr->fx, tr->fy, tr->fz);
+                          return json{{"max_jump_N", c.max_jump}, {"rms_jump_N", c.rms_jump}, {"mean_force_N", c.mean_force}};
+                        }()}});
+  }
+  sim::StageTimes sum;
+  for (auto& tr : tracks) sum += tr->ms;
+  json j;
+  const Track& first = *tracks[0];
+  std::string mnames;
+  for (auto& tr : tracks) mnames += (mnames.empty() ? "" : ",") + tr->name;
+  j["scene"] = scene.file;
+  j["scene_name"] = scene.name;
+  j["method"] = mnames;
+  j["params"] = {{"simulation", scene.normalized["simulation"]}, {"render", scene.normalized["render"]}};
+  j["steps"] = first.world.steps();
+  j["sim_time_s"] = first.world.time();
+  j["wall_ms"] = times_json(sum, render_ms, encode_ms, total_ms);
+  double resid = 0, cons = 0;
+  long long nans = 0;
+  for (auto& tr : tracks) resid = std::max(resid, tr->last_depth), cons = std::max(cons, tr->conservation), nans += tr->nan_count;
+  j["max_residual_penetration_m"] = resid;
+  j["force_conservation_error"] = cons;
+  j["nan_count"] = nans;
+  j["state_hash"] = hex64(first.world.state_hash());
+  j["interrupted"] = stopped;
+  j["frames_written"] = opt.images ? frames_done : 0;
+  j["frames_planned"] = frames;
+  j["steps_planned"] = steps;
+  j["backend"] = opt.images ? opt.backend : "none";
+  if (!error.empty()) j["error"] = error;
+  if (opt.compare || tracks.size() > 1) j["methods"] = methods;
+
+  if (opt.compare && scene.probe) {
+    write_continuity(tracks, out);
+#ifdef SOFTCONTACT_HAVE_RENDER
+    if (renderer) {
+      render::Plot pl;
+      pl.title = scene.name + ": probe feedback force |F| per time step (dt = " + std::to_string(dt * 1e3).substr(0, 5) + " ms)";
+      pl.xlabel = "t (s)";
+      pl.ylabel = "|F| (N)";
+      const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f}};
+      for (size_t i = 0; i < tracks.size(); ++i) {
+        render::Plot::Series se;
+        se.name = tracks[i]->name;
+        se.color = palette[i % 4];
+        se.x = tracks[i]->t;
+        for (size_t k = 0; k < tracks[i]->fx.size(); ++k)
+          se.y.push_back(std::sqrt(tracks[i]->fx[k] * tracks[i]->fx[k] + tracks[i]->fy[k] * tracks[i]->fy[k] +
+                                   tracks[i]->fz[k] * tracks[i]->fz[k]));
+        pl.series.push_back(std::move(se));
+      }
+      render::write_png((out / "force_continuity.png").string(), renderer->plot(pl, 1200, 600));
+    }
+#endif
+  }
+  sim::write_file_atomic((out / "run.json").string(), j.dump(2) + "\n");
+  if (!error.empty()) {
+    std::cerr << "softcontact: run failed: " << error << " (" << (out / "run.json").string() << ")\n";
+    return 1;
+  }
+  if (stopped) {
+    std::cerr << "softcontact: interrupted after " << frames_done << " frames; " << (out / "run.json").string()
+              << " says so\n";
+    return 1;
+  }
+  if (!opt.quiet)
+    std::cerr << "softcontact: " << frames_done << " frames, " << steps_done << " steps in " << static_cast<long>(total_ms)
+              << " ms → " << out.string() << "\n";
+  return 0;
+}
+
+}  // namespace app

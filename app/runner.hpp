@@ -1,0 +1,37 @@
+// `run` and `compare`: simulate a scene with one or several response methods, render frames
+// side by side, and write forces CSVs, run.json and (compare) the force-continuity figure.
+// In: a loaded Scene and RunOptions. Out: files in opt.out, each written atomically.
+// Invariants: the worlds are independent (same scene, different method); Ctrl-C ends the loop
+// after the current frame, and the files then say interrupted = true.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "sim/scene.hpp"
+
+namespace app {
+
+struct RunOptions {
+  std::string out = "out/run";
+  std::string backend = "osmesa";
+  std::vector<sim::Method> methods;  // one = `run`, several = `compare`
+  bool compare = false;
+  bool images = true;                // false: simulate and write CSV/JSON only
+  bool quiet = false;
+  int threads_hint = 0;
+};
+
+// Returns the process exit code: 0 done, 1 run failed or interrupted.
+int run_scene(const sim::Scene& scene, const RunOptions& opt);
+
+// Force-continuity statistics of one method's feedback force, sampled every step.
+struct Continuity {
+  double max_jump = 0, rms_jump = 0, mean_force = 0, max_force = 0;
+  int samples = 0;
+};
+Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz);
+
+void install_interrupt_handler();
+bool interrupted();
+
+}  // namespace app

@@ -1,0 +1,11 @@
+# Embeds shader sources into a C++ file: cmake -DOUT=file.cpp -DSRC="a.vert|b.frag" -P embed_shaders.cmake
+set(body "// Generated from shaders/ by cmake/embed_shaders.cmake. Do not edit.\n#include <cstring>\nnamespace render {\nconst char* shader_source(const char* name) {\n")
+string(REPLACE "|" ";" SRC_LIST "${SRC}")
+foreach(f ${SRC_LIST})
+  get_filename_component(n ${f} NAME)
+  file(READ ${f} text)
+  string(APPEND body "  if (std::strcmp(name, \"${n}\") == 0) return R\"SHADER(${text})SHADER\";\n")
+endforeach()
+string(APPEND body "  return nullptr;\n}\n}  // namespace render\n")
+file(WRITE ${OUT}.tmp "${body}")
+file(RENAME ${OUT}.tmp ${OUT})

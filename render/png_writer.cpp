@@ -1,0 +1,63 @@
+#include "png_writer.hpp"
+
+#include <chrono>
+
+namespace render {
+
+PngWriter::PngWriter(size_t capacity) : cap_(capacity ? capacity : 1), th_([this] { run(); }) {}
+
+PngWriter::~PngWriter() {
+  {
+    std::lock_guard<std::mutex> l(m_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  th_.join();
+}
+
+void PngWriter::push(std::string path, Image img) {
+  std::unique_lock<std::mutex> l(m_);
+  cv_.wait(l, [&] { return q_.size() < cap_ || err_; });
+  if (err_) std::rethrow_exception(err_);
+  q_.emplace_back(std::move(path), std::move(img));
+  cv_.notify_all();
+}
+
+void PngWriter::finish() {
+  std::unique_lock<std::mutex> l(m_);
+  cv_.wait(l, [&] { return (q_.empty() && !busy_) || err_; });
+  if (err_) std::rethrow_exception(err_);
+}
+
+void PngWriter::run() {
+  std::unique_lock<std::mutex> l(m_);
+  while (true) {
+    cv_.wait(l, [&] { return stop_ || !q_.empty(); });
+    if (q_.empty()) return;  // stop requested and nothing left
+    auto job = std::move(q_.front());
+    q_.pop_front();
+    busy_ = true;
+    cv_.notify_all();
+    l.unlock();
+    auto t0 = std::chrono::steady_clock::now();
+    std::exception_ptr e;
+    try {
+      write_png(job.first, job.second);
+    } catch (...) {
+      e = std::current_exception();
+    }
+    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    l.lock();
+    busy_ = false;
+    encode_ms_ += ms;
+    if (e) {
+      if (!err_) err_ = e;
+      q_.clear();
+    } else {
+      ++written_;
+    }
+    cv_.notify_all();
+  }
+}
+
+}  // namespace render

@@ -1,0 +1,39 @@
+// Asynchronous PNG sequence writer: encodes and writes frames on a worker thread while the
+// simulation goes on. In: (path, image) pairs. Out: complete files, each written atomically.
+// Invariants: at most `capacity` frames wait (push blocks beyond); an I/O error is rethrown on
+// the next push() or finish(); finish() returns only when every accepted frame is on disk.
+#pragma once
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "image.hpp"
+
+namespace render {
+
+class PngWriter {
+ public:
+  explicit PngWriter(size_t capacity = 4);
+  ~PngWriter();
+  void push(std::string path, Image img);
+  void finish();
+  double encode_ms() const { return encode_ms_; }  // total time spent encoding + writing
+  long long frames_written() const { return written_; }
+
+ private:
+  void run();
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<std::pair<std::string, Image>> q_;
+  size_t cap_;
+  bool stop_ = false, busy_ = false;
+  std::exception_ptr err_;
+  double encode_ms_ = 0;
+  long long written_ = 0;
+  std::thread th_;
+};
+
+}  // namespace render

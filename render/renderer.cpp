@@ -1,0 +1,590 @@
+#include "renderer.hpp"
+
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "context.hpp"
+#include "gl.hpp"
+
+namespace render {
+const char* shader_source(const char* name);  // generated from shaders/
+
+namespace {
+using Mat4 = Eigen::Matrix4f;
+using V3f = Eigen::Vector3f;
+
+Mat4 look_at(const V3f& eye, const V3f& at, const V3f& up) {
+  V3f f = (at - eye).normalized();
+  V3f s = f.cross(up).normalized();
+  V3f u = s.cross(f);
+  Mat4 m = Mat4::Identity();
+  m.block<1, 3>(0, 0) = s.transpose();
+  m.block<1, 3>(1, 0) = u.transpose();
+  m.block<1, 3>(2, 0) = -f.transpose();
+  m(0, 3) = -s.dot(eye);
+  m(1, 3) = -u.dot(eye);
+  m(2, 3) = f.dot(eye);
+  return m;
+}
+Mat4 perspective(float fovy, float aspect, float n, float f) {
+  float t = std::tan(fovy / 2);
+  Mat4 m = Mat4::Zero();
+  m(0, 0) = 1 / (aspect * t);
+  m(1, 1) = 1 / t;
+  m(2, 2) = -(f + n) / (f - n);
+  m(2, 3) = -2 * f * n / (f - n);
+  m(3, 2) = -1;
+  return m;
+}
+
+GLuint compile(GLenum type, const char* name) {
+  const char* src = shader_source(name);
+  if (!src) throw std::runtime_error(std::string("render: shader ") + name + " not embedded");
+  GLuint s = gl::CreateShader(type);
+  gl::ShaderSource(s, 1, &src, nullptr);
+  gl::CompileShader(s);
+  GLint ok = 0;
+  gl::GetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    gl::GetShaderInfoLog(s, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("render: shader ") + name + " failed to compile: " + log);
+  }
+  return s;
+}
+GLuint program(const char* vs, const char* fs) {
+  GLuint v = compile(GL_VERTEX_SHADER, vs), f = compile(GL_FRAGMENT_SHADER, fs);
+  GLuint p = gl::CreateProgram();
+  gl::AttachShader(p, v);
+  gl::AttachShader(p, f);
+  gl::LinkProgram(p);
+  gl::DeleteShader(v);
+  gl::DeleteShader(f);
+  GLint ok = 0;
+  gl::GetProgramiv(p, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    gl::GetProgramInfoLog(p, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("render: program ") + vs + " failed to link: " + log);
+  }
+  return p;
+}
+}  // namespace
+
+Rgb default_body_color(const std::string& name) {
+  std::string n = name;
+  for (auto& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (n.find("kidney") != std::string::npos) return {0.56f, 0.20f, 0.16f};
+  if (n.find("tumo") != std::string::npos) return {0.95f, 0.86f, 0.72f};
+  return {0.62f, 0.68f, 0.78f};
+}
+
+Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect, const sim::Vec3& view_dir, const sim::Vec3& up) {
+  sim::Aabb box;
+  for (auto& b : f.bodies)
+    for (int i = 0; i < b.x.rows(); ++i) box.add(sim::row3(b.x, i));
+  if (f.has_probe) {
+    box.add(f.probe_center.array() - f.probe_radius);
+    box.add(f.probe_center.array() + f.probe_radius);
+  }
+  Camera c;
+  c.fov_deg = fov_deg;
+  c.up = up;
+  if (box.empty()) return c;
+  c.target = 0.5 * (box.lo + box.hi);
+  const double radius = std::max(0.5 * (box.hi - box.lo).norm(), 1e-6);
+  const double half = 0.5 * fov_deg * M_PI / 180.0;
+  const double fit = std::min(std::tan(half), std::tan(half) * aspect);
+  const double dist = radius / std::sin(std::atan(fit)) * 1.02;
+  c.position = c.target + dist * view_dir.normalized();
+  return c;
+}
+
+struct Renderer::Impl {
+  GlContext& ctx;
+  GLuint mesh_prog = 0, point_prog = 0, line_prog = 0, imgui_prog = 0;
+  GLuint vao = 0, vbo = 0, ebo = 0;
+  GLuint sphere_vbo = 0, sphere_ebo = 0, sphere_vao = 0;
+  GLsizei sphere_count = 0;
+  GLuint fbo_ms = 0, rb_color_ms = 0, rb_depth_ms = 0, fbo_res = 0, rb_color_res = 0;
+  int fb_w = 0, fb_h = 0, fb_samples = -1;
+  GLuint font_tex = 0;
+  ImGuiContext* imgui = nullptr;
+  std::vector<float> scratch;
+  std::vector<uint32_t> idx;
+
+  explicit Impl(GlContext& c) : ctx(c) {
+    ctx.make_current();
+    mesh_prog = program("mesh.vert", "mesh.frag");
+    point_prog = program("points.vert", "points.frag");
+    line_prog = program("lines.vert", "lines.frag");
+    imgui_prog = program("imgui.vert", "imgui.frag");
+    gl::GenVertexArrays(1, &vao);
+    gl::GenBuffers(1, &vbo);
+    gl::GenBuffers(1, &ebo);
+    build_sphere();
+    IMGUI_CHECKVERSION();
+    imgui = ImGui::CreateContext();
+    ImGui::SetCurrentContext(imgui);
+    ImGuiIO& io = ImGui::GetIO();
+    io.IniFilename = nullptr;  // deterministic layout: no ini file
+    io.LogFilename = nullptr;
+    unsigned char* px = nullptr;
+    int w = 0, h = 0;
+    io.Fonts->AddFontDefault();
+    io.Fonts->GetTexDataAsRGBA32(&px, &w, &h);
+    gl::GenTextures(1, &font_tex);
+    gl::BindTexture(GL_TEXTURE_2D, font_tex);
+    gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl::PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl::TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, px);
+    io.Fonts->SetTexID(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(font_tex)));
+    ImGui::StyleColorsDark();
+    ImGuiStyle& st = ImGui::GetStyle();
+    st.WindowRounding = 4;
+    st.Colors[ImGuiCol_WindowBg].w = 0.78f;
+    gl::check("renderer set-up");
+  }
+  ~Impl() {
+    ctx.make_current();
+    ImGui::DestroyContext(imgui);
+    gl::DeleteTextures(1, &font_tex);
+    free_fbo();
+    GLuint bufs[] = {vbo, ebo, sphere_vbo, sphere_ebo};
+    gl::DeleteBuffers(4, bufs);
+    GLuint vaos[] = {vao, sphere_vao};
+    gl::DeleteVertexArrays(2, vaos);
+    for (GLuint p : {mesh_prog, point_prog, line_prog, imgui_prog}) gl::DeleteProgram(p);
+  }
+
+  void build_sphere() {
+    const int nu = 48, nv = 24;
+    std::vector<float> v;
+    std::vector<uint32_t> id;
+    for (int j = 0; j <= nv; ++j)
+      for (int i = 0; i <= nu; ++i) {
+        double th = M_PI * j / nv, ph = 2 * M_PI * i / nu;
+        float x = float(std::sin(th) * std::cos(ph)), y = float(std::sin(th) * std::sin(ph)), z = float(std::cos(th));
+        v.insert(v.end(), {x, y, z, x, y, z});
+      }
+    for (int j = 0; j < nv; ++j)
+      for (int i = 0; i < nu; ++i) {
+        uint32_t a = j * (nu + 1) + i, b = a + 1, c = a + (nu + 1), d = c + 1;
+        id.insert(id.end(), {a, c, b, b, c, d});
+      }
+    gl::GenVertexArrays(1, &sphere_vao);
+    gl::GenBuffers(1, &sphere_vbo);
+    gl::GenBuffers(1, &sphere_ebo);
+    gl::BindVertexArray(sphere_vao);
+    gl::BindBuffer(GL_ARRAY_BUFFER, sphere_vbo);
+    gl::BufferData(GL_ARRAY_BUFFER, v.size() * sizeof(float), v.data(), GL_STATIC_DRAW);
+    gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, sphere_ebo);
+    gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, id.size() * sizeof(uint32_t), id.data(), GL_STATIC_DRAW);
+    gl::EnableVertexAttribArray(0);
+    gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(0));
+    gl::EnableVertexAttribArray(1);
+    gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+    sphere_count = static_cast<GLsizei>(id.size());
+    gl::BindVertexArray(0);
+  }
+
+  void free_fbo() {
+    if (fbo_ms) gl::DeleteFramebuffers(1, &fbo_ms);
+    if (fbo_res) gl::DeleteFramebuffers(1, &fbo_res);
+    GLuint rbs[] = {rb_color_ms, rb_depth_ms, rb_color_res};
+    for (GLuint r : rbs)
+      if (r) gl::DeleteRenderbuffers(1, &r);
+    fbo_ms = fbo_res = rb_color_ms = rb_depth_ms = rb_color_res = 0;
+  }
+  void ensure_fbo(int w, int h, int samples) {
+    if (w == fb_w && h == fb_h && samples == fb_samples) return;
+    free_fbo();
+    fb_w = w;
+    fb_h = h;
+    fb_samples = samples;
+    gl::GenFramebuffers(1, &fbo_ms);
+    gl::BindFramebuffer(GL_FRAMEBUFFER, fbo_ms);
+    gl::GenRenderbuffers(1, &rb_color_ms);
+    gl::BindRenderbuffer(GL_RENDERBUFFER, rb_color_ms);
+    gl::RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, w, h);
+    gl::FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_color_ms);
+    gl::GenRenderbuffers(1, &rb_depth_ms);
+    gl::BindRenderbuffer(GL_RENDERBUFFER, rb_depth_ms);
+    gl::RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
+    gl::FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_depth_ms);
+    if (gl::CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("render: multisampled framebuffer incomplete");
+    gl::GenFramebuffers(1, &fbo_res);
+    gl::BindFramebuffer(GL_FRAMEBUFFER, fbo_res);
+    gl::GenRenderbuffers(1, &rb_color_res);
+    gl::BindRenderbuffer(GL_RENDERBUFFER, rb_color_res);
+    gl::RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
+    gl::FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_color_res);
+    if (gl::CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("render: resolve framebuffer incomplete");
+    gl::check("framebuffer set-up");
+  }
+
+  void set_mat(GLuint p, const char* name, const Mat4& m) {
+    gl::UniformMatrix4fv(gl::GetUniformLocation(p, name), 1, GL_FALSE, m.data());
+  }
+  void set_rgb(GLuint p, const char* name, const Rgb& c) { gl::Uniform3f(gl::GetUniformLocation(p, name), c[0], c[1], c[2]); }
+
+  void draw_scene(const Panel& pn, const RenderOptions& o, int vx, int vy, int vw, int vh) {
+    const sim::FrameSnapshot& f = *pn.frame;
+    gl::Viewport(vx, vy, vw, vh);
+    // Near/far planes from the scene's extent around the camera.
+    sim::Aabb box;
+    for (auto& b : f.bodies)
+      for (int i = 0; i < b.x.rows(); ++i) box.add(sim::row3(b.x, i));
+    if (f.has_probe) { box.add(f.probe_center.array() - f.probe_radius); box.add(f.probe_center.array() + f.probe_radius); }
+    const sim::Vec3 eye = pn.camera.position;
+    double far_d = 1.0, near_d = 1e-3;
+    if (!box.empty()) {
+      const sim::Vec3 c = 0.5 * (box.lo + box.hi);
+      const double r = 0.5 * (box.hi - box.lo).norm();
+      const double d = (c - eye).norm();
+      far_d = d + 2 * r + 1e-3;
+      near_d = std::max(d - 2 * r, far_d * 1e-3);
+    }
+    const Mat4 view = look_at(eye.cast<float>(), pn.camera.target.cast<float>(), pn.camera.up.cast<float>());
+    const Mat4 proj = perspective(float(pn.camera.fov_deg * M_PI / 180.0), float(vw) / float(vh), float(near_d), float(far_d));
+    const Mat4 vp = proj * view;
+    const V3f key = (view.block<3, 3>(0, 0).transpose() * V3f(0.5f, 0.8f, 1.0f)).normalized();  // camera-attached light
+    const V3f fill = (view.block<3, 3>(0, 0).transpose() * V3f(-0.8f, -0.3f, 0.4f)).normalized();
+    gl::Enable(GL_DEPTH_TEST);
+    gl::DepthFunc(GL_LESS);
+    gl::UseProgram(mesh_prog);
+    set_mat(mesh_prog, "u_model", Mat4::Identity());
+    set_mat(mesh_prog, "u_mvp", vp);
+    gl::Uniform3f(gl::GetUniformLocation(mesh_prog, "u_eye"), float(eye.x()), float(eye.y()), float(eye.z()));
+    gl::Uniform3f(gl::GetUniformLocation(mesh_prog, "u_key_dir"), key.x(), key.y(), key.z());
+    gl::Uniform3f(gl::GetUniformLocation(mesh_prog, "u_fill_dir"), fill.x(), fill.y(), fill.z());
+    gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_shininess"), 48.0f);
+    gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_specular"), 0.25f);
+    gl::BindVertexArray(vao);
+    for (size_t bi = 0; bi < f.bodies.size(); ++bi) {
+      const auto& b = f.bodies[bi];
+      const sim::MatX3 N = sim::vertex_normals(b.x, *b.faces);
+      scratch.resize(static_cast<size_t>(b.x.rows()) * 6);
+      for (int i = 0; i < b.x.rows(); ++i)
+        for (int k = 0; k < 3; ++k) {
+          scratch[i * 6 + k] = float(b.x(i, k));
+          scratch[i * 6 + 3 + k] = float(N(i, k));
+        }
+      idx.resize(static_cast<size_t>(b.faces->rows()) * 3);
+      for (int t = 0; t < b.faces->rows(); ++t)
+        for (int k = 0; k < 3; ++k) idx[t * 3 + k] = static_cast<uint32_t>((*b.faces)(t, k));
+      gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
+      gl::BufferData(GL_ARRAY_BUFFER, scratch.size() * sizeof(float), scratch.data(), GL_STREAM_DRAW);
+      gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+      gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, idx.size() * sizeof(uint32_t), idx.data(), GL_STREAM_DRAW);
+      gl::EnableVertexAttribArray(0);
+      gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(0));
+      gl::EnableVertexAttribArray(1);
+      gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+      set_rgb(mesh_prog, "u_color", bi < pn.colors.size() ? pn.colors[bi] : default_body_color(b.name));
+      gl::Enable(GL_POLYGON_OFFSET_FILL);
+      gl::PolygonOffset(1.0f, 1.0f);
+      gl::DrawElements(GL_TRIANGLES, static_cast<GLsizei>(idx.size()), GL_UNSIGNED_INT, nullptr);
+      gl::Disable(GL_POLYGON_OFFSET_FILL);
+    }
+    if (f.has_probe) {
+      gl::BindVertexArray(sphere_vao);
+      Mat4 model = Mat4::Identity();
+      model.block<3, 3>(0, 0) *= float(f.probe_radius);
+      model.block<3, 1>(0, 3) = f.probe_center.cast<float>();
+      set_mat(mesh_prog, "u_model", model);
+      set_mat(mesh_prog, "u_mvp", vp * model);
+      set_rgb(mesh_prog, "u_color", o.probe_color);
+      gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_specular"), 0.45f);
+      gl::DrawElements(GL_TRIANGLES, sphere_count, GL_UNSIGNED_INT, nullptr);
+    }
+    gl::check("surface pass");
+    // Lines: wireframe and force arrows.
+    std::vector<float> lines;
+    auto add_line = [&](const sim::Vec3& a, const sim::Vec3& b, const std::array<float, 4>& c) {
+      lines.insert(lines.end(), {float(a.x()), float(a.y()), float(a.z()), c[0], c[1], c[2], c[3],
+                                 float(b.x()), float(b.y()), float(b.z()), c[0], c[1], c[2], c[3]});
+    };
+    for (const auto& b : f.bodies) {
+      if (o.wireframe)
+        for (int t = 0; t < b.faces->rows(); ++t)
+          for (int k = 0; k < 3; ++k) {
+            int u = (*b.faces)(t, k), v = (*b.faces)(t, (k + 1) % 3);
+            if (u < v) add_line(sim::row3(b.x, u), sim::row3(b.x, v), {0.1f, 0.1f, 0.1f, 0.35f});
+          }
+      if (o.force_arrows)
+        for (int i = 0; i < b.force.rows(); ++i) {
+          sim::Vec3 F = sim::row3(b.force, i);
+          if (F.squaredNorm() > 0) add_line(sim::row3(b.x, i), sim::row3(b.x, i) + o.force_arrow_scale * F, {0.05f, 0.05f, 0.05f, 1.0f});
+        }
+    }
+    if (!lines.empty()) {
+      gl::Enable(GL_BLEND);
+      gl::BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      gl::UseProgram(line_prog);
+      set_mat(line_prog, "u_mvp", vp);
+      gl::Uniform1f(gl::GetUniformLocation(line_prog, "u_depth_bias"), 1e-4f);
+      gl::BindVertexArray(vao);
+      gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
+      gl::BufferData(GL_ARRAY_BUFFER, lines.size() * sizeof(float), lines.data(), GL_STREAM_DRAW);
+      gl::EnableVertexAttribArray(0);
+      gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 28, reinterpret_cast<void*>(0));
+      gl::EnableVertexAttribArray(1);
+      gl::VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, 28, reinterpret_cast<void*>(12));
+      gl::DrawArrays(GL_LINES, 0, static_cast<GLsizei>(lines.size() / 7));
+      gl::Disable(GL_BLEND);
+      gl::check("line pass");
+    }
+    // Points: red colliding, blue stage-4, green border (drawn last so they sit on top).
+    gl::UseProgram(point_prog);
+    set_mat(point_prog, "u_mvp", vp);
+    gl::Uniform1f(gl::GetUniformLocation(point_prog, "u_size"), o.point_size);
+    gl::Uniform1f(gl::GetUniformLocation(point_prog, "u_depth_bias"), 2e-3f);
+    gl::Enable(GL_PROGRAM_POINT_SIZE);
+    gl::BindVertexArray(vao);
+    auto draw_set = [&](const sim::BodySnapshot& b, const std::vector<int>& set, const Rgb& c) {
+      if (set.empty()) return;
+      scratch.resize(set.size() * 3);
+      for (size_t k = 0; k < set.size(); ++k)
+        for (int d = 0; d < 3; ++d) scratch[k * 3 + d] = float(b.x(set[k], d));
+      gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
+      gl::BufferData(GL_ARRAY_BUFFER, scratch.size() * sizeof(float), scratch.data(), GL_STREAM_DRAW);
+      gl::EnableVertexAttribArray(0);
+      gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, reinterpret_cast<void*>(0));
+      gl::DisableVertexAttribArray(1);
+      set_rgb(point_prog, "u_color", c);
+      gl::DrawArrays(GL_POINTS, 0, static_cast<GLsizei>(set.size()));
+    };
+    for (const auto& b : f.bodies) {
+      if (o.show_stage4) draw_set(b, b.stage4, o.stage4_color);
+      if (o.show_colliding) draw_set(b, b.colliding, o.colliding_color);
+      if (o.show_border) draw_set(b, b.border, o.border_color);
+    }
+    gl::Disable(GL_PROGRAM_POINT_SIZE);
+    gl::check("point pass");
+  }
+
+  void build_hud(const std::vector<Panel>& panels, const RenderOptions& o, int cols, int pw, int ph) {
+    ImGuiIO& io = ImGui::GetIO();
+    io.DisplaySize = ImVec2(float(o.width), float(o.height));
+    io.DeltaTime = 1.0f / 30.0f;  // fixed: reproducible frames
+    ImGui::NewFrame();
+    for (size_t i = 0; i < panels.size(); ++i) {
+      const Panel& p = panels[i];
+      const sim::FrameSnapshot& f = *p.frame;
+      char id[32];
+      std::snprintf(id, sizeof id, "##panel%zu", i);
+      ImGui::SetNextWindowPos(ImVec2(float(int(i) % cols * pw) + 10.0f, float(int(i) / cols * ph) + 10.0f), ImGuiCond_Always);
+      ImGui::SetNextWindowBgAlpha(0.72f);
+      ImGui::Begin(id, nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings |
+                                    ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
+      if (!p.label.empty()) ImGui::TextColored(ImVec4(1.0f, 0.85f, 0.3f, 1.0f), "%s", p.label.c_str());
+      if (o.hud) {
+        if (!p.hud.scene.empty()) ImGui::Text("scene   %s", p.hud.scene.c_str());
+        if (!p.hud.method.empty()) ImGui::Text("method  %s", p.hud.method.c_str());
+        ImGui::Text("t = %.3f s   step %d", f.t, f.step);
+        ImGui::TextColored(ImVec4(1.0f, 0.35f, 0.35f, 1.0f), "colliding %d", f.n_colliding);
+        ImGui::SameLine();
+        ImGui::Text(" border %d", f.n_border);
+        ImGui::SameLine();
+        ImGui::TextColored(ImVec4(0.45f, 0.6f, 1.0f, 1.0f), " stage-4 %d", f.n_stage4);
+        if (f.has_probe) {
+          ImGui::Text("probe feedback |F| = %.4f N", f.probe_force.norm());
+          if (!p.hud.force_history.empty()) {
+            float mx = *std::max_element(p.hud.force_history.begin(), p.hud.force_history.end());
+            char ov[48];
+            std::snprintf(ov, sizeof ov, "|F| last %.1f s, max %.3f N", p.hud.history_seconds, mx);
+            ImGui::PlotLines("##force", p.hud.force_history.data(), static_cast<int>(p.hud.force_history.size()), 0, ov,
+                             0.0f, std::max(mx * 1.1f, 1e-6f), ImVec2(std::min(300.0f, float(pw) - 40.0f), 70.0f));
+          }
+        }
+      }
+      ImGui::End();
+    }
+    ImGui::Render();
+  }
+
+  void draw_imgui(int w, int h) {
+    ImDrawData* dd = ImGui::GetDrawData();
+    if (!dd || dd->CmdListsCount == 0) return;
+    gl::Viewport(0, 0, w, h);
+    gl::Enable(GL_BLEND);
+    gl::BlendEquation(GL_FUNC_ADD);
+    gl::BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    gl::Disable(GL_DEPTH_TEST);
+    gl::Enable(GL_SCISSOR_TEST);
+    gl::UseProgram(imgui_prog);
+    Mat4 ortho = Mat4::Zero();
+    ortho(0, 0) = 2.0f / float(w);
+    ortho(1, 1) = -2.0f / float(h);
+    ortho(2, 2) = -1.0f;
+    ortho(0, 3) = -1.0f;
+    ortho(1, 3) = 1.0f;
+    ortho(3, 3) = 1.0f;
+    set_mat(imgui_prog, "u_proj", ortho);
+    gl::Uniform1i(gl::GetUniformLocation(imgui_prog, "u_tex"), 0);
+    gl::ActiveTexture(GL_TEXTURE0);
+    gl::BindVertexArray(vao);
+    gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+    gl::EnableVertexAttribArray(0);
+    gl::VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert), reinterpret_cast<void*>(offsetof(ImDrawVert, pos)));
+    gl::EnableVertexAttribArray(1);
+    gl::VertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert), reinterpret_cast<void*>(offsetof(ImDrawVert, uv)));
+    gl::EnableVertexAttribArray(2);
+    gl::VertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(ImDrawVert), reinterpret_cast<void*>(offsetof(ImDrawVert, col)));
+    for (int n = 0; n < dd->CmdListsCount; ++n) {
+      const ImDrawList* cl = dd->CmdLists[n];
+      gl::BufferData(GL_ARRAY_BUFFER, cl->VtxBuffer.Size * sizeof(ImDrawVert), cl->VtxBuffer.Data, GL_STREAM_DRAW);
+      gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, cl->IdxBuffer.Size * sizeof(ImDrawIdx), cl->IdxBuffer.Data, GL_STREAM_DRAW);
+      for (int c = 0; c < cl->CmdBuffer.Size; ++c) {
+        const ImDrawCmd& cmd = cl->CmdBuffer[c];
+        if (cmd.UserCallback) continue;
+        const ImVec4 r = cmd.ClipRect;
+        if (r.z <= r.x || r.w <= r.y) continue;
+        gl::Scissor(int(r.x), int(float(h) - r.w), int(r.z - r.x), int(r.w - r.y));
+        gl::BindTexture(GL_TEXTURE_2D, static_cast<GLuint>(reinterpret_cast<intptr_t>(cmd.GetTexID())));
+        gl::DrawElements(GL_TRIANGLES, static_cast<GLsizei>(cmd.ElemCount), sizeof(ImDrawIdx) == 2 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT,
+                         reinterpret_cast<void*>(cmd.IdxOffset * sizeof(ImDrawIdx)));
+      }
+    }
+    gl::DisableVertexAttribArray(2);
+    gl::Disable(GL_SCISSOR_TEST);
+    gl::Disable(GL_BLEND);
+    gl::check("HUD pass");
+  }
+
+  Image render(const std::vector<Panel>& panels, const RenderOptions& o) {
+    if (panels.empty()) throw std::runtime_error("render: no panels");
+    if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192)
+      throw std::runtime_error("render: expected a resolution between 16 and 8192 pixels");
+    ctx.make_current();
+    ImGui::SetCurrentContext(imgui);
+    const int samples = o.msaa_samples > 1 ? o.msaa_samples : 0;
+    ensure_fbo(o.width, o.height, samples);
+    gl::BindFramebuffer(GL_FRAMEBUFFER, fbo_ms);
+    gl::Viewport(0, 0, o.width, o.height);
+    gl::ClearColor(o.background[0], o.background[1], o.background[2], 1.0f);
+    gl::Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    const int n = static_cast<int>(panels.size());
+    const int cols = o.columns > 0 ? std::min(o.columns, n) : n, rows = (n + cols - 1) / cols;
+    const int pw = o.width / cols, ph = o.height / rows;
+    // Panel i sits at column i % cols, row i / cols from the top (GL viewports count from the bottom).
+    for (int i = 0; i < n; ++i) draw_scene(panels[i], o, i % cols * pw, o.height - (i / cols + 1) * ph, pw, ph);
+    // Two passes: ImGui auto-sizes a window from the previous frame's content, so the first pass
+    // lays out and the second draws. Every image is then independent of the one before it.
+    build_hud(panels, o, cols, pw, ph);
+    build_hud(panels, o, cols, pw, ph);
+    if (o.hud || std::any_of(panels.begin(), panels.end(), [](const Panel& p) { return !p.label.empty(); }))
+      draw_imgui(o.width, o.height);
+    return read_back(o.width, o.height);
+  }
+
+  Image read_back(int width, int height) {
+    gl::BindFramebuffer(GL_READ_FRAMEBUFFER, fbo_ms);
+    gl::BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_res);
+    gl::BlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    gl::BindFramebuffer(GL_READ_FRAMEBUFFER, fbo_res);
+    gl::ReadBuffer(GL_COLOR_ATTACHMENT0);
+    gl::PixelStorei(GL_PACK_ALIGNMENT, 1);
+    Image img;
+    img.width = width;
+    img.height = height;
+    img.rgba.resize(static_cast<size_t>(width) * height * 4);
+    std::vector<uint8_t> raw(img.rgba.size());
+    gl::ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+    gl::check("resolve and read-back");
+    const size_t row = static_cast<size_t>(width) * 4;
+    for (int y = 0; y < height; ++y)  // GL rows are bottom-up
+      std::copy_n(raw.data() + static_cast<size_t>(height - 1 - y) * row, row, img.rgba.data() + static_cast<size_t>(y) * row);
+    for (size_t k = 3; k < img.rgba.size(); k += 4) img.rgba[k] = 255;  // opaque (blending touched alpha)
+    gl::BindFramebuffer(GL_FRAMEBUFFER, 0);
+    return img;
+  }
+
+  Image plot(const Plot& pl, int width, int height) {
+    if (width < 64 || height < 64 || width > 8192 || height > 8192)
+      throw std::runtime_error("plot: expected a size between 64 and 8192 pixels");
+    ctx.make_current();
+    ImGui::SetCurrentContext(imgui);
+    ensure_fbo(width, height, 4);
+    gl::BindFramebuffer(GL_FRAMEBUFFER, fbo_ms);
+    gl::Viewport(0, 0, width, height);
+    gl::ClearColor(1, 1, 1, 1);
+    gl::Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    ImGuiIO& io = ImGui::GetIO();
+    io.DisplaySize = ImVec2(float(width), float(height));
+    io.DeltaTime = 1.0f / 30.0f;
+    ImGui::NewFrame();
+    ImDrawList* dl = ImGui::GetBackgroundDrawList();
+    // Data range.
+    double x0 = 1e300, x1 = -1e300, y0 = 0, y1 = -1e300;
+    for (const auto& se : pl.series)
+      for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
+        if (!std::isfinite(se.x[i]) || !std::isfinite(se.y[i])) continue;
+        x0 = std::min(x0, se.x[i]), x1 = std::max(x1, se.x[i]);
+        y0 = std::min(y0, se.y[i]), y1 = std::max(y1, se.y[i]);
+      }
+    if (!(x1 > x0)) x0 = 0, x1 = 1;
+    if (!(y1 > y0)) y1 = y0 + 1;
+    y1 += 0.05 * (y1 - y0);
+    const float L = 80, R = float(width) - 20, T = 40, B = float(height) - 50;
+    auto X = [&](double x) { return L + float((x - x0) / (x1 - x0)) * (R - L); };
+    auto Y = [&](double y) { return B - float((y - y0) / (y1 - y0)) * (B - T); };
+    const ImU32 ink = IM_COL32(40, 40, 40, 255), grid = IM_COL32(225, 225, 225, 255);
+    auto nice_step = [](double range) {
+      const double raw = range / 6, p10 = std::pow(10.0, std::floor(std::log10(raw)));
+      const double m = raw / p10;
+      return p10 * (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10);
+    };
+    char buf[64];
+    const double xs = nice_step(x1 - x0), ys = nice_step(y1 - y0);
+    for (double x = std::ceil(x0 / xs) * xs; x <= x1 + 1e-12; x += xs) {
+      dl->AddLine(ImVec2(X(x), T), ImVec2(X(x), B), grid);
+      std::snprintf(buf, sizeof buf, "%g", std::abs(x) < 1e-12 ? 0.0 : x);
+      dl->AddText(ImVec2(X(x) - 10, B + 6), ink, buf);
+    }
+    for (double y = std::ceil(y0 / ys) * ys; y <= y1 + 1e-12; y += ys) {
+      dl->AddLine(ImVec2(L, Y(y)), ImVec2(R, Y(y)), grid);
+      std::snprintf(buf, sizeof buf, "%g", std::abs(y) < 1e-12 ? 0.0 : y);
+      dl->AddText(ImVec2(8, Y(y) - 7), ink, buf);
+    }
+    dl->AddRect(ImVec2(L, T), ImVec2(R, B), ink);
+    dl->AddText(ImVec2(L, 12), ink, pl.title.c_str());
+    dl->AddText(ImVec2((L + R) / 2 - 30, B + 26), ink, pl.xlabel.c_str());
+    dl->AddText(ImVec2(8, T - 22), ink, pl.ylabel.c_str());
+    float ly = T + 10;
+    for (const auto& se : pl.series) {
+      const ImU32 col = IM_COL32(int(se.color[0] * 255), int(se.color[1] * 255), int(se.color[2] * 255), 255);
+      std::vector<ImVec2> pts;
+      pts.reserve(se.x.size());
+      for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i)
+        if (std::isfinite(se.x[i]) && std::isfinite(se.y[i])) pts.emplace_back(X(se.x[i]), Y(se.y[i]));
+      // ImGui polylines index with 16-bit indices: draw long series in chunks.
+      for (size_t a = 0; a + 1 < pts.size(); a += 4000) {
+        const size_t n = std::min<size_t>(4001, pts.size() - a);
+        dl->AddPolyline(pts.data() + a, static_cast<int>(n), col, ImDrawFlags_None, 1.6f);
+      }
+      dl->AddLine(ImVec2(R - 190, ly + 7), ImVec2(R - 160, ly + 7), col, 3.0f);
+      dl->AddText(ImVec2(R - 152, ly), ink, se.name.c_str());
+      ly += 18;
+    }
+    ImGui::Render();
+    draw_imgui(width, height);
+    return read_back(width, height);
+  }
+};
+
+Renderer::Renderer(GlContext& ctx) : impl_(std::make_unique<Impl>(ctx)) {}
+Renderer::~Renderer() = default;
+Image Renderer::render(const std::vector<Panel>& panels, const RenderOptions& opt) { return impl_->render(panels, opt); }
+Image Renderer::plot(const Plot& p, int width, int height) { return impl_->plot(p, width, height); }
+
+}  // namespace render

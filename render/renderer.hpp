@@ -1,0 +1,91 @@
+// The renderer: frame snapshots → RGBA images in memory (writing PNGs is a separate step).
+// In: one or more panels (a snapshot, a camera, colours, a label, HUD data) and options.
+// Out: an Image of options.width × options.height, rows top-down, 4× MSAA resolved.
+// Invariants: no GL type in this header; GL errors are checked after every pass (throws).
+#pragma once
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "image.hpp"
+#include "sim/snapshot.hpp"
+
+namespace render {
+
+class GlContext;
+
+struct Camera {
+  sim::Vec3 position = sim::Vec3(0, -0.3, 0.2);
+  sim::Vec3 target = sim::Vec3::Zero();
+  sim::Vec3 up = sim::Vec3::UnitZ();
+  double fov_deg = 35;
+};
+// A camera that frames every body and the probe from `view_dir` (from the target toward the eye).
+Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect,
+                 const sim::Vec3& view_dir = sim::Vec3(0.35, -1.0, 0.75), const sim::Vec3& up = sim::Vec3::UnitZ());
+
+using Rgb = std::array<float, 3>;
+// Default colours by body name: "kidney" kidney-red-brown, "tumour"/"tumor" pale, others grey-blue.
+Rgb default_body_color(const std::string& name);
+
+struct RenderOptions {
+  int width = 1280, height = 720;
+  int msaa_samples = 4;                  // 0 or 1 = off
+  int columns = 0;                       // panels per row; 0 = all in one row
+  bool hud = true;
+  float point_size = 7.0f;               // px
+  bool show_colliding = true;            // red
+  bool show_stage4 = true;               // blue
+  bool show_border = false;              // green
+  bool wireframe = false;                // boundary edges over the surface
+  bool force_arrows = false;
+  double force_arrow_scale = 0.02;       // m per N
+  Rgb background = {0.93f, 0.93f, 0.94f};
+  Rgb colliding_color = {0.86f, 0.08f, 0.08f};
+  Rgb stage4_color = {0.10f, 0.25f, 0.92f};
+  Rgb border_color = {0.10f, 0.70f, 0.20f};
+  Rgb probe_color = {0.98f, 0.82f, 0.10f};
+};
+
+struct HudInfo {
+  std::string scene, method;
+  std::vector<float> force_history;  // |F| of the probe over the last seconds (N)
+  double history_seconds = 0;
+};
+
+struct Panel {
+  const sim::FrameSnapshot* frame = nullptr;
+  Camera camera;
+  std::vector<Rgb> colors;  // per body; empty = default_body_color
+  std::string label;        // drawn at the panel's top-left (comparisons)
+  HudInfo hud;
+};
+
+// A line plot (the force-continuity figure), drawn by the renderer's own ImGui pass.
+struct Plot {
+  struct Series {
+    std::string name;
+    Rgb color = {0, 0, 0};
+    std::vector<double> x, y;
+  };
+  std::string title, xlabel, ylabel;
+  std::vector<Series> series;
+};
+
+class Renderer {
+ public:
+  explicit Renderer(GlContext& ctx);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+  // Panels are laid out in a grid of `columns` per row (default: one row), left to right, top to bottom.
+  Image render(const std::vector<Panel>& panels, const RenderOptions& opt);
+  Image plot(const Plot& p, int width, int height);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace render

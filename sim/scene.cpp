@@ -1,0 +1,612 @@
+#include "scene.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <cstdlib>
+#include <sstream>
+
+#include "geometry.hpp"
+#include "mesh_io.hpp"
+#include "mesher.hpp"
+
+namespace sim {
+using nlohmann::json;
+namespace {
+
+std::string type_name(const json& v) {
+  if (v.is_null()) return "null";
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_number()) {
+    std::ostringstream os;
+    os << v.get<double>();
+    return os.str();
+  }
+  if (v.is_string()) return "\"" + v.get<std::string>() + "\"";
+  if (v.is_array()) return "an array";
+  return "an object";
+}
+
+std::string escape_key(const std::string& k) {
+  std::string r;
+  for (char c : k) {
+    if (c == '~') r += "~0";
+    else if (c == '/') r += "~1";
+    else r += c;
+  }
+  return r;
+}
+
+// A validating view of one JSON object: reads keys with defaults and ranges, writes what it read
+// into the normalized output, and rejects keys it never read (finish()).
+class Obj {
+ public:
+  Obj(const json* j, std::string ptr, json* out, const std::string* file)
+      : j_(j), ptr_(std::move(ptr)), out_(out), file_(file) {
+    if (!j_->is_object()) fail_at(ptr_, "expected an object, found " + type_name(*j_));
+    *out_ = json::object();
+  }
+  [[noreturn]] void fail_at(const std::string& ptr, const std::string& what) const {
+    throw InputError(*file_ + ": " + (ptr.empty() ? "/" : ptr) + ": " + what);
+  }
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const { fail_at(at(key), what); }
+  std::string at(const std::string& key) const { return ptr_ + "/" + escape_key(key); }
+  const std::string& ptr() const { return ptr_; }
+  bool has(const std::string& key) const { return j_->contains(key); }
+  const json* raw(const std::string& key) {
+    used_.insert(key);
+    auto it = j_->find(key);
+    return it == j_->end() ? nullptr : &*it;
+  }
+
+  double number(const std::string& key, double def, double lo, double hi, const std::string& unit, bool lo_open = false) {
+    const json* v = raw(key);
+    double x = def;
+    if (v) {
+      if (!v->is_number()) fail(key, "expected a number" + unit_text(unit) + ", found " + type_name(*v));
+      x = v->get<double>();
+    }
+    const bool ok = std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi;
+    if (!ok) {
+      std::ostringstream os;
+      os << "expected a number in " << (lo_open ? "(" : "[") << lo << ", " << hi << "]" << unit_text(unit)
+         << ", found " << (v ? type_name(*v) : std::to_string(x));
+      fail(key, os.str());
+    }
+    (*out_)[key] = x;
+    return x;
+  }
+  int integer(const std::string& key, int def, int lo, int hi) {
+    const json* v = raw(key);
+    long long x = def;
+    if (v) {
+      if (!v->is_number_integer() && !(v->is_number_float() && std::floor(v->get<double>()) == v->get<double>() &&
+                                        std::abs(v->get<double>()) < 1e15))
+        fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " + type_name(*v));
+      x = v->is_number_integer() ? v->get<long long>() : static_cast<long long>(v->get<double>());
+    }
+    if (x < lo || x > hi)
+      fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " + std::to_string(x));
+    (*out_)[key] = x;
+    return static_cast<int>(x);
+  }
+  bool boolean(const std::string& key, bool def) {
+    const json* v = raw(key);
+    bool b = def;
+    if (v) {
+      if (!v->is_boolean()) fail(key, "expected true or false, found " + type_name(*v));
+      b = v->get<bool>();
+    }
+    (*out_)[key] = b;
+    return b;
+  }
+  std::string string(const std::string& key, const std::string& def, const std::vector<std::string>& allowed = {}) {
+    const json* v = raw(key);
+    std::string s = def;
+    if (v) {
+      if (!v->is_string()) fail(key, "expected a string" + choices(allowed) + ", found " + type_name(*v));
+      s = v->get<std::string>();
+    }
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end())
+      fail(key, "expected" + choices(allowed) + ", found \"" + s + "\"");
+    (*out_)[key] = s;
+    return s;
+  }
+  std::string required_string(const std::string& key) {
+    if (!has(key)) fail(key, "expected a string (required)");
+    return string(key, "");
+  }
+  Vec3 vec3(const std::string& key, const Vec3& def, const std::string& unit = "") {
+    const json* v = raw(key);
+    Vec3 r = def;
+    if (v) r = to_vec3(*v, at(key), unit);
+    (*out_)[key] = json::array({r.x(), r.y(), r.z()});
+    return r;
+  }
+  Vec3 to_vec3(const json& v, const std::string& ptr, const std::string& unit) const {
+    if (!v.is_array() || v.size() != 3) fail_at(ptr, "expected an array of 3 numbers" + unit_text(unit) + ", found " + type_name(v));
+    Vec3 r;
+    for (int i = 0; i < 3; ++i) {
+      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+        fail_at(ptr + "/" + std::to_string(i), "expected a finite number" + unit_text(unit) + ", found " + type_name(v[i]));
+      r[i] = v[i].get<double>();
+    }
+    return r;
+  }
+  // A nested object (an empty one when absent).
+  Obj child(const std::string& key) {
+    const json* v = raw(key);
+    static const json empty = json::object();
+    return Obj(v ? v : &empty, at(key), &(*out_)[key], file_);
+  }
+  // An array (empty when absent); elements are handed out by index.
+  const json& array(const std::string& key) {
+    const json* v = raw(key);
+    static const json empty = json::array();
+    if (!v) {
+      (*out_)[key] = json::array();
+      return empty;
+    }
+    if (!v->is_array()) fail(key, "expected an array, found " + type_name(*v));
+    (*out_)[key] = json::array();
+    return *v;
+  }
+  Obj element(const std::string& key, const json& arr, size_t i) {
+    json& slot = (*out_)[key];
+    while (slot.size() <= i) slot.push_back(json::object());
+    return Obj(&arr[i], at(key) + "/" + std::to_string(i), &slot[i], file_);
+  }
+  void put(const std::string& key, json v) { (*out_)[key] = std::move(v); }
+  void finish() const {
+    for (auto it = j_->begin(); it != j_->end(); ++it)
+      if (!used_.count(it.key())) {
+        std::string known;
+        for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
+        fail_at(at(it.key()), "unknown key (expected one of: " + known + ")");
+      }
+  }
+  const std::string& file() const { return *file_; }
+
+ private:
+  static std::string unit_text(const std::string& u) { return u.empty() ? "" : " (" + u + ")"; }
+  static std::string choices(const std::vector<std::string>& a) {
+    if (a.empty()) return "";
+    std::string s = " one of";
+    for (size_t i = 0; i < a.size(); ++i) s += (i ? ", \"" : " \"") + a[i] + "\"";
+    return s;
+  }
+  const json* j_;
+  std::string ptr_;
+  json* out_;
+  const std::string* file_;
+  std::set<std::string> used_;
+};
+
+Eigen::Affine3d read_transform(Obj& o) {
+  const Vec3 t = o.vec3("translation", Vec3::Zero(), "m");
+  const Vec3 r = o.vec3("rotation_deg", Vec3::Zero(), "degrees about x, then y, then z");
+  const Vec3 s = o.vec3("scale", Vec3::Ones());
+  for (int i = 0; i < 3; ++i)
+    if (!(std::abs(s[i]) > 1e-9)) o.fail("scale", "expected non-zero scale factors");
+  const double d = M_PI / 180.0;
+  Eigen::Affine3d A = Eigen::Affine3d::Identity();
+  A.translate(t);
+  A.rotate(Eigen::AngleAxisd(r.z() * d, Vec3::UnitZ()) * Eigen::AngleAxisd(r.y() * d, Vec3::UnitY()) *
+           Eigen::AngleAxisd(r.x() * d, Vec3::UnitX()));
+  A.scale(s);
+  return A;
+}
+
+void read_nodes(Obj& parent_obj, const std::string& key, int parent, std::vector<SceneNode>& nodes,
+                std::map<std::string, int>& by_name) {
+  const json& arr = parent_obj.array(key);
+  for (size_t i = 0; i < arr.size(); ++i) {
+    Obj n = parent_obj.element(key, arr, i);
+    SceneNode sn;
+    sn.name = n.required_string("name");
+    if (sn.name.empty() || sn.name == "probe") n.fail("name", "expected a non-empty name other than \"probe\"");
+    if (by_name.count(sn.name)) n.fail("name", "expected a unique node name, \"" + sn.name + "\" is used twice");
+    sn.parent = parent;
+    sn.local = read_transform(n);
+    sn.world = parent >= 0 ? nodes[parent].world * sn.local : sn.local;
+    const int idx = static_cast<int>(nodes.size());
+    by_name[sn.name] = idx;
+    nodes.push_back(sn);
+    read_nodes(n, "children", idx, nodes, by_name);
+    n.finish();
+  }
+}
+
+TetMesh read_body_mesh(Obj& m, const std::string& base_dir) {
+  const bool has_file = m.has("file"), has_shape = m.has("shape");
+  if (has_file && has_shape) m.fail_at(m.ptr(), "expected exactly one of \"file\" or \"shape\", found both");
+  if (has_file) {
+    std::string f = m.required_string("file");
+    std::filesystem::path p(f);
+    if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
+    std::error_code ec;
+    if (!std::filesystem::exists(p, ec)) m.fail("file", "expected an existing mesh file, \"" + p.string() + "\" is missing");
+    return read_mesh(p.string()).mesh;
+  }
+  ShapeSpec s;
+  s.shape = m.string("shape", "sphere", {"sphere", "ellipsoid", "kidney", "box"});
+  const Vec3 def = s.shape == "kidney" ? Vec3(1, 1, 1) : Vec3(0.01, 0.01, 0.01);
+  s.size = m.vec3("size", def, "m; sphere: radius in x; ellipsoid: radii; box: half extents; kidney: scale in x");
+  for (int i = 0; i < 3; ++i)
+    if (!(s.size[i] > 0)) m.fail("size", "expected positive sizes");
+  s.h = m.number("h", 0.005, 0, 1, "m, lattice spacing", true);
+  const int max_tets = m.integer("max_tets", 500000, 1, 20000000);
+  try {
+    return mesh_shape(s, max_tets);
+  } catch (const InputError& e) {
+    m.fail_at(m.ptr(), e.what());
+  }
+}
+
+Material read_material(Obj& o) {
+  Material d, m;
+  m.young_modulus = o.number("young_modulus", d.young_modulus, 0, 1e10, "Pa", true);
+  m.poisson_ratio = o.number("poisson_ratio", d.poisson_ratio, 0, 0.49, "");
+  m.density = o.number("density", d.density, 0, 1e5, "kg/m³", true);
+  m.rayleigh_alpha = o.number("rayleigh_alpha", d.rayleigh_alpha, 0, 1e3, "1/s");
+  m.rayleigh_beta = o.number("rayleigh_beta", d.rayleigh_beta, 0, 1, "s");
+  m.friction = o.number("friction", d.friction, 0, 1e3, "λ of eq. 2");
+  o.finish();
+  return m;
+}
+
+// Fixed regions in the body's local (mesh) coordinates, before the node transform.
+void read_fixed(Obj& body, const MatX3& V_local, std::vector<uint8_t>& fixed) {
+  const json& arr = body.array("fixed");
+  for (size_t i = 0; i < arr.size(); ++i) {
+    Obj f = body.element("fixed", arr, i);
+    const std::string kind = f.string("region", "box", {"box", "plane", "all"});
+    int count = 0;
+    if (kind == "all") {
+      std::fill(fixed.begin(), fixed.end(), 1);
+      count = static_cast<int>(fixed.size());
+    } else if (kind == "box") {
+      const Vec3 lo = f.vec3("min", Vec3::Zero(), "m, local"), hi = f.vec3("max", Vec3::Zero(), "m, local");
+      if (!(lo.array() <= hi.array()).all()) f.fail("max", "expected max >= min in every coordinate");
+      for (int v = 0; v < V_local.rows(); ++v) {
+        const Vec3 p = V_local.row(v).transpose();
+        if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) fixed[v] = 1, ++count;
+      }
+    } else {
+      const Vec3 p0 = f.vec3("point", Vec3::Zero(), "m, local"), n = f.vec3("normal", Vec3::UnitZ());
+      if (!(n.norm() > 1e-12)) f.fail("normal", "expected a non-zero normal");
+      for (int v = 0; v < V_local.rows(); ++v)
+        if ((V_local.row(v).transpose() - p0).dot(n) >= 0) fixed[v] = 1, ++count;
+    }
+    if (count == 0) f.fail_at(f.ptr(), "expected the region to contain at least one vertex of the body");
+    f.finish();
+  }
+}
+
+// Binds the vertices of `b` that lie inside the target body, or within `within` of its
+// surface, to the target's tets (barycentric coordinates).
+std::vector<Attachment> bind_attachments(const BodyConfig& target, const BodyConfig& b, double within) {
+  const auto faces = boundary_faces(target.mesh.T);
+  std::vector<int> verts;
+  const Aabb box = bounds(target.mesh.V);
+  for (int v = 0; v < b.mesh.V.rows(); ++v) {
+    const Vec3 p = b.mesh.V.row(v).transpose();
+    if (((p.array() < box.lo.array() - within) || (p.array() > box.hi.array() + within)).any()) continue;
+    // Inside test: a ray cast along +x counts boundary crossings (odd = inside); near test: distance.
+    double d2 = std::numeric_limits<double>::infinity();
+    int crossings = 0;
+    const Vec3 q = p + Vec3(1.0 + (box.hi - box.lo).norm() * 4, 1.234567e-7, 2.345678e-7);
+    for (int f = 0; f < faces.rows(); ++f) {
+      const Vec3 a = target.mesh.V.row(faces(f, 0)), bb = target.mesh.V.row(faces(f, 1)), c = target.mesh.V.row(faces(f, 2));
+      d2 = std::min(d2, (closest_point_triangle(p, a, bb, c) - p).squaredNorm());
+      if (segment_triangle(p, q, a, bb, c)) ++crossings;
+    }
+    if ((crossings % 2) == 1 || d2 <= within * within) verts.push_back(v);
+  }
+  return World::bind_points(target.mesh.V, target.mesh.T, verts, b.mesh.V);
+}
+
+Probe read_probe(Obj& o, const std::string& base_dir) {
+  Probe p;
+  p.radius = o.number("radius", 0.01, 0, 10, "m", true);
+  p.friction = o.number("friction", 1.0, 0, 1e3, "λ of eq. 2");
+  Obj path = o.child("path");
+  const std::string interp = path.string("interp", "catmull_rom", {"linear", "catmull_rom"});
+  const bool loop = path.boolean("loop", false);
+  std::vector<Keyframe> keys;
+  const bool has_csv = path.has("csv"), has_keys = path.has("keys");
+  if (has_csv == has_keys) path.fail_at(path.ptr(), "expected exactly one of \"keys\" or \"csv\"");
+  if (has_csv) {
+    std::filesystem::path f(path.required_string("csv"));
+    if (f.is_relative()) f = std::filesystem::path(base_dir) / f;
+    std::error_code ec;
+    if (!std::filesystem::exists(f, ec)) path.fail("csv", "expected an existing CSV file, \"" + f.string() + "\" is missing");
+    keys = read_path_csv(f.string());
+  } else {
+    const json& arr = path.array("keys");
+    for (size_t i = 0; i < arr.size(); ++i) {
+      Obj k = path.element("keys", arr, i);
+      if (!k.has("t")) k.fail("t", "expected a time in s (required)");
+      if (!k.has("p")) k.fail("p", "expected a position [x, y, z] in m (required)");
+      Keyframe kf;
+      kf.t = k.number("t", 0, -1e9, 1e9, "s");
+      kf.p = k.vec3("p", Vec3::Zero(), "m");
+      if (!keys.empty() && !(kf.t > keys.back().t)) k.fail("t", "expected key times to increase strictly");
+      keys.push_back(kf);
+      k.finish();
+    }
+  }
+  if (keys.empty()) path.fail_at(path.ptr(), "expected at least one keyframe");
+  try {
+    p.path = ProbePath(std::move(keys), interp == "linear" ? Interp::Linear : Interp::CatmullRom, loop);
+  } catch (const InputError& e) {
+    path.fail_at(path.ptr(), e.what());
+  }
+  path.finish();
+  o.finish();
+  return p;
+}
+
+}  // namespace
+
+int Scene::frames() const {
+  if (render.frames > 0) return render.frames;
+  return std::max(1, static_cast<int>(std::floor(duration * render.fps + 1e-9)));
+}
+
+void apply_override(json& doc, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set " + assignment + ": expected POINTER=VALUE, e.g. /simulation/dt=0.0005");
+  std::string key = assignment.substr(0, eq), value = assignment.substr(eq + 1);
+  if (key[0] != '/') {
+    std::string p = "/";
+    for (char c : key) p += (c == '.') ? '/' : c;
+    key = p;
+  }
+  json v;
+  try {
+    v = json::parse(value);
+  } catch (const json::exception&) {
+    v = value;  // a bare word is a string
+  }
+  try {
+    json::json_pointer ptr(key);
+    // Missing object keys are created (unknown ones are then rejected by validation); array
+    // indices must exist, so "/bodies/7/…" on a two-body scene is an error, not a new body.
+    const json* cur = &doc;
+    std::string walked;
+    std::stringstream parts(key.substr(1));
+    std::string part;
+    while (cur && std::getline(parts, part, '/')) {
+      if (cur->is_array()) {
+        char* end = nullptr;
+        const long idx = std::strtol(part.c_str(), &end, 10);
+        if (part.empty() || *end || idx < 0 || static_cast<size_t>(idx) >= cur->size())
+          throw InputError("--set " + assignment + ": " + (walked.empty() ? "/" : walked) + " has " +
+                           std::to_string(cur->size()) + " elements, expected an index below that");
+        cur = &(*cur)[idx];
+      } else if (cur->is_object()) {
+        auto it = cur->find(part);
+        cur = it == cur->end() ? nullptr : &*it;
+      } else {
+        throw InputError("--set " + assignment + ": " + walked + " is not an object or array");
+      }
+      walked += "/" + part;
+    }
+    doc[ptr] = v;
+  } catch (const json::exception& e) {
+    throw InputError("--set " + assignment + ": expected a JSON pointer such as /bodies/0/material/young_modulus (" +
+                     std::string(e.what()) + ")");
+  }
+}
+
+Scene parse_scene(const json& doc, const std::string& file, const std::string& base_dir) {
+  Scene s;
+  s.file = file;
+  Obj root(&doc, "", &s.normalized, &s.file);
+  s.name = root.string("name", std::filesystem::path(file).stem().string());
+  s.description = root.string("description", "");
+
+  // Scene graph.
+  std::map<std::string, int> node_by_name;
+  read_nodes(root, "nodes", -1, s.nodes, node_by_name);
+
+  // Simulation first (effects shape how bodies are built).
+  Obj sim = root.child("simulation");
+  WorldConfig& wc = s.world;
+  wc.dt = sim.number("dt", 1e-3, 0, 0.1, "s", true);
+  s.duration = sim.number("duration", 1.0, 0, 1e5, "s", true);
+  if (s.duration / wc.dt > 5e7) sim.fail("duration", "expected at most 5e7 steps (duration / dt)");
+  ResponseParams& rp = wc.response;
+  rp.method = parse_method(sim.string("method", "paper", {"paper", "intersected", "linear", "exponential"}));
+  {
+    Obj r = sim.child("response");
+    rp.attenuation = r.number("attenuation", rp.attenuation, 0, 1, "λ of eq. 4");
+    rp.mu = r.number("mu", rp.mu, 0, 1, "μ of stage 4");
+    rp.depth_steps = r.number("depth_steps", rp.depth_steps, 1, 1e4, "n_s, steps to remove a penetration");
+    rp.stiffness = r.number("stiffness", rp.stiffness, 0, 1e9, "N/m, linear/exponential baselines", true);
+    rp.alpha = r.number("alpha", rp.alpha, 0, 1e6, "1/m, exponential baseline", true);
+    const std::string depth = r.string("depth", "close_features", {"close_features", "closest_surface"});
+    rp.depth = depth == "close_features" ? DepthMethod::CloseFeatures : DepthMethod::ClosestSurface;
+    rp.effective_mass = r.string("mass", "effective", {"effective", "point"}) == "effective";
+    r.finish();
+  }
+  {
+    Obj e = sim.child("effects");
+    wc.effects.gravity = e.boolean("gravity", false);
+    wc.effects.g = e.vec3("gravity_vector", wc.effects.g, "m/s²");
+    wc.effects.damping = e.boolean("damping", true);
+    wc.effects.friction = e.boolean("friction", true);
+    rp.friction = wc.effects.friction;
+    rp.stage3_on = e.boolean("stage3", true);
+    rp.stage4_on = e.boolean("stage4", true);
+    if (e.boolean("self_collision", false))
+      e.fail("self_collision", "expected false: self-collision is not implemented yet (only declared pairs of bodies collide)");
+    e.finish();
+  }
+  {
+    Obj so = sim.child("solver");
+    wc.solver.cg_max_iterations = so.integer("cg_max_iterations", wc.solver.cg_max_iterations, 1, 10000);
+    wc.solver.cg_tolerance = so.number("cg_tolerance", wc.solver.cg_tolerance, 0, 1, "relative residual", true);
+    wc.solver.rotation_iterations = so.integer("rotation_iterations", wc.solver.rotation_iterations, 1, 100);
+    wc.solver.xpbd_iterations = so.integer("xpbd_iterations", wc.solver.xpbd_iterations, 1, 1000);
+    wc.sleep_velocity = so.number("sleep_velocity", wc.sleep_velocity, 0, 1e3, "m/s");
+    wc.sleep_steps = so.integer("sleep_steps", wc.sleep_steps, 1, 1000000);
+    so.finish();
+  }
+
+  // Bodies.
+  std::map<std::string, int> body_by_name;
+  const json& barr = root.array("bodies");
+  if (barr.empty()) root.fail("bodies", "expected at least one body");
+  for (size_t i = 0; i < barr.size(); ++i) {
+    Obj b = root.element("bodies", barr, i);
+    BodyConfig bc;
+    bc.name = b.required_string("name");
+    if (bc.name.empty() || bc.name == "probe") b.fail("name", "expected a non-empty name other than \"probe\"");
+    if (body_by_name.count(bc.name)) b.fail("name", "expected a unique body name, \"" + bc.name + "\" is used twice");
+    int node = -1;
+    const std::string node_name = b.string("node", "");
+    if (!node_name.empty()) {
+      auto it = node_by_name.find(node_name);
+      if (it == node_by_name.end()) b.fail("node", "expected the name of a node in /nodes, found \"" + node_name + "\"");
+      node = it->second;
+    }
+    Obj m = b.child("mesh");
+    TetMesh local = read_body_mesh(m, base_dir);
+    m.finish();
+    Obj mat = b.child("material");
+    bc.material = read_material(mat);
+    bc.model = b.string("model", "corotational", {"corotational", "xpbd"});
+    bc.fixed.assign(local.V.rows(), 0);
+    read_fixed(b, local.V, bc.fixed);
+    // To world space through the node's transform.
+    bc.mesh = local;
+    if (node >= 0) {
+      const Eigen::Affine3d& A = s.nodes[node].world;
+      for (int v = 0; v < bc.mesh.V.rows(); ++v) bc.mesh.V.row(v) = (A * Vec3(local.V.row(v).transpose())).transpose();
+    }
+    validate_mesh(bc.mesh, file + ": /bodies/" + std::to_string(i) + "/mesh");
+    if (b.has("attach")) {
+      Obj a = b.child("attach");
+      const std::string to = a.required_string("to");
+      auto it = body_by_name.find(to);
+      if (it == body_by_name.end()) a.fail("to", "expected the name of a body listed before this one, found \"" + to + "\"");
+      const double within = a.number("within", 0.0, 0, 1, "m beyond the target's surface");
+      bc.attach_to = it->second;
+      bc.attachments = bind_attachments(s.bodies[it->second], bc, within);
+      if (bc.attachments.empty()) a.fail_at(a.ptr(), "expected some vertices of this body inside or near \"" + to + "\"");
+      a.finish();
+    }
+    b.finish();
+    body_by_name[bc.name] = static_cast<int>(s.bodies.size());
+    s.bodies.push_back(std::move(bc));
+    s.body_node.push_back(node);
+  }
+
+  if (root.has("probe")) {
+    Obj p = root.child("probe");
+    s.probe = read_probe(p, base_dir);
+  }
+
+  // Pairs by name.
+  const json& parr = sim.array("pairs");
+  json& pout = s.normalized["simulation"]["pairs"];
+  for (size_t i = 0; i < parr.size(); ++i) {
+    const std::string ptr = sim.at("pairs") + "/" + std::to_string(i);
+    const json& pr = parr[i];
+    if (!pr.is_array() || pr.size() != 2 || !pr[0].is_string() || !pr[1].is_string())
+      sim.fail_at(ptr, "expected a pair of names [\"a\", \"b\"], found " + type_name(pr));
+    int idx[2];
+    for (int k = 0; k < 2; ++k) {
+      const std::string nm = pr[k].get<std::string>();
+      if (nm == "probe") {
+        if (!s.probe) sim.fail_at(ptr + "/" + std::to_string(k), "names the probe, but the scene has no /probe");
+        idx[k] = kProbe;
+      } else {
+        auto it = body_by_name.find(nm);
+        if (it == body_by_name.end())
+          sim.fail_at(ptr + "/" + std::to_string(k), "expected the name of a body or \"probe\", found \"" + nm + "\"");
+        idx[k] = it->second;
+      }
+    }
+    if (idx[0] == idx[1]) sim.fail_at(ptr, "expected two different bodies (self-collision is not implemented)");
+    if (idx[0] == kProbe) std::swap(idx[0], idx[1]);
+    s.pairs.emplace_back(idx[0], idx[1]);
+    pout.push_back(pr);
+  }
+  sim.finish();
+
+  // Rendering.
+  {
+    Obj r = root.child("render");
+    RenderSpec& rs = s.render;
+    rs.width = r.integer("width", rs.width, 16, 8192);
+    rs.height = r.integer("height", rs.height, 16, 8192);
+    rs.fps = r.number("fps", rs.fps, 0, 10000, "frames per simulated second", true);
+    if (rs.fps * wc.dt > 1.0 + 1e-9) r.fail("fps", "expected at most one frame per time step (fps <= 1/dt)");
+    rs.frames = r.integer("frames", 0, 0, 10000000);
+    rs.hud = r.boolean("hud", rs.hud);
+    rs.point_size = r.number("point_size", rs.point_size, 0, 64, "px", true);
+    rs.show_colliding = r.boolean("show_colliding", rs.show_colliding);
+    rs.show_stage4 = r.boolean("show_stage4", rs.show_stage4);
+    rs.show_border = r.boolean("show_border", rs.show_border);
+    rs.wireframe = r.boolean("wireframe", rs.wireframe);
+    rs.force_arrows = r.boolean("force_arrows", rs.force_arrows);
+    rs.force_arrow_scale = r.number("force_arrow_scale", rs.force_arrow_scale, 0, 1e3, "m per N", true);
+    if (r.has("camera")) {
+      Obj c = r.child("camera");
+      rs.camera.set = true;
+      rs.camera.position = c.vec3("position", rs.camera.position, "m");
+      rs.camera.target = c.vec3("target", rs.camera.target, "m");
+      rs.camera.up = c.vec3("up", rs.camera.up);
+      rs.camera.fov_deg = c.number("fov_deg", rs.camera.fov_deg, 1, 170, "degrees");
+      if (!((rs.camera.position - rs.camera.target).norm() > 1e-9)) c.fail("target", "expected a target away from the position");
+      if (!(rs.camera.up.cross(rs.camera.position - rs.camera.target).norm() > 1e-12))
+        c.fail("up", "expected an up vector not parallel to the view direction");
+      c.finish();
+    }
+    r.finish();
+  }
+  root.finish();
+  return s;
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  const std::string text = read_text_file(path, size_t(64) << 20);
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // Byte offset → line and column.
+    const size_t off = std::min<size_t>(e.byte, text.size());
+    int line = 1;
+    size_t col = 1;
+    for (size_t i = 0; i + 1 < off; ++i) {
+      if (text[i] == '\n') ++line, col = 1;
+      else ++col;
+    }
+    std::string what = e.what();
+    const auto p = what.find("syntax error");
+    throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected valid JSON (" +
+                     (p == std::string::npos ? what : what.substr(p)) + ")");
+  }
+  for (const auto& o : overrides) apply_override(doc, o);
+  std::string base = std::filesystem::path(path).parent_path().string();
+  if (base.empty()) base = ".";
+  return parse_scene(doc, path, base);
+}
+
+World build_world(const Scene& s, std::optional<Method> method) {
+  WorldConfig wc = s.world;
+  if (method) wc.response.method = *method;
+  World w(wc);
+  for (const auto& b : s.bodies) w.add_body(b);
+  if (s.probe) w.set_probe(*s.probe);
+  for (const auto& [a, b] : s.pairs) w.add_pair(a, b);
+  return w;
+}
+
+}  // namespace sim

@@ -1,0 +1,66 @@
+// Scene files: JSON → a validated Scene (world config, bodies in world space, probe, pairs,
+// render settings) → a sim::World. In: a scene file and `--set /pointer=value` overrides.
+// Out: a Scene whose `normalized` document holds every key with its default filled in (it
+// round-trips: parsing it gives the same Scene). Invariants: nothing runs before the whole file
+// validates; every error is one line "file: /json/pointer: expected …" thrown as InputError.
+#pragma once
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "world.hpp"
+
+namespace sim {
+
+struct CameraSpec {
+  bool set = false;  // false: frame all bodies and the probe
+  Vec3 position = Vec3(0, -0.3, 0.2), target = Vec3::Zero(), up = Vec3::UnitZ();
+  double fov_deg = 35;
+};
+
+// Render settings are plain data here (sim/ has no GL); render/ consumes them.
+struct RenderSpec {
+  int width = 1280, height = 720;
+  double fps = 30;       // frames per simulated second
+  int frames = 0;        // 0 = duration · fps
+  bool hud = true;
+  double point_size = 7;  // px
+  bool show_colliding = true, show_stage4 = true, show_border = false;
+  bool wireframe = false, force_arrows = false;
+  double force_arrow_scale = 0.02;  // m per N
+  CameraSpec camera;
+};
+
+struct SceneNode {
+  std::string name;
+  int parent = -1;
+  Eigen::Affine3d local = Eigen::Affine3d::Identity(), world = Eigen::Affine3d::Identity();
+};
+
+struct Scene {
+  std::string file, name, description;
+  nlohmann::json normalized;  // the validated document with every default filled in
+  WorldConfig world;
+  std::vector<BodyConfig> bodies;  // meshes in world space, fixed flags and attachments resolved
+  std::vector<int> body_node;      // node of each body (-1: none)
+  std::vector<SceneNode> nodes;
+  std::vector<std::pair<int, int>> pairs;  // body indices; kProbe for the probe
+  std::optional<Probe> probe;
+  double duration = 1.0;  // s
+  RenderSpec render;
+  int steps() const { return std::max(1, static_cast<int>(std::llround(duration / world.dt))); }
+  int frames() const;     // render.frames or duration · fps (at least 1)
+};
+
+// Applies one override "POINTER=VALUE" (or "a.b.0.c=VALUE") to a scene document. VALUE is JSON
+// when it parses as JSON, else a string. Throws InputError naming the override.
+void apply_override(nlohmann::json& doc, const std::string& assignment);
+
+// Parses a scene document. `file` names it in errors; relative paths resolve against base_dir.
+Scene parse_scene(const nlohmann::json& doc, const std::string& file, const std::string& base_dir);
+// Reads, overrides and parses a scene file (errors carry the file and line for JSON syntax).
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// Builds the world of a scene, optionally with another response method (comparisons).
+World build_world(const Scene& s, std::optional<Method> method = std::nullopt);
+
+}  // namespace sim

@@ -1,0 +1,36 @@
+// Running the CLI from tests: exit code and captured stderr of one command line.
+#pragma once
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#ifndef SOFTCONTACT_CLI
+#define SOFTCONTACT_CLI "softcontact"
+#endif
+
+struct CliResult {
+  int code = -1;
+  std::string err, out;
+};
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Runs `softcontact ARGS` with stdout/stderr captured into files beside `tag`.
+inline CliResult cli(const std::string& args, const std::string& tag) {
+  const std::string out = tag + ".stdout", err = tag + ".stderr";
+  const std::string cmd = std::string("'") + SOFTCONTACT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
+  const int st = std::system(cmd.c_str());
+  CliResult r;
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}

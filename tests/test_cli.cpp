@@ -1,0 +1,163 @@
+// The CLI end to end, as users run it: each shipped scene for a few frames, run.json and
+// forces.csv contents, compare outputs, bad input → exit 2 with one line, diff, Ctrl-C.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "cli_util.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+const std::string kScenes = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/";
+std::string tmp(const std::string& name) {
+  const std::string d = testing::TempDir() + "/cli_" + name;
+  fs::remove_all(d);
+  return d;
+}
+std::vector<std::string> lines(const std::string& s) {
+  std::vector<std::string> v;
+  std::stringstream ss(s);
+  std::string l;
+  while (std::getline(ss, l)) v.push_back(l);
+  return v;
+}
+void expect_run_json(const json& j, int steps) {
+  for (const char* k : {"scene", "method", "params", "steps", "sim_time_s", "wall_ms", "max_residual_penetration_m",
+                        "force_conservation_error", "nan_count", "state_hash", "interrupted"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  for (const char* k : {"detect", "depth", "penalty", "stage3", "stage4", "integrate", "render", "encode", "total"})
+    EXPECT_TRUE(j["wall_ms"].contains(k)) << k;
+  EXPECT_EQ(j["steps"], steps);
+  EXPECT_EQ(j["nan_count"], 0);
+  EXPECT_EQ(j["interrupted"], false);
+  EXPECT_LT(j["force_conservation_error"].get<double>(), 1e-9);
+  EXPECT_EQ(j["state_hash"].get<std::string>().size(), 16u);
+}
+}  // namespace
+
+TEST(Cli, RunEachShippedSceneForAFewFrames) {
+  struct S { const char* file; int steps_per_frame; };
+  for (S s : {S{"fig4_two_tumours.json", 33}, S{"fig5_force_continuity.json", 33}, S{"fig6_kidney_probe.json", 33}}) {
+    const std::string out = tmp(s.file);
+    const CliResult r = cli("run " + kScenes + s.file + " --frames 3 --no-images --quiet --out " + out, out);
+    ASSERT_EQ(r.code, 0) << s.file << ": " << r.err;
+    const json j = json::parse(slurp(out + "/run.json"));
+    expect_run_json(j, 3 * s.steps_per_frame);
+    const auto rows = lines(slurp(out + "/forces.csv"));
+    ASSERT_EQ(rows.size(), size_t(3 * s.steps_per_frame + 1)) << s.file;
+    EXPECT_EQ(rows[0], "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth");
+    EXPECT_EQ(std::count(rows[1].begin(), rows[1].end(), ','), 8);
+  }
+  // fig4 starts in deep contact: its first step has colliding points (column n_colliding).
+  const auto rows = lines(slurp(testing::TempDir() + "/cli_fig4_two_tumours.json/forces.csv"));
+  ASSERT_GT(rows.size(), 2u);
+  std::stringstream ss(rows[1]);
+  std::string cell;
+  for (int k = 0; k < 6; ++k) std::getline(ss, cell, ',');
+  EXPECT_GT(std::stoi(cell), 0) << rows[1];
+}
+
+TEST(Cli, SameSceneSameStateHash) {
+  const std::string a = tmp("det_a"), b = tmp("det_b");
+  ASSERT_EQ(cli("run " + kScenes + "fig5_force_continuity.json --frames 4 --no-images -q --out " + a, a).code, 0);
+  ASSERT_EQ(cli("run " + kScenes + "fig5_force_continuity.json --frames 4 --no-images -q --out " + b, b).code, 0);
+  EXPECT_EQ(json::parse(slurp(a + "/run.json"))["state_hash"], json::parse(slurp(b + "/run.json"))["state_hash"]);
+}
+
+#ifdef SOFTCONTACT_HAVE_RENDER
+TEST(Cli, RunWritesFramesAndCompareWritesTheContinuityFigure) {
+  const std::string out = tmp("frames");
+  CliResult r = cli("run " + kScenes + "fig5_force_continuity.json --frames 2 --width 320 --height 180 -q --out " + out, out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out + "/frame_00000.png"));
+  EXPECT_TRUE(fs::exists(out + "/frame_00001.png"));
+  EXPECT_FALSE(fs::exists(out + "/frame_00002.png"));
+  const std::string cmp = tmp("compare");
+  r = cli("compare " + kScenes + "fig5_force_continuity.json --methods paper,linear,exponential --frames 3 --width 480 --height 180 -q --out " + cmp, cmp);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"forces_paper.csv", "forces_linear.csv", "forces_exponential.csv", "force_continuity.png",
+                        "force_continuity.csv", "frame_00002.png", "run.json"})
+    EXPECT_TRUE(fs::exists(cmp + "/" + f)) << f;
+  const auto rows = lines(slurp(cmp + "/force_continuity.csv"));
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[0].rfind("method,max_jump_N,rms_jump_N", 0), 0u);
+  const json j = json::parse(slurp(cmp + "/run.json"));
+  EXPECT_EQ(j["methods"].size(), 3u);
+}
+
+TEST(Cli, DiffExitCodes) {
+  const std::string out = tmp("diff");
+  ASSERT_EQ(cli("run " + kScenes + "fig5_force_continuity.json --frames 2 --width 160 --height 120 -q --out " + out, out).code, 0);
+  const std::string f0 = out + "/frame_00000.png", f1 = out + "/frame_00001.png";
+  EXPECT_EQ(cli("diff " + f0 + " " + f0, out + "/d0").code, 0);
+  const CliResult d = cli("diff " + f0 + " " + out + "/run.json", out + "/d2");
+  EXPECT_EQ(d.code, 2);
+  EXPECT_EQ(lines(d.err).size(), 1u) << d.err;
+  EXPECT_EQ(cli("diff " + f0 + " " + out + "/nope.png", out + "/d3").code, 2);
+}
+#endif
+
+TEST(Cli, BadInputIsOneLineAndExitCode2) {
+  const std::string out = tmp("bad");
+  fs::create_directories(out);
+  struct C { std::string args, expect; };
+  const std::vector<C> cases = {
+      {"run " + out + "/missing.json --out " + out, "missing.json"},
+      {"run " + kScenes + "fig4_two_tumours.json --set /bodies/0/material/young_modulus=-1 --out " + out,
+       "/bodies/0/material/young_modulus: expected a number in (0"},
+      {"run " + kScenes + "fig4_two_tumours.json --set nonsense --out " + out, "expected POINTER=VALUE"},
+      {"compare " + kScenes + "fig4_two_tumours.json --methods paper,bogus --out " + out, "bogus"},
+      {"run " + kScenes + "fig4_two_tumours.json --frames 0 --out " + out, "--frames"},
+      {"frobnicate", "subcommand"},
+      {"info " + out + "/missing.msh", "missing.msh"},
+  };
+  for (const auto& c : cases) {
+    const CliResult r = cli(c.args, out + "/bad");
+    EXPECT_EQ(r.code, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_EQ(lines(r.err).size(), 1u) << c.args << "\n" << r.err;
+  }
+}
+
+TEST(Cli, InfoDescribesScenes) {
+  const std::string out = tmp("info");
+  fs::create_directories(out);
+  const CliResult r = cli("info " + kScenes + "fig6_kidney_probe.json", out + "/info");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["bodies"].size(), 3u);
+  EXPECT_EQ(j["pairs"].size(), 3u);
+  EXPECT_EQ(j["bodies"][1]["attached_to"], "kidney");
+  EXPECT_TRUE(j["effects"].contains("gravity"));
+}
+
+TEST(Cli, CtrlCStopsCleanlyAndSaysSo) {
+  const std::string out = tmp("sigint");
+  fs::create_directories(out);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string scene = kScenes + "fig6_kidney_probe.json";
+    freopen("/dev/null", "w", stderr);
+    execl(SOFTCONTACT_CLI, SOFTCONTACT_CLI, "run", scene.c_str(), "--no-images", "--out", out.c_str(), (char*)nullptr);
+    _exit(127);
+  }
+  // Wait until the run is under way (its first CSV rows are not written yet, so wait on time).
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st)) << "killed by the signal instead of stopping cleanly";
+  EXPECT_EQ(WEXITSTATUS(st), 1);
+  const json j = json::parse(slurp(out + "/run.json"));
+  EXPECT_EQ(j["interrupted"], true);
+  EXPECT_LT(j["steps"].get<int>(), j["steps_planned"].get<int>());
+  EXPECT_EQ(lines(slurp(out + "/forces.csv")).size(), size_t(j["steps"].get<int>() + 1));
+}

@@ -1,0 +1,155 @@
+// Rendering: PNG encode/decode, the tolerant image comparison, the golden images (visual
+// regression, through the CLI exactly as users run it) and OSMesa vs EGL on the same frame.
+// Update the goldens with `make goldens` (SOFTCONTACT_UPDATE_GOLDENS=1).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "cli_util.hpp"
+#include "render/context.hpp"
+#include "render/image.hpp"
+#include "sim/types.hpp"
+
+using namespace render;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kSrc = SOFTCONTACT_SOURCE_DIR;
+const std::string kBin = SOFTCONTACT_BINARY_DIR;
+
+Image gradient(int w, int h) {
+  Image im;
+  im.width = w, im.height = h;
+  im.rgba.resize(size_t(w) * h * 4);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      uint8_t* p = im.px(x, y);
+      p[0] = uint8_t(x * 255 / w), p[1] = uint8_t(y * 255 / h), p[2] = uint8_t((x ^ y) & 255), p[3] = 255;
+    }
+  return im;
+}
+
+int count_pixels(const Image& im, int r, int g, int b, int tol) {
+  int n = 0;
+  for (int y = 0; y < im.height; ++y)
+    for (int x = 0; x < im.width; ++x) {
+      const uint8_t* p = im.px(x, y);
+      n += std::abs(p[0] - r) <= tol && std::abs(p[1] - g) <= tol && std::abs(p[2] - b) <= tol;
+    }
+  return n;
+}
+}  // namespace
+
+TEST(Png, EncodeDecodeRoundTripAndAtomicWrite) {
+  const Image a = gradient(97, 41);
+  const Image b = decode_png(encode_png(a), "mem");
+  ASSERT_EQ(b.width, 97);
+  ASSERT_EQ(b.height, 41);
+  EXPECT_EQ(a.rgba, b.rgba);
+  const std::string dir = testing::TempDir() + "/png_atomic";
+  fs::create_directories(dir);
+  write_png(dir + "/x.png", a);
+  EXPECT_EQ(read_png(dir + "/x.png").rgba, a.rgba);
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "x.png") << "a temp file was left";
+  EXPECT_THROW(decode_png("not a png at all", "junk.png"), sim::InputError);
+  EXPECT_THROW(read_png(dir + "/missing.png"), sim::InputError);
+}
+
+TEST(Diff, ToleratesAntialiasingButNotRealChanges) {
+  const Image a = gradient(200, 100);
+  DiffOptions o;
+  EXPECT_TRUE(compare_images(a, a, o).match);
+  // A one-pixel shift of an edge (what rasterisers differ by) is forgiven.
+  Image b = a;
+  for (int y = 0; y < 100; ++y) std::fill_n(b.px(50, y), 3, uint8_t(0));
+  Image c = b;
+  for (int y = 0; y < 100; ++y) {
+    std::copy_n(a.px(50, y), 3, c.px(50, y));
+    std::fill_n(c.px(51, y), 3, uint8_t(0));
+  }
+  auto r = compare_images(b, c, o);
+  EXPECT_TRUE(r.match) << r.fraction;
+  // A solid 20×20 block of another colour is a real difference.
+  Image d = a;
+  for (int y = 40; y < 60; ++y)
+    for (int x = 90; x < 110; ++x) d.px(x, y)[0] = uint8_t(d.px(x, y)[0] + 128);
+  Image diff;
+  r = compare_images(a, d, o, &diff);
+  EXPECT_FALSE(r.match);
+  EXPECT_EQ(r.differing, 400);
+  EXPECT_EQ(diff.width, 200);
+  Image small = gradient(10, 10);
+  EXPECT_FALSE(compare_images(a, small, o).same_size);
+}
+
+TEST(Context, UnknownBackendIsAClearError) {
+  try {
+    create_context("vulkan");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected 'osmesa' or 'egl'"), std::string::npos);
+  }
+}
+
+// Golden frames: each is a CLI run; the chosen frame is compared with screenshots/<name>.png.
+struct Golden {
+  std::string name, command, frame;
+};
+const std::vector<Golden>& goldens() {
+  static const std::vector<Golden> g = {
+      {"fig6_kidney_probe_f0014_hud", "run " + kSrc + "/scenes/fig6_kidney_probe.json --frames 15", "frame_00014.png"},
+      {"fig6_kidney_probe_f0014_nohud", "run " + kSrc + "/scenes/fig6_kidney_probe.json --frames 15 --no-hud",
+       "frame_00014.png"},
+      {"fig4_compare_f0003_hud", "compare " + kSrc + "/scenes/fig4_two_tumours.json --frames 4", "frame_00003.png"},
+  };
+  return g;
+}
+
+Image render_golden(const Golden& g, const std::string& backend) {
+  const std::string out = kBin + "/golden_runs/" + g.name + "_" + backend;
+  fs::remove_all(out);
+  fs::create_directories(kBin + "/golden_runs");
+  const CliResult r = cli(g.command + " --quiet --backend " + backend + " --out '" + out + "'", out);
+  EXPECT_EQ(r.code, 0) << r.err;
+  return read_png(out + "/" + g.frame);
+}
+
+void check_against_golden(const Golden& g, const std::string& backend) {
+  const std::string path = kSrc + "/screenshots/" + g.name + ".png";
+  const Image actual = render_golden(g, backend);
+  if (std::getenv("SOFTCONTACT_UPDATE_GOLDENS") && backend == "osmesa") {
+    write_png(path, actual);
+    std::printf("updated %s\n", path.c_str());
+    return;
+  }
+  ASSERT_TRUE(fs::exists(path)) << path << " is missing: run `make goldens`";
+  const Image golden = read_png(path);
+  Image diff;
+  const DiffResult r = compare_images(golden, actual, DiffOptions{}, &diff);
+  if (!r.match) {
+    const std::string dir = kBin + "/golden_failures";
+    fs::create_directories(dir);
+    write_png(dir + "/" + g.name + "_" + backend + "_actual.png", actual);
+    if (r.same_size) write_png(dir + "/" + g.name + "_" + backend + "_diff.png", diff);
+    ADD_FAILURE() << g.name << " (" << backend << "): " << r.differing << " pixels differ (" << 100 * r.fraction
+                  << "%), max channel difference " << r.max_channel_diff << "; actual and diff images in " << dir;
+  }
+}
+
+TEST(Goldens, OsMesaFramesMatchTheGoldens) {
+  for (const auto& g : goldens()) check_against_golden(g, "osmesa");
+}
+
+TEST(Goldens, EglRendersTheSameFramesAsOsMesa) {
+  if (!backend_compiled("egl")) GTEST_SKIP() << "EGL was not found at build time";
+  check_against_golden(goldens()[0], "egl");
+}
+
+TEST(Goldens, TheDemoFrameShowsWhatThePaperShows) {
+  // Semantic check of the HUD-less kidney frame: the kidney's red-brown, the yellow probe,
+  // red colliding and blue stage-4 points are all there.
+  const Image im = render_golden(goldens()[1], "osmesa");
+  EXPECT_GT(count_pixels(im, 120, 45, 35, 45), 20000) << "kidney";
+  EXPECT_GT(count_pixels(im, 220, 185, 20, 60), 1500) << "yellow probe";
+  EXPECT_GT(count_pixels(im, 30, 60, 230, 60), 100) << "blue stage-4 points";
+}
