@@ -132,6 +132,7 @@ struct Renderer::Impl {
     ImGui::SetCurrentContext(imgui);
     ImGuiIO& io = ImGui::GetIO();
     io.IniFilename = nullptr;  // deterministic layout: no ini file
+    io.BackendFlags |= ImGuiBackendFlags_RendererHasVtxOffset;
     io.LogFilename = nullptr;
     unsigned char* px = nullptr;
     int w = 0, h = 0;
@@ -451,8 +452,10 @@ struct Renderer::Impl {
         if (r.z <= r.x || r.w <= r.y) continue;
         gl::Scissor(int(r.x), int(float(h) - r.w), int(r.z - r.x), int(r.w - r.y));
         gl::BindTexture(GL_TEXTURE_2D, static_cast<GLuint>(reinterpret_cast<intptr_t>(cmd.GetTexID())));
-        gl::DrawElements(GL_TRIANGLES, static_cast<GLsizei>(cmd.ElemCount), sizeof(ImDrawIdx) == 2 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT,
-                         reinterpret_cast<void*>(cmd.IdxOffset * sizeof(ImDrawIdx)));
+        // VtxOffset: draw lists with more than 64k vertices (long plots) under 16-bit indices.
+        gl::DrawElementsBaseVertex(GL_TRIANGLES, static_cast<GLsizei>(cmd.ElemCount),
+                                   sizeof(ImDrawIdx) == 2 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT,
+                                   reinterpret_cast<void*>(cmd.IdxOffset * sizeof(ImDrawIdx)), static_cast<GLint>(cmd.VtxOffset));
       }
     }
     gl::DisableVertexAttribArray(2);

@@ -1,0 +1,129 @@
+// Benchmarks (Google Benchmark): what each stage costs, what accuracy costs, frame output.
+// Run with `make bench`; README quotes medians of one side-by-side run (--benchmark_repetitions).
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+#include "sim/mesher.hpp"
+#include "sim/scene.hpp"
+#ifdef SOFTCONTACT_HAVE_RENDER
+#include "render/context.hpp"
+#include "render/png_writer.hpp"
+#include "render/renderer.hpp"
+#include "sim/snapshot.hpp"
+#endif
+
+using namespace sim;
+
+namespace {
+const std::string kScenes = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/";
+
+// One model step of a ball under a probe press, by mesh size (arg = lattice spacing in 0.1 mm).
+void BM_ModelStep(benchmark::State& st) {
+  WorldConfig wc;
+  World w(wc);
+  BodyConfig b;
+  b.name = "ball";
+  b.mesh = mesh_shape(ShapeSpec{"sphere", Vec3(0.03, 0.03, 0.03), st.range(0) * 1e-4});
+  b.fixed.assign(b.mesh.V.rows(), 0);
+  for (int i = 0; i < b.mesh.V.rows(); ++i) b.fixed[i] = b.mesh.V(i, 2) < -0.025;
+  const long tets = b.mesh.T.rows();
+  const int id = w.add_body(std::move(b));
+  Probe p;
+  p.radius = 0.01;
+  p.path = ProbePath({{0, Vec3(0, 0, 0.045)}, {0.05, Vec3(0, 0, 0.037)}}, Interp::Linear, false);
+  w.set_probe(p);
+  w.add_pair(id, kProbe);
+  for (int i = 0; i < 60; ++i) w.step();  // in contact
+  for (auto _ : st) benchmark::DoNotOptimize(w.step());
+  st.counters["tets"] = double(tets);
+}
+BENCHMARK(BM_ModelStep)->Arg(60)->Arg(40)->Arg(25)->Arg(16)->Unit(benchmark::kMillisecond);
+
+// Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
+// the time the paper's accuracy costs over the baselines, the model integration excluded.
+void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm) {
+  const Scene s = load_scene(kScenes + scene);
+  World w = build_world(s, m);
+  for (int i = 0; i < warm; ++i) w.step();
+  StageTimes sum;
+  long n = 0;
+  for (auto _ : st) {
+    StepReport r = w.step();
+    sum += r.ms;
+    ++n;
+  }
+  st.counters["contact_ms"] = sum.contact() / n;
+  st.counters["stage34_ms"] = (sum.stage3 + sum.stage4) / n;
+  st.counters["integrate_ms"] = sum.integrate / n;
+}
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper, "fig4_two_tumours.json", Method::Paper, 50)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_intersected, "fig4_two_tumours.json", Method::Intersected, 50)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_linear, "fig4_two_tumours.json", Method::Linear, 50)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper, "fig6_kidney_probe.json", Method::Paper, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_intersected, "fig6_kidney_probe.json", Method::Intersected, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
+
+// Simulate only what the scene calls for: a large idle body beside the fig5 scene.
+void BM_IdleBody(benchmark::State& st) {
+  Scene s = load_scene(kScenes + "fig5_force_continuity.json");
+  if (st.range(0)) {
+    BodyConfig big;
+    big.name = "idle";
+    big.mesh = mesh_shape(ShapeSpec{"kidney", Vec3(1, 1, 1), 0.004});
+    big.mesh.V.col(0).array() += 0.2;
+    s.bodies.push_back(std::move(big));
+  }
+  World w = build_world(s);
+  for (int i = 0; i < 400; ++i) w.step();
+  for (auto _ : st) benchmark::DoNotOptimize(w.step());
+  st.counters["bodies"] = double(s.bodies.size());
+}
+BENCHMARK(BM_IdleBody)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+#ifdef SOFTCONTACT_HAVE_RENDER
+// Frame output: render (4× MSAA, HUD) + PNG encode on the worker thread + atomic write, 1280×720.
+void BM_FrameOutput(benchmark::State& st) {
+  const Scene s = load_scene(kScenes + "fig6_kidney_probe.json");
+  World w = build_world(s);
+  StepReport r;
+  for (int i = 0; i < 480; ++i) r = w.step();
+  const FrameSnapshot snap = make_snapshot(w, r);
+  auto ctx = render::create_context(st.range(0) ? "egl" : "osmesa");
+  render::Renderer R(*ctx);
+  render::RenderOptions o;
+  render::Panel p;
+  p.frame = &snap;
+  p.camera = render::frame_all(snap, 35, 16.0 / 9);
+  p.hud.scene = "bench";
+  p.hud.force_history.assign(300, 0.5f);
+  const std::string dir = std::string(SOFTCONTACT_BINARY_DIR) + "/bench_frames";
+  std::filesystem::create_directories(dir);
+  render::PngWriter wr(4);
+  int k = 0;
+  for (auto _ : st) wr.push(dir + "/f" + std::to_string(k++ % 8) + ".png", R.render({p}, o));
+  wr.finish();
+  st.counters["fps"] = benchmark::Counter(double(k), benchmark::Counter::kIsRate);
+  st.counters["encode_ms"] = wr.encode_ms() / k;
+}
+BENCHMARK(BM_FrameOutput)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(40);
+
+void BM_RenderOnly(benchmark::State& st) {
+  const Scene s = load_scene(kScenes + "fig6_kidney_probe.json");
+  World w = build_world(s);
+  StepReport r = w.step();
+  const FrameSnapshot snap = make_snapshot(w, r);
+  auto ctx = render::create_context("osmesa");
+  render::Renderer R(*ctx);
+  render::RenderOptions o;
+  o.msaa_samples = int(st.range(0));
+  o.hud = false;
+  render::Panel p;
+  p.frame = &snap;
+  p.camera = render::frame_all(snap, 35, 16.0 / 9);
+  for (auto _ : st) benchmark::DoNotOptimize(R.render({p}, o));
+}
+BENCHMARK(BM_RenderOnly)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(30);
+#endif
+}  // namespace
+
+BENCHMARK_MAIN();
