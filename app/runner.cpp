@@ -47,7 +47,7 @@ struct Track {
   std::string name;
   sim::World world;
   std::ostringstream csv;
-  std::vector<double> t, fx, fy, fz;
+  std::vector<double> t, fx, fy, fz, fmag;  // per step: time, feedback force, |F|
   sim::StageTimes ms;
   double max_depth = 0, last_depth = 0, conservation = 0;
   long long nan_count = 0;
@@ -94,11 +94,13 @@ json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, do
 
 std::string csv_header() { return "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth\n"; }
 
-void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const fs::path& out) {
+void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const std::vector<Continuity>& cont,
+                      const fs::path& out) {
   std::ostringstream os;
   os << "method,max_jump_N,rms_jump_N,mean_force_N,max_force_N,rms_jump_over_mean,samples\n";
-  for (const auto& tr : tracks) {
-    const Continuity c = force_continuity(tr->fx, tr->fy, tr->fz);
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    const Track* tr = tracks[i].get();
+    const Continuity& c = cont[i];
     char line[256];
     std::snprintf(line, sizeof line, "%s,%.9g,%.9g,%.9g,%.9g,%.6g,%d\n", tr->name.c_str(), c.max_jump, c.rms_jump,
                   c.mean_force, c.max_force, c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0, c.samples);
@@ -207,11 +209,12 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
           tr->conservation = std::max(tr->conservation, r.conservation_error);
           tr->t.push_back(r.t);
           tr->fx.push_back(F.x()), tr->fy.push_back(F.y()), tr->fz.push_back(F.z());
+          tr->fmag.push_back(F.norm());
           char line[256];
           std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
                         r.n_colliding, r.n_border, r.n_stage4, r.max_depth);
           tr->csv << line;
-          tr->history.push_back(static_cast<float>(F.norm()));
+          tr->history.push_back(static_cast<float>(tr->fmag.back()));
           if (tr->history.size() > hist_len) tr->history.pop_front();
         }
         ++steps_done;
@@ -221,7 +224,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
         std::vector<sim::FrameSnapshot> snaps;
         for (auto& tr : tracks) {
           snaps.push_back(sim::make_snapshot(tr->world, tr->last));
-          for (const auto& b : snaps.back().bodies) tr->nan_count += (b.x.array().isFinite() == false).count();
+          for (const auto& b : snaps.back().bodies) tr->nan_count += (!b.x.array().isFinite()).count();
         }
         const int cols = std::max(1, ro.columns), rows = (static_cast<int>(tracks.size()) + cols - 1) / cols;
         const double aspect = (double(ro.width) / cols) / (double(ro.height) / rows);
@@ -278,7 +281,10 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
 
   // Per-method outputs.
   json methods = json::array();
+  std::vector<Continuity> cont;
   for (auto& tr : tracks) {
+    cont.push_back(force_continuity(tr->fx, tr->fy, tr->fz));
+    const Continuity& c = cont.back();
     const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
     sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
     methods.push_back({{"method", tr->name},
@@ -293,10 +299,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
                        {"state_hash", hex64(tr->world.state_hash())},
                        {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
                        {"force_continuity",
-                        [&] {
-                          const Continuity c = force_continuity(tr->fx, tr->fy, tr->fz);
-                          return json{{"max_jump_N", c.max_jump}, {"rms_jump_N", c.rms_jump}, {"mean_force_N", c.mean_force}};
-                        }()}});
+                        {{"max_jump_N", c.max_jump}, {"rms_jump_N", c.rms_jump}, {"mean_force_N", c.mean_force}}}});
   }
   sim::StageTimes sum;
   for (auto& tr : tracks) sum += tr->ms;
@@ -327,7 +330,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   if (opt.compare || tracks.size() > 1) j["methods"] = methods;
 
   if (opt.compare && scene.probe) {
-    write_continuity(tracks, out);
+    write_continuity(tracks, cont, out);
 #ifdef SOFTCONTACT_HAVE_RENDER
     if (renderer) {
       render::Plot pl;
@@ -340,9 +343,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
         se.name = tracks[i]->name;
         se.color = palette[i % 4];
         se.x = tracks[i]->t;
-        for (size_t k = 0; k < tracks[i]->fx.size(); ++k)
-          se.y.push_back(std::sqrt(tracks[i]->fx[k] * tracks[i]->fx[k] + tracks[i]->fy[k] * tracks[i]->fy[k] +
-                                   tracks[i]->fz[k] * tracks[i]->fz[k]));
+        se.y = tracks[i]->fmag;
         pl.series.push_back(std::move(se));
       }
       render::write_png((out / "force_continuity.png").string(), renderer->plot(pl, 1200, 600));

@@ -183,6 +183,15 @@ class Obj {
   std::set<std::string> used_;
 };
 
+// A required file path relative to the scene's folder, which must exist.
+std::string existing_file(Obj& o, const std::string& key, const std::string& base_dir, const std::string& what) {
+  std::filesystem::path p(o.required_string(key));
+  if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
+  std::error_code ec;
+  if (!std::filesystem::exists(p, ec)) o.fail(key, "expected an existing " + what + ", \"" + p.string() + "\" is missing");
+  return p.string();
+}
+
 Eigen::Affine3d read_transform(Obj& o) {
   const Vec3 t = o.vec3("translation", Vec3::Zero(), "m");
   const Vec3 r = o.vec3("rotation_deg", Vec3::Zero(), "degrees about x, then y, then z");
@@ -221,14 +230,7 @@ void read_nodes(Obj& parent_obj, const std::string& key, int parent, std::vector
 TetMesh read_body_mesh(Obj& m, const std::string& base_dir) {
   const bool has_file = m.has("file"), has_shape = m.has("shape");
   if (has_file && has_shape) m.fail_at(m.ptr(), "expected exactly one of \"file\" or \"shape\", found both");
-  if (has_file) {
-    std::string f = m.required_string("file");
-    std::filesystem::path p(f);
-    if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
-    std::error_code ec;
-    if (!std::filesystem::exists(p, ec)) m.fail("file", "expected an existing mesh file, \"" + p.string() + "\" is missing");
-    return read_mesh(p.string()).mesh;
-  }
+  if (has_file) return read_mesh(existing_file(m, "file", base_dir, "mesh file")).mesh;
   ShapeSpec s;
   s.shape = m.string("shape", "sphere", {"sphere", "ellipsoid", "kidney", "box"});
   const Vec3 def = s.shape == "kidney" ? Vec3(1, 1, 1) : Vec3(0.01, 0.01, 0.01);
@@ -318,11 +320,7 @@ Probe read_probe(Obj& o, const std::string& base_dir) {
   const bool has_csv = path.has("csv"), has_keys = path.has("keys");
   if (has_csv == has_keys) path.fail_at(path.ptr(), "expected exactly one of \"keys\" or \"csv\"");
   if (has_csv) {
-    std::filesystem::path f(path.required_string("csv"));
-    if (f.is_relative()) f = std::filesystem::path(base_dir) / f;
-    std::error_code ec;
-    if (!std::filesystem::exists(f, ec)) path.fail("csv", "expected an existing CSV file, \"" + f.string() + "\" is missing");
-    keys = read_path_csv(f.string());
+    keys = read_path_csv(existing_file(path, "csv", base_dir, "CSV file"));
   } else {
     const json& arr = path.array("keys");
     for (size_t i = 0; i < arr.size(); ++i) {

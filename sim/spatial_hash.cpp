@@ -50,12 +50,10 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
   // Pass 1: hash the A vertices inside the region.
   hash.begin(cell, static_cast<size_t>(na));
   int inserted = 0;
-  std::vector<int> in_region;
   for (int i = 0; i < na; ++i) {
     Vec3 p = row3(XA, i);
     if (!region.contains(p)) continue;
     hash.insert(hash.cell_of(p), i);
-    in_region.push_back(i);
     ++inserted;
   }
   if (!inserted) return;
@@ -72,29 +70,30 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
     bool have_inverse = false, degenerate = false;
     Mat3 Minv;
     auto test = [&](int v) {
-            if (hit_tet[v] >= 0 && hit_tet[v] <= t) return;  // already inside a lower tet
-            if (degenerate) return;
-            Vec3 p = row3(XA, v);
-            if (!box.contains(p)) return;
-            if (!have_inverse) {
-              Mat3 M;
-              M.col(0) = b - a; M.col(1) = c - a; M.col(2) = d - a;
-              double det = M.determinant();
-              if (!(std::abs(det) > vol_eps)) { degenerate = true; return; }
-              Minv = M.inverse();
-              have_inverse = true;
-            }
-            Vec3 l = Minv * (p - a);
-            Vec4 w(1.0 - l.sum(), l.x(), l.y(), l.z());
-            if (!inside_bary(w)) return;
-            hit_tet[v] = t;
-            found.emplace_back(v, w);
+      if (hit_tet[v] >= 0 && hit_tet[v] <= t) return;  // already inside a lower tet
+      if (degenerate) return;
+      Vec3 p = row3(XA, v);
+      if (!box.contains(p)) return;
+      if (!have_inverse) {
+        Mat3 M;
+        M.col(0) = b - a; M.col(1) = c - a; M.col(2) = d - a;
+        double det = M.determinant();
+        if (!(std::abs(det) > vol_eps)) { degenerate = true; return; }
+        Minv = M.inverse();
+        have_inverse = true;
+      }
+      Vec3 l = Minv * (p - a);
+      Vec4 w(1.0 - l.sum(), l.x(), l.y(), l.z());
+      if (!inside_bary(w)) return;
+      hit_tet[v] = t;
+      found.emplace_back(v, w);
     };
-    // A stretched tet spanning more cells than there are hashed points: test those directly
-    // (bounds the work by the point count, whatever the deformation).
+    // A stretched tet spanning more cells than A has vertices: test the vertices directly (its
+    // box lies in the region, so test() skips those outside) — the work stays bounded by the
+    // vertex count, whatever the deformation.
     const double cells = double(hi.x() - lo.x() + 1) * double(hi.y() - lo.y() + 1) * double(hi.z() - lo.z() + 1);
-    if (cells > double(inserted)) {
-      for (int v : in_region) test(v);
+    if (cells > double(na)) {
+      for (int v = 0; v < na; ++v) test(v);
       continue;
     }
     for (int i = lo.x(); i <= hi.x(); ++i)
