@@ -57,7 +57,7 @@ int cmd_info_scene(const std::string& file, const std::vector<std::string>& sets
     j["bodies"].push_back(jb);
   }
   j["pairs"] = json::array();
-  for (auto [a, b] : s.pairs)
+  for (auto [a, b] : sim::tested_pairs(s))
     j["pairs"].push_back({s.bodies[a].name, b == sim::kProbe ? std::string("probe") : s.bodies[b].name});
   j["effects"] = s.normalized["simulation"]["effects"];
   j["method"] = s.normalized["simulation"]["method"];

@@ -42,8 +42,10 @@ BENCHMARK(BM_ModelStep)->Arg(60)->Arg(40)->Arg(25)->Arg(16)->Unit(benchmark::kMi
 
 // Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
 // the time the paper's accuracy costs over the baselines, the model integration excluded.
-void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm) {
-  const Scene s = load_scene(kScenes + scene);
+void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm, const char* set = nullptr) {
+  std::vector<std::string> overrides;
+  if (set) overrides.push_back(set);
+  const Scene s = load_scene(kScenes + scene, overrides);
   World w = build_world(s, m);
   for (int i = 0; i < warm; ++i) w.step();
   StageTimes sum;
@@ -53,8 +55,13 @@ void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm) {
     sum += r.ms;
     ++n;
   }
-  st.counters["contact_ms"] = sum.contact() / n;
-  st.counters["stage34_ms"] = (sum.stage3 + sum.stage4) / n;
+  // Per stage, microseconds per step (the sum of the five is the contact pipeline).
+  st.counters["detect_us"] = 1e3 * sum.detect / n;
+  st.counters["depth_us"] = 1e3 * sum.depth / n;
+  st.counters["penalty_us"] = 1e3 * sum.penalty / n;
+  st.counters["stage3_us"] = 1e3 * sum.stage3 / n;
+  st.counters["stage4_us"] = 1e3 * sum.stage4 / n;
+  st.counters["contact_us"] = 1e3 * sum.contact() / n;
   st.counters["integrate_ms"] = sum.integrate / n;
 }
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper, "fig4_two_tumours.json", Method::Paper, 50)->Unit(benchmark::kMillisecond);
@@ -62,6 +69,9 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig4_intersected, "fig4_two_tumours.json", Metho
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_linear, "fig4_two_tumours.json", Method::Linear, 50)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper, "fig6_kidney_probe.json", Method::Paper, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_intersected, "fig6_kidney_probe.json", Method::Intersected, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
+// Self-collision is an effect the scene pays for only when it asks: fig6 with it on.
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_self, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/effects/self_collision=true")->Unit(benchmark::kMillisecond)->Iterations(50);
 
 // Simulate only what the scene calls for: a large idle body beside the fig5 scene.
 void BM_IdleBody(benchmark::State& st) {

@@ -21,7 +21,8 @@ void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& f
   }
 }
 
-DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double ell) {
+DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double ell, int self_vertex,
+                                  const Adjacency* self_adj) {
   const MatX3& X = *B.X;
   const MatX3i& F = *B.F;
   double best = 1e300;
@@ -35,7 +36,12 @@ DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double el
     if (dd.squaredNorm() >= best) continue;
     Vec3 q = closest_point_triangle(p, a, b, c);
     double d2 = (q - p).squaredNorm();
-    if (d2 < best) { best = d2; bf = f; bq = q; }
+    if (!(d2 < best)) continue;
+    if (self_adj) {
+      const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
+      if (touches_ring(idx, 3, self_vertex, *self_adj)) continue;
+    }
+    best = d2; bf = f; bq = q;
   }
   DepthResult r;
   if (bf < 0) return r;
@@ -51,7 +57,8 @@ DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double el
 }
 
 void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, const std::vector<PointInTet>& hits,
-                          const SurfaceView& B, const Aabb& region, SpatialHash& th, std::vector<DepthResult>& out) {
+                          const SurfaceView& B, const Aabb& region, SpatialHash& th, std::vector<DepthResult>& out,
+                          bool self) {
   const int nh = static_cast<int>(hits.size());
   out.assign(nh, DepthResult{});
   if (!nh) return;
@@ -104,6 +111,10 @@ void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, con
             th.for_each(Eigen::Vector3i(i, j, k), [&](int f) {
               if (seen_stamp[f] == query) return;
               seen_stamp[f] = query;
+              if (self) {  // skip the point's own surface patch
+                const int idx[3] = {FB(f, 0), FB(f, 1), FB(f, 2)};
+                if (touches_ring(idx, 3, v, adj)) return;
+              }
               auto hit = segment_triangle(p, q, row3(XB, FB(f, 0)), row3(XB, FB(f, 1)), row3(XB, FB(f, 2)));
               if (!hit || hit->t <= best_t) return;
               best_t = hit->t;
@@ -165,7 +176,7 @@ void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, con
   // 4. Points no border reaches (total containment, no crossing found): closest surface.
   for (int h = 0; h < nh; ++h)
     if (!done[h]) {
-      out[h] = closest_surface_depth(row3(XA, hits[h].vertex), B, ell);
+      out[h] = closest_surface_depth(row3(XA, hits[h].vertex), B, ell, self ? hits[h].vertex : -1, self ? &adj : nullptr);
       out[h].fallback = true;
     }
 }

@@ -35,12 +35,16 @@ struct SurfaceView {
 
 // Heidelberger depths for the colliding points `hits` of A (ascending vertices) inside B.
 // XA, adjA: A's positions and edge adjacency; ell: A's mean edge length.
-// out[k] corresponds to hits[k].
+// out[k] corresponds to hits[k]. self: A is B (self-collision); triangles touching a point's
+// 1-ring are not crossings for it (its own surface patch).
 void close_feature_depths(const MatX3& XA, const Adjacency& adjA, double ell, const std::vector<PointInTet>& hits,
-                          const SurfaceView& B, const Aabb& region, SpatialHash& tri_hash, std::vector<DepthResult>& out);
+                          const SurfaceView& B, const Aabb& region, SpatialHash& tri_hash, std::vector<DepthResult>& out,
+                          bool self = false);
 
 // Distance to B's nearest boundary triangle; direction toward it (the face normal when the
-// distance is below 1e-9·ℓ).
-DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double ell);
+// distance is below 1e-9·ℓ). Self-collision: with self_adj given, p is B's own vertex
+// `self_vertex` and triangles touching its 1-ring {v} ∪ N(v) are skipped (its own surface).
+DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double ell, int self_vertex = -1,
+                                  const Adjacency* self_adj = nullptr);
 
 }  // namespace sim

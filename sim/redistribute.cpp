@@ -47,17 +47,21 @@ void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
   // Regions: flood fill over colliding points; the root of each is its deepest point.
   Marks& region = s.mark;
   region.reset(n);
-  std::vector<int>& q = s.queue;
-  std::vector<std::vector<int>> regions;
+  // Regions flattened: members in s.members, region r = kids[starts[r] .. starts[r+1]).
+  std::vector<int>& members = s.members;
+  std::vector<int>& starts = s.starts;
+  members.clear();
+  starts.assign(1, 0);
   for (size_t ci = 0; ci < colliding.size(); ++ci) {
     int v0 = colliding[ci];
     if (region.get(v0)) continue;
-    q.assign(1, v0);
+    const size_t first = members.size();
+    members.push_back(v0);
     region.set(v0);
-    for (size_t k = 0; k < q.size(); ++k)
-      for (int u : adj.of(q[k]))
-        if (s.colliding.get(u) && !region.get(u)) { region.set(u); q.push_back(u); }
-    regions.push_back(q);
+    for (size_t k = first; k < members.size(); ++k)
+      for (int u : adj.of(members[k]))
+        if (s.colliding.get(u) && !region.get(u)) { region.set(u); members.push_back(u); }
+    starts.push_back(static_cast<int>(members.size()));
   }
   // depth is indexed like `colliding`; look up by vertex.
   auto depth_of = [&](int v) {
@@ -66,7 +70,8 @@ void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
   };
   Marks& mark = s.mark;
   mark.reset(n);
-  for (auto& reg : regions) {
+  for (size_t r = 0; r + 1 < starts.size(); ++r) {
+    const std::span<const int> reg(members.data() + starts[r], static_cast<size_t>(starts[r + 1] - starts[r]));
     int root = reg[0];
     double best = depth_of(root);
     for (int v : reg) {
@@ -107,20 +112,42 @@ void stage4(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
   for (int v : colliding) mark.set(v);  // colliding points never receive in stage 4
   std::vector<int>& q = s.queue;
   q.assign(border.begin(), border.end());
+  reached.reserve(static_cast<size_t>(std::min<long long>(budget, n)));
+  const double eps2 = (1e-6 * ell) * (1e-6 * ell);
+  const double* x = X.data();  // row-major #V×3
+  double* f = F.data();
   long long admitted = 0;
+  // Same arithmetic as pass_on (eq. 3–4), fused with the breadth-first admission: the kids'
+  // weights are computed as they are admitted, then (1−λ)·F_p is split over them.
   for (size_t head = 0; head < q.size() && admitted < budget; ++head) {
     const int p = q[head];
-    s.kids.clear();
+    const size_t first = q.size();
+    s.w.clear();
+    double wsum = 0;
     for (int j : adj.of(p)) {
       if (mark.get(j)) continue;
       if (admitted >= budget) break;
       mark.set(j);
-      s.kids.push_back(j);
       q.push_back(j);
-      reached.push_back(j);
+      const double dx = x[3 * j] - x[3 * p], dy = x[3 * j + 1] - x[3 * p + 1], dz = x[3 * j + 2] - x[3 * p + 2];
+      const double w = 1.0 / std::max(dx * dx + dy * dy + dz * dz, eps2);
+      s.w.push_back(w);
+      wsum += w;
       ++admitted;
     }
-    if (!s.kids.empty()) pass_on(X, p, s.kids, lambda, ell, F, s.w);
+    const size_t nk = q.size() - first;
+    if (!nk) continue;
+    const double px = (1.0 - lambda) * f[3 * p], py = (1.0 - lambda) * f[3 * p + 1], pz = (1.0 - lambda) * f[3 * p + 2];
+    double gx = 0, gy = 0, gz = 0;
+    for (size_t k = 0; k < nk; ++k) {
+      const int j = q[first + k];
+      const double c = s.w[k] / wsum;
+      const double sx = px * c, sy = py * c, sz = pz * c;
+      f[3 * j] += sx; f[3 * j + 1] += sy; f[3 * j + 2] += sz;
+      gx += sx; gy += sy; gz += sz;
+      reached.push_back(j);
+    }
+    f[3 * p] -= gx; f[3 * p + 1] -= gy; f[3 * p + 2] -= gz;
   }
 }
 

@@ -25,7 +25,7 @@ class Marks {
 
 struct RedistScratch {
   Marks colliding, mark;
-  std::vector<int> queue, next, kids;
+  std::vector<int> queue, next, kids, members, starts;
   std::vector<double> w;
 };
 

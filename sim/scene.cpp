@@ -440,8 +440,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rp.friction = wc.effects.friction;
     rp.stage3_on = e.boolean("stage3", true);
     rp.stage4_on = e.boolean("stage4", true);
-    if (e.boolean("self_collision", false))
-      e.fail("self_collision", "expected false: self-collision is not implemented yet (only declared pairs of bodies collide)");
+    wc.effects.self_collision = e.boolean("self_collision", false);
     e.finish();
   }
   {
@@ -530,7 +529,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
         idx[k] = it->second;
       }
     }
-    if (idx[0] == idx[1]) sim.fail_at(ptr, "expected two different bodies (self-collision is not implemented)");
+    if (idx[0] == kProbe && idx[1] == kProbe) sim.fail_at(ptr, "expected at least one body (the probe cannot collide with itself)");
     if (idx[0] == kProbe) std::swap(idx[0], idx[1]);
     s.pairs.emplace_back(idx[0], idx[1]);
     pout.push_back(pr);
@@ -603,8 +602,19 @@ World build_world(const Scene& s, std::optional<Method> method) {
   World w(wc);
   for (const auto& b : s.bodies) w.add_body(b);
   if (s.probe) w.set_probe(*s.probe);
-  for (const auto& [a, b] : s.pairs) w.add_pair(a, b);
+  for (const auto& [a, b] : tested_pairs(s)) w.add_pair(a, b);
   return w;
+}
+
+std::vector<std::pair<int, int>> tested_pairs(const Scene& s) {
+  auto out = s.pairs;
+  if (s.world.effects.self_collision)
+    for (int i = 0; i < static_cast<int>(s.bodies.size()); ++i) {
+      const auto& f = s.bodies[i].fixed;
+      const bool all_fixed = !f.empty() && std::all_of(f.begin(), f.end(), [](uint8_t x) { return x != 0; });
+      if (!all_fixed && std::find(out.begin(), out.end(), std::make_pair(i, i)) == out.end()) out.emplace_back(i, i);
+    }
+  return out;
 }
 
 }  // namespace sim

@@ -60,6 +60,10 @@ Scene parse_scene(const nlohmann::json& doc, const std::string& file, const std:
 // Reads, overrides and parses a scene file (errors carry the file and line for JSON syntax).
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
 
+// The pairs a world of this scene tests: the declared ones, plus [i, i] for every body not
+// wholly fixed when effects.self_collision is on.
+std::vector<std::pair<int, int>> tested_pairs(const Scene& s);
+
 // Builds the world of a scene, optionally with another response method (comparisons).
 World build_world(const Scene& s, std::optional<Method> method = std::nullopt);
 

@@ -42,8 +42,18 @@ void SpatialHash::insert(const Eigen::Vector3i& c, int item) {
   b.head = static_cast<int>(item_.size()) - 1;
 }
 
+bool touches_ring(const int* idx, int n, int v, const Adjacency& adj) {
+  const auto ring = adj.of(v);  // sorted ascending
+  for (int k = 0; k < n; ++k) {
+    const int u = idx[k];
+    if (u == v || std::binary_search(ring.begin(), ring.end(), u)) return true;
+  }
+  return false;
+}
+
 void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, const Aabb& region, double cell,
-                           double vol_eps, SpatialHash& hash, std::vector<int>& hit_tet, std::vector<PointInTet>& out) {
+                           double vol_eps, SpatialHash& hash, std::vector<int>& hit_tet, std::vector<PointInTet>& out,
+                           const Adjacency* self_adj) {
   out.clear();
   if (region.empty()) return;
   const int na = static_cast<int>(XA.rows());
@@ -74,6 +84,9 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
       if (degenerate) return;
       Vec3 p = row3(XA, v);
       if (!box.contains(p)) return;
+      // Self-collision: a tet's own vertices (always in its box) never count; skip them before
+      // the inverse, which most tets then never need.
+      if (self_adj && (v == TB(t, 0) || v == TB(t, 1) || v == TB(t, 2) || v == TB(t, 3))) return;
       if (!have_inverse) {
         Mat3 M;
         M.col(0) = b - a; M.col(1) = c - a; M.col(2) = d - a;
@@ -85,6 +98,7 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
       Vec3 l = Minv * (p - a);
       Vec4 w(1.0 - l.sum(), l.x(), l.y(), l.z());
       if (!inside_bary(w)) return;
+      if (self_adj && tet_touches_ring(TB, t, v, *self_adj)) return;
       hit_tet[v] = t;
       found.emplace_back(v, w);
     };
@@ -109,10 +123,11 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
 }
 
 void detect_points_in_tets_brute(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double vol_eps,
-                                 std::vector<PointInTet>& out) {
+                                 std::vector<PointInTet>& out, const Adjacency* self_adj) {
   out.clear();
   for (int v = 0; v < XA.rows(); ++v)
     for (int t = 0; t < TB.rows(); ++t) {
+      if (self_adj && tet_touches_ring(TB, t, v, *self_adj)) continue;
       auto w = barycentric(row3(XA, v), row3(XB, TB(t, 0)), row3(XB, TB(t, 1)), row3(XB, TB(t, 2)), row3(XB, TB(t, 3)), vol_eps);
       if (w && inside_bary(*w)) {
         out.push_back({v, t, *w});

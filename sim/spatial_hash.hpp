@@ -1,10 +1,12 @@
 // Stage 1 (detection): Teschner et al. 2003 spatial hashing of vertices, queried by tet boxes.
 // In: positions of body A's vertices, body B's positions and tets, a region box, the cell size.
 // Out: for each A vertex inside a B tet, the tet (lowest index) and barycentric coordinates.
-// Invariants: identical to the brute-force query on the same input; the table is never cleared
-// (entries carry the step's time stamp); degenerate tets (|6V| <= 1e-12 ℓ³) detect nothing.
+// Self-collision (A = B, `self_adj` given): a tet holding the vertex or one of its edge
+// neighbours never counts. Invariants: identical to the brute-force query on the same input; the
+// table is never cleared (entries carry a time stamp); degenerate tets (|6V| <= 1e-12 ℓ³) detect nothing.
 #pragma once
 #include "geometry.hpp"
+#include "mesh.hpp"
 
 namespace sim {
 
@@ -53,11 +55,20 @@ struct PointInTet {
 
 // Vertices of A inside tets of B, restricted to `region` (the overlap of the two boxes), in
 // ascending vertex order. `scratch` is per-A-size scratch storage reused across calls.
+// self_adj: null for two bodies; for self-collision (XA = XB) A's edge adjacency, and tets
+// sharing a vertex with the point's 1-ring {v} ∪ N(v) are skipped (see sim/METHOD.md).
 void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, const Aabb& region,
                            double cell_size, double vol_eps, SpatialHash& hash, std::vector<int>& scratch,
-                           std::vector<PointInTet>& out);
+                           std::vector<PointInTet>& out, const Adjacency* self_adj = nullptr);
 // Same answer by brute force (every vertex against every tet): the tests' reference.
 void detect_points_in_tets_brute(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double vol_eps,
-                                 std::vector<PointInTet>& out);
+                                 std::vector<PointInTet>& out, const Adjacency* self_adj = nullptr);
+// True when one of the n indices is v or a neighbour of v (self-collision exclusion of a tet
+// or a triangle near the point's own 1-ring).
+bool touches_ring(const int* idx, int n, int v, const Adjacency& adj);
+inline bool tet_touches_ring(const MatX4i& T, int t, int v, const Adjacency& adj) {
+  const int idx[4] = {T(t, 0), T(t, 1), T(t, 2), T(t, 3)};
+  return touches_ring(idx, 4, v, adj);
+}
 
 }  // namespace sim

@@ -83,7 +83,6 @@ void World::add_pair(int a, int b) {
   const int n = static_cast<int>(bodies_.size());
   if (a < 0 || a >= n || (b != kProbe && (b < 0 || b >= n)))
     throw InputError("collision pair: expected existing bodies");
-  if (a == b) throw InputError("collision pair: self-collision is not supported");
   if (b == kProbe && !has_probe_) throw InputError("collision pair: expected a probe to be defined");
   if (b != kProbe && b < a) std::swap(a, b);
   for (auto& p : pairs_)
@@ -128,21 +127,58 @@ StepReport World::step() {
   std::vector<char> normals_ready(nb, 0);
 
   // Stage 1: detection and depths, only for the declared pairs whose boxes overlap.
+  // Each body's box once per step, on demand (timed as detection).
+  boxes_.resize(nb);
+  std::vector<char> box_ready(nb, 0);
+  auto box_of = [&](int i) -> const Aabb& {
+    if (!box_ready[i]) { boxes_[i] = bounds(bodies_[i]->state.x); box_ready[i] = 1; }
+    return boxes_[i];
+  };
   for (auto [a, b] : pairs_) {
     Body& A = *bodies_[a];
-    const Aabb boxA = bounds(A.state.x);
     if (b == kProbe) {
+      // One pass over A's vertices: a box test first would cost the same pass again.
       auto t0 = Clock::now();
-      Aabb sb{probe_pos_.array() - probe_.radius, probe_pos_.array() + probe_.radius};
-      if (sb.overlaps(boxA)) {
-        probe_contacts(A.state.x, probe_pos_, probe_.radius, -v_probe, sphere_hits_);
-        for (auto& h : sphere_hits_) contacts_[a].push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
-      }
+      probe_contacts(A.state.x, probe_pos_, probe_.radius, -v_probe, sphere_hits_);
+      for (auto& h : sphere_hits_) contacts_[a].push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
       rep.ms.detect += ms_since(t0);
       continue;
     }
-    Body& B = *bodies_[b];
-    const Aabb region = boxA.intersect(bounds(B.state.x));
+    const auto tb = Clock::now();
+    const Aabb boxA = box_of(a);
+    const Aabb boxB = box_of(b);
+    rep.ms.detect += ms_since(tb);
+    if (b == a) {
+      // Self-collision: A's vertices in A's own tets away from their 1-ring; depths against A's
+      // own surface away from each point's 1-ring (see sim/METHOD.md).
+      auto t0 = Clock::now();
+      const double ell = A.rest.mean_edge;
+      detect_points_in_tets(A.state.x, A.state.x, A.cfg.mesh.T, boxA, ell, 1e-12 * ell * ell * ell, hash_, scratch_,
+                            hits_, &A.rest.adj);
+      rep.ms.detect += ms_since(t0);
+      if (hits_.empty()) continue;
+      t0 = Clock::now();
+      if (!normals_ready[a]) {
+        normals_[a] = vertex_normals(A.state.x, A.rest.faces);
+        normals_ready[a] = 1;
+      }
+      SurfaceView sv{&A.state.x, &A.rest.faces, &normals_[a]};
+      if (rp.depth == DepthMethod::CloseFeatures) {
+        close_feature_depths(A.state.x, A.rest.adj, ell, hits_, sv, boxA, tri_hash_, depths_, true);
+      } else {
+        depths_.resize(hits_.size());
+        for (size_t k = 0; k < hits_.size(); ++k)
+          depths_[k] = closest_surface_depth(row3(A.state.x, hits_[k].vertex), sv, ell, hits_[k].vertex, &A.rest.adj);
+      }
+      for (size_t k = 0; k < hits_.size(); ++k) {
+        contacts_[a].push_back({hits_[k].vertex, a, hits_[k].tet, hits_[k].bary, depths_[k]});
+        rep.depth_fallbacks += depths_[k].fallback;
+      }
+      rep.n_self += static_cast<int>(hits_.size());
+      rep.ms.depth += ms_since(t0);
+      continue;
+    }
+    const Aabb region = boxA.intersect(boxB);
     if (region.empty()) continue;
     for (int dir = 0; dir < 2; ++dir) {
       const int ia = dir ? b : a, ib = dir ? a : b;

@@ -39,6 +39,7 @@ struct Effects {
   Vec3 g = Vec3(0, 0, -9.81);  // m/s²
   bool damping = true;         // Rayleigh damping (off: α = β = 0)
   bool friction = true;        // the f term of eq. (2)
+  bool self_collision = false; // every body that is not wholly fixed also collides with itself
 };
 
 struct WorldConfig {
@@ -64,6 +65,7 @@ struct StepReport {
   int n_colliding = 0, n_border = 0, n_stage4 = 0;
   double max_depth = 0;              // deepest penetration this step, m
   double conservation_error = 0;     // max over bodies: |ΣF after − ΣF before| / Σ|F| of redistribution
+  int n_self = 0;                    // colliding points found by self-collision (before merging)
   int depth_fallbacks = 0;           // colliding points whose close-feature depth fell back
   bool probe_tunnelling = false;     // the probe moved more than its radius this step
   int bodies_integrated = 0;
@@ -94,7 +96,7 @@ class World {
   explicit World(WorldConfig cfg);
   int add_body(BodyConfig b);                  // throws InputError
   void set_probe(Probe p);
-  void add_pair(int a, int b);                 // b = kProbe for the probe; throws InputError
+  void add_pair(int a, int b);                 // b = kProbe for the probe, b = a for self-collision; throws InputError
   StepReport step();
 
   const std::vector<std::unique_ptr<Body>>& bodies() const { return bodies_; }
@@ -141,6 +143,7 @@ class World {
   std::vector<MatX3> normals_;
   RedistScratch rscratch_;
   std::vector<int> roots_;
+  std::vector<Aabb> boxes_;
 };
 
 }  // namespace sim

@@ -43,7 +43,7 @@ json full_scene() {
       "response": {"attenuation": 0.4, "mu": 0.2, "depth_steps": 3, "stiffness": 50, "alpha": 200,
                    "depth": "closest_surface", "mass": "point"},
       "effects": {"gravity": true, "gravity_vector": [0, 0, -9.8], "damping": false, "friction": false,
-                  "stage3": false, "stage4": true, "self_collision": false},
+                  "stage3": false, "stage4": true, "self_collision": true},
       "solver": {"cg_max_iterations": 40, "cg_tolerance": 1e-6, "rotation_iterations": 4, "xpbd_iterations": 8,
                  "sleep_velocity": 1e-6, "sleep_steps": 10},
       "pairs": [["base", "probe"], ["bump", "probe"], ["base", "bump"]]},
@@ -135,8 +135,8 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
       {"/simulation/dt", "0", "/simulation/dt: expected a number in (0"},
       {"/simulation/method", "\"magic\"", "/simulation/method: expected one of"},
       {"/simulation/pairs/0/1", "\"kidnee\"", "/simulation/pairs/0/1: expected the name of a body or \"probe\""},
-      {"/simulation/pairs/2", "[\"base\", \"base\"]", "/simulation/pairs/2: expected two different bodies"},
-      {"/simulation/effects/self_collision", "true", "/simulation/effects/self_collision: expected false"},
+      {"/simulation/pairs/2", "[\"probe\", \"probe\"]", "/simulation/pairs/2: expected at least one body"},
+      {"/simulation/effects/self_collision", "1", "/simulation/effects/self_collision: expected true or false"},
       {"/bodies/0/mesh/file", "\"missing.msh\"", "/bodies/0/mesh: expected exactly one of \"file\" or \"shape\", found both"},
       {"/bodies/1/attach/to", "\"nobody\"", "/bodies/1/attach/to: expected the name of a body listed before"},
       {"/bodies/0/fixed/0/max", "[-2, -2, -2]", "/bodies/0/fixed/0/max: expected max >= min"},
@@ -238,4 +238,23 @@ TEST(Scene, ShippedScenesLoadWithTheirDocumentedSizes) {
     const Scene s = load_scene(kScenes + f);
     EXPECT_EQ(parse_scene(s.normalized, s.file, kScenes).normalized, s.normalized) << f;
   }
+}
+
+TEST(Scene, SelfCollisionIsAPairOrAnEffect) {
+  json doc = full_scene();  // effects.self_collision = true
+  Scene s = parse_scene(doc, "t.json", ".");
+  auto tp = tested_pairs(s);
+  EXPECT_EQ(s.pairs.size(), 3u);
+  ASSERT_EQ(tp.size(), 5u);
+  EXPECT_EQ(tp[3], std::make_pair(0, 0));
+  EXPECT_EQ(tp[4], std::make_pair(1, 1));
+  // Off: only a declared [a, a] pair self-collides.
+  doc["simulation"]["effects"]["self_collision"] = false;
+  doc["simulation"]["pairs"].push_back(json::array({"bump", "bump"}));
+  s = parse_scene(doc, "t.json", ".");
+  tp = tested_pairs(s);
+  ASSERT_EQ(tp.size(), 4u);
+  EXPECT_EQ(tp[3], std::make_pair(1, 1));
+  World w = build_world(s);
+  EXPECT_NO_THROW(w.step());
 }

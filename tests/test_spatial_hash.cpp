@@ -66,3 +66,53 @@ TEST(SpatialHash, PrimeTableAndNoHitsOutsideRegion) {
   detect_points_in_tets(XA, B.V, B.T, far, 0.5, 1e-12, h, scratch, out);
   EXPECT_TRUE(out.empty());
 }
+
+namespace {
+// One body made of two boxes (two components) that overlap by `overlap` along x.
+TetMesh two_boxes(double overlap) {
+  TetMesh a = grid_box(Vec3(0, 0, 0), Vec3(0.01, 0.01, 0.01), 4, 4, 4);
+  TetMesh b = grid_box(Vec3(0.01 - overlap, 0.001, 0.0005), Vec3(0.02 - overlap, 0.011, 0.0105), 4, 4, 4);
+  TetMesh m;
+  m.V.resize(a.V.rows() + b.V.rows(), 3);
+  m.V << a.V, b.V;
+  m.T.resize(a.T.rows() + b.T.rows(), 4);
+  m.T << a.T, (b.T.array() + int(a.V.rows())).matrix();
+  return m;
+}
+void expect_self_same(const MatX3& X, const MatX4i& T, const Adjacency& adj, double cell, size_t* count = nullptr) {
+  const double ell = mean_edge_length(X, T);
+  const double eps = 1e-12 * ell * ell * ell;
+  SpatialHash h;
+  std::vector<int> scratch;
+  std::vector<PointInTet> fast, slow;
+  detect_points_in_tets(X, X, T, bounds(X), cell, eps, h, scratch, fast, &adj);
+  detect_points_in_tets_brute(X, X, T, eps, slow, &adj);
+  ASSERT_EQ(fast.size(), slow.size());
+  for (size_t k = 0; k < fast.size(); ++k) {
+    EXPECT_EQ(fast[k].vertex, slow[k].vertex);
+    EXPECT_EQ(fast[k].tet, slow[k].tet);
+    EXPECT_FALSE(tet_touches_ring(T, fast[k].tet, fast[k].vertex, adj));
+  }
+  if (count) *count = fast.size();
+}
+}  // namespace
+
+TEST(SpatialHash, SelfCollisionMatchesBruteForceAndIgnoresTheOneRing) {
+  // At rest a conforming mesh has no self-contacts at all.
+  TetMesh box = grid_box(Vec3(0, 0, 0), Vec3(0.01, 0.01, 0.01), 5, 5, 5);
+  const Adjacency adj = edge_adjacency(int(box.V.rows()), box.T);
+  size_t n = 99;
+  ASSERT_NO_FATAL_FAILURE(expect_self_same(box.V, box.T, adj, 0.002, &n));
+  EXPECT_EQ(n, 0u);
+  // Jittered by 40 % of an edge: many tets invert locally; the fast query still equals brute force.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-0.0008, 0.0008);
+  MatX3 X = box.V;
+  for (int i = 0; i < X.rows(); ++i) X.row(i) += Eigen::RowVector3d(U(rng), U(rng), U(rng));
+  ASSERT_NO_FATAL_FAILURE(expect_self_same(X, box.T, adj, 0.002));
+  // Two overlapping parts of one body: the overlap is found from both sides.
+  TetMesh m = two_boxes(0.003);
+  const Adjacency adj2 = edge_adjacency(int(m.V.rows()), m.T);
+  ASSERT_NO_FATAL_FAILURE(expect_self_same(m.V, m.T, adj2, 0.0025, &n));
+  EXPECT_GT(n, 20u);
+}

@@ -131,8 +131,8 @@ TEST(World, OnlyDeclaredPairsCollide) {
   StepReport r = w.step();
   EXPECT_EQ(r.n_colliding, 0);
   EXPECT_EQ(r.bodies_integrated, 0);  // nothing touches them, no gravity: nothing to integrate
-  EXPECT_THROW(w.add_pair(0, 0), InputError);
   EXPECT_THROW(w.add_pair(0, 7), InputError);
+  EXPECT_THROW(w.add_pair(-3, 0), InputError);
   EXPECT_THROW(w.add_pair(0, kProbe), InputError);  // no probe defined
 }
 
@@ -178,4 +178,76 @@ TEST(World, DeterministicStateHash) {
     return w.state_hash();
   };
   EXPECT_EQ(run(), run());
+}
+
+TEST(World, SelfCollisionPushesTwoPartsOfOneBodyApartAndConservesForce) {
+  // One body of two boxes (two components) overlapping by 3 mm: only a self pair can see it.
+  TetMesh a = grid_box(Vec3(0, 0, 0), Vec3(0.01, 0.01, 0.01), 4, 4, 4);
+  TetMesh b = grid_box(Vec3(0.007, 0.001, 0.0005), Vec3(0.017, 0.011, 0.0105), 4, 4, 4);
+  BodyConfig bc;
+  bc.name = "folded";
+  bc.material.young_modulus = 5e3;
+  bc.mesh.V.resize(a.V.rows() + b.V.rows(), 3);
+  bc.mesh.V << a.V, b.V;
+  bc.mesh.T.resize(a.T.rows() + b.T.rows(), 4);
+  bc.mesh.T << a.T, (b.T.array() + int(a.V.rows())).matrix();
+  const int na = int(a.V.rows());
+  auto gap = [&](const World& w) {  // centroid distance of the two parts along x
+    const MatX3& X = w.bodies()[0]->state.x;
+    return X.bottomRows(X.rows() - na).col(0).mean() - X.topRows(na).col(0).mean();
+  };
+  for (bool self : {false, true}) {
+    World w{WorldConfig{}};
+    w.add_body(bc);
+    if (self) w.add_pair(0, 0);
+    const double g0 = gap(w);
+    int contacts = 0, late = 0;
+    // The two free parts leave at the velocity that removes the overlap in depth_steps steps
+    // (≈ 1 m/s each here) and nothing slows them, so the run stops once they are clear.
+    for (int s = 0; s < 40; ++s) {
+      StepReport r = w.step();
+      contacts += r.n_self;
+      if (s >= 20) late += r.n_self;
+      const MatX3& F = w.bodies()[0]->response;
+      ASSERT_TRUE(w.bodies()[0]->state.x.allFinite());
+      EXPECT_LE(F.colwise().sum().norm(), 1e-12 * std::max(F.rowwise().norm().sum(), 1e-300));
+      EXPECT_LT(r.conservation_error, 1e-12);
+    }
+    if (!self) {
+      EXPECT_EQ(contacts, 0);
+      EXPECT_EQ(gap(w), g0);  // nothing declared, nothing happens
+    } else {
+      EXPECT_GT(contacts, 0);
+      EXPECT_EQ(late, 0);             // clear of each other
+      EXPECT_GT(gap(w), g0 + 0.003);  // pushed more than the 3 mm overlap apart
+    }
+  }
+}
+
+TEST(World, SelfCollisionReportsNothingForABodyPressedHardByTheProbe) {
+  // No false positives: a block indented by a third of its height under the probe.
+  WorldConfig cfg;
+  World w(cfg);
+  BodyConfig b;
+  b.name = "block";
+  b.mesh = grid_box(Vec3(-0.02, -0.02, -0.02), Vec3(0.02, 0.02, 0.0), 10, 10, 5);
+  b.material.young_modulus = 5e3;
+  b.fixed.assign(b.mesh.V.rows(), 0);
+  for (int i = 0; i < b.mesh.V.rows(); ++i) b.fixed[i] = b.mesh.V(i, 2) < -0.0199;
+  const int id = w.add_body(b);
+  Probe p;
+  p.radius = 0.008;
+  p.path = ProbePath({{0, Vec3(0, 0, 0.008)}, {0.3, Vec3(0, 0, -0.006)}}, Interp::Linear, false);
+  w.set_probe(p);
+  w.add_pair(id, kProbe);
+  w.add_pair(id, id);
+  int self = 0, probe = 0;
+  for (int s = 0; s < 400; ++s) {
+    StepReport r = w.step();
+    self += r.n_self;
+    probe += r.n_colliding;
+  }
+  EXPECT_GT(probe, 0);
+  EXPECT_EQ(self, 0);
+  EXPECT_LT(w.bodies()[0]->state.x.col(2).minCoeff(), 0.0);
 }
