@@ -166,6 +166,7 @@ int main(int argc, char** argv) {
     c->add_flag("--no-hud", no_hud, "no HUD overlay");
     c->add_flag("--no-images", no_images, "simulate and write CSV/JSON only");
     c->add_flag("-q,--quiet", ro.quiet, "no progress output");
+    c->add_flag("--resume", ro.resume, "continue the interrupted run in --out from its last complete frame (same command line)");
   };
   auto* run = app.add_subcommand("run", "Simulate a scene and render DIR/frame_NNNNN.png, forces.csv, run.json");
   add_run_opts(run);

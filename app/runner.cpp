@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "sim/atomic_file.hpp"
+#include "sim/mesh_io.hpp"
 #include "sim/snapshot.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
@@ -92,6 +93,18 @@ json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, do
           {"total", total_ms}};
 }
 
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) { h ^= c; h *= 1099511628211ull; }
+  return h;
+}
+
+std::string frame_name(int f) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%05d.png", f);
+  return name;
+}
+
 std::string csv_header() { return "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth\n"; }
 
 void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const std::vector<Continuity>& cont,
@@ -111,7 +124,11 @@ void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const s
 
 }  // namespace
 
-void install_interrupt_handler() { std::signal(SIGINT, on_sigint); }
+void install_interrupt_handler() {
+  std::signal(SIGINT, on_sigint);
+  std::signal(SIGTERM, on_sigint);
+  std::signal(SIGHUP, on_sigint);
+}
 bool interrupted() { return g_interrupted != 0; }
 
 Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz) {
@@ -139,10 +156,39 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   const fs::path out(opt.out);
   std::error_code ec;
   fs::create_directories(out, ec);
-  if (ec || !fs::is_directory(out)) throw sim::InputError("--out " + opt.out + ": expected a folder that can be created (" + ec.message() + ")");
-  // Stale frames of an earlier run would mix with this one's.
-  for (const auto& e : fs::directory_iterator(out, ec))
-    if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png") fs::remove(e.path(), ec);
+  if (ec || !fs::is_directory(out))
+    throw OutputError("--out " + opt.out + ": cannot create the output folder" + (ec ? " (" + ec.message() + ")" : ""));
+  // The run's signature: scene (with every override and default), methods, outputs. --resume
+  // continues only a run with the same signature.
+  json sig_doc = {{"scene", scene.normalized}, {"methods", json::array()}, {"images", opt.images},
+                  {"backend", opt.backend}, {"compare", opt.compare}};
+  for (auto m : opt.methods) sig_doc["methods"].push_back(sim::method_name(m));
+  const std::string signature = hex64(fnv1a(sig_doc.dump()));
+  const fs::path marker = out / "resume.json";
+  int resume_from = 0;
+  if (opt.resume) {
+    json mk;
+    try {
+      mk = json::parse(sim::read_text_file(marker.string(), 1 << 20));
+    } catch (const std::exception&) {
+      throw sim::InputError(marker.string() + ": expected the marker of an earlier run in this folder (start it without --resume)");
+    }
+    if (!mk.is_object() || mk.value("signature", std::string()) != signature)
+      throw sim::InputError(marker.string() + ": the run in this folder was made with another scene, overrides or methods; expected the same command line");
+    if (opt.images)
+      while (resume_from < scene.frames() && fs::is_regular_file(out / frame_name(resume_from), ec)) ++resume_from;
+  } else {
+    // Stale frames of an earlier run would mix with this one's.
+    for (const auto& e : fs::directory_iterator(out, ec))
+      if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png") fs::remove(e.path(), ec);
+  }
+  // Also proves the folder is writable before any work is done.
+  try {
+    sim::write_file_atomic(marker.string(), json({{"signature", signature}, {"scene", scene.file}, {"methods", sig_doc["methods"]},
+                                                  {"frames_planned", scene.frames()}}).dump(2) + "\n");
+  } catch (const std::runtime_error& e) {
+    throw OutputError(std::string("cannot write to the output folder: ") + e.what());
+  }
 
   std::vector<std::unique_ptr<Track>> tracks;
   for (auto m : opt.methods) tracks.push_back(std::make_unique<Track>(scene, m));
@@ -189,6 +235,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   bool stopped = false;
   try {
     for (int f = 0; f < frames && !stopped; ++f) {
+      const bool replay = f < resume_from;  // --resume: this frame is on disk already
       for (int k = 0; k < spf; ++k) {
         for (auto& tr : tracks) {
           if (!tr->failed.empty()) continue;
@@ -220,7 +267,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
         ++steps_done;
       }
 #ifdef SOFTCONTACT_HAVE_RENDER
-      if (opt.images) {
+      if (opt.images && !(replay && camera)) {
         std::vector<sim::FrameSnapshot> snaps;
         for (auto& tr : tracks) {
           snaps.push_back(sim::make_snapshot(tr->world, tr->last));
@@ -236,30 +283,30 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
             camera = render::frame_all(snaps[0], 35, aspect);
           }
         }
-        std::vector<render::Panel> panels(tracks.size());
-        for (size_t i = 0; i < tracks.size(); ++i) {
-          panels[i].frame = &snaps[i];
-          panels[i].camera = *camera;
-          if (opt.compare)
-            panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
-          panels[i].hud.scene = scene.name;
-          panels[i].hud.method = tracks[i]->name;
-          panels[i].hud.history_seconds = hist_len * dt;
-          // At most ~300 plot samples: the max over each bucket keeps the spikes visible.
-          const auto& h = tracks[i]->history;
-          const size_t bucket = std::max<size_t>(1, (h.size() + 299) / 300);
-          for (size_t a = 0; a < h.size(); a += bucket) {
-            float m = 0;
-            for (size_t b = a; b < std::min(h.size(), a + bucket); ++b) m = std::max(m, h[b]);
-            panels[i].hud.force_history.push_back(m);
+        if (!replay) {  // a replayed frame only needed the camera
+          std::vector<render::Panel> panels(tracks.size());
+          for (size_t i = 0; i < tracks.size(); ++i) {
+            panels[i].frame = &snaps[i];
+            panels[i].camera = *camera;
+            if (opt.compare)
+              panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
+            panels[i].hud.scene = scene.name;
+            panels[i].hud.method = tracks[i]->name;
+            panels[i].hud.history_seconds = hist_len * dt;
+            // At most ~300 plot samples: the max over each bucket keeps the spikes visible.
+            const auto& h = tracks[i]->history;
+            const size_t bucket = std::max<size_t>(1, (h.size() + 299) / 300);
+            for (size_t a = 0; a < h.size(); a += bucket) {
+              float m = 0;
+              for (size_t b = a; b < std::min(h.size(), a + bucket); ++b) m = std::max(m, h[b]);
+              panels[i].hud.force_history.push_back(m);
+            }
           }
+          const auto r0 = Clock::now();
+          render::Image img = renderer->render(panels, ro);
+          render_ms += ms_between(r0, Clock::now());
+          writer->push((out / frame_name(f)).string(), std::move(img));
         }
-        const auto r0 = Clock::now();
-        render::Image img = renderer->render(panels, ro);
-        render_ms += ms_between(r0, Clock::now());
-        char name[32];
-        std::snprintf(name, sizeof name, "frame_%05d.png", f);
-        writer->push((out / name).string(), std::move(img));
       }
 #endif
       ++frames_done;
@@ -268,18 +315,25 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
     }
   } catch (const sim::NumericalError& e) {
     error = std::string("numerical failure: ") + e.what();
+  } catch (const std::runtime_error& e) {  // a frame could not be written (full disk, I/O error)
+    error = std::string("output: ") + e.what();
   }
   double encode_ms = 0;
 #ifdef SOFTCONTACT_HAVE_RENDER
   if (writer) {
-    writer->finish();
+    try {
+      writer->finish();
+    } catch (const std::runtime_error& e) {
+      if (error.empty()) error = std::string("output: ") + e.what();
+    }
     encode_ms = writer->encode_ms();
   }
 #endif
   const double total_ms = ms_between(t_start, Clock::now());
   if (stopped || !error.empty()) progress.abort_line();
 
-  // Per-method outputs.
+  // Per-method outputs. A write that fails (full disk) is reported like any run failure.
+  try {
   json methods = json::array();
   std::vector<Continuity> cont;
   for (auto& tr : tracks) {
@@ -350,7 +404,12 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
     }
 #endif
   }
+  j["resumed_from_frame"] = resume_from;
   sim::write_file_atomic((out / "run.json").string(), j.dump(2) + "\n");
+  } catch (const std::runtime_error& e) {
+    std::cerr << "softcontact: run failed: " << (error.empty() ? "" : error + "; ") << "output: " << e.what() << "\n";
+    return 1;
+  }
   if (!error.empty()) {
     std::cerr << "softcontact: run failed: " << error << " (" << (out / "run.json").string() << ")\n";
     return 1;

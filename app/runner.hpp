@@ -1,9 +1,11 @@
 // `run` and `compare`: simulate a scene with one or several response methods, render frames
 // side by side, and write forces CSVs, run.json and (compare) the force-continuity figure.
 // In: a loaded Scene and RunOptions. Out: files in opt.out, each written atomically.
-// Invariants: the worlds are independent (same scene, different method); Ctrl-C ends the loop
-// after the current frame, and the files then say interrupted = true.
+// Invariants: the worlds are independent (same scene, different method); Ctrl-C or SIGTERM ends
+// the loop after the current frame, and the files then say interrupted = true; --resume
+// re-simulates the completed frames (bitwise deterministic) and renders the rest.
 #pragma once
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,7 +20,13 @@ struct RunOptions {
   bool compare = false;
   bool images = true;                // false: simulate and write CSV/JSON only
   bool quiet = false;
+  bool resume = false;               // continue the interrupted run in `out` from its last complete frame
   int threads_hint = 0;
+};
+
+// The output folder cannot be created or written: the run fails (exit code 1), it is not bad input.
+struct OutputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // Returns the process exit code: 0 done, 1 run failed or interrupted.

@@ -21,6 +21,7 @@ std::string tmp(const std::string& name) {
   fs::remove_all(d);
   return d;
 }
+void testutil_write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 std::vector<std::string> lines(const std::string& s) {
   std::vector<std::string> v;
   std::stringstream ss(s);
@@ -138,8 +139,12 @@ TEST(Cli, InfoDescribesScenes) {
   EXPECT_TRUE(j["effects"].contains("gravity"));
 }
 
-TEST(Cli, CtrlCStopsCleanlyAndSaysSo) {
-  const std::string out = tmp("sigint");
+class CliSignal : public testing::TestWithParam<int> {};
+
+// Ctrl-C (SIGINT) and SIGTERM (a job scheduler, `kill`) both stop after the current frame.
+TEST_P(CliSignal, StopsCleanlyAndSaysSo) {
+  const int sig = GetParam();
+  const std::string out = tmp("signal" + std::to_string(sig));
   fs::create_directories(out);
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
@@ -151,7 +156,7 @@ TEST(Cli, CtrlCStopsCleanlyAndSaysSo) {
   }
   // Wait until the run is under way (its first CSV rows are not written yet, so wait on time).
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(pid, SIGINT);
+  kill(pid, sig);
   int st = 0;
   waitpid(pid, &st, 0);
   ASSERT_TRUE(WIFEXITED(st)) << "killed by the signal instead of stopping cleanly";
@@ -160,4 +165,92 @@ TEST(Cli, CtrlCStopsCleanlyAndSaysSo) {
   EXPECT_EQ(j["interrupted"], true);
   EXPECT_LT(j["steps"].get<int>(), j["steps_planned"].get<int>());
   EXPECT_EQ(lines(slurp(out + "/forces.csv")).size(), size_t(j["steps"].get<int>() + 1));
+}
+INSTANTIATE_TEST_SUITE_P(Signals, CliSignal, testing::Values(SIGINT, SIGTERM));
+
+namespace {
+bool complete_png(const std::string& path) {
+  const std::string b = slurp(path);
+  return b.size() > 20 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && b.compare(b.size() - 8, 4, "IEND") == 0;
+}
+}  // namespace
+
+TEST(Cli, KilledRunLeavesOnlyCompleteFilesAndResumesToTheSameImages) {
+  const std::string ref = tmp("resume_ref"), out = tmp("resume");
+  const std::string scene = kScenes + "fig4_two_tumours.json";
+  const std::string opts = " --frames 60 --width 160 --height 90 -q";
+  ASSERT_EQ(cli("run " + scene + " --out " + ref + opts, ref).code, 0);
+  fs::create_directories(out);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    freopen("/dev/null", "w", stderr);
+    execl(SOFTCONTACT_CLI, SOFTCONTACT_CLI, "run", scene.c_str(), "--out", out.c_str(), "--frames", "60", "--width", "160",
+          "--height", "90", "-q", (char*)nullptr);
+    _exit(127);
+  }
+  // SIGKILL (no chance to clean up) once a few frames are out.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out + "/frame_00004.png") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  kill(pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "the run ended before it could be killed; make it longer";
+  int frames = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string n = e.path().filename().string();
+    if (n == "resume.json") continue;
+    ASSERT_EQ(n.rfind("frame_", 0), 0u) << "unexpected file after SIGKILL: " << n;
+    EXPECT_TRUE(complete_png(e.path().string())) << n;
+    ++frames;
+  }
+  EXPECT_GE(frames, 5);
+  EXPECT_LT(frames, 60);
+  // --resume with another command line is refused, touching nothing.
+  const CliResult bad = cli("run " + scene + " --out " + out + opts + " --resume --set /simulation/dt=0.002", out + "_bad");
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("resume.json"), std::string::npos) << bad.err;
+  EXPECT_EQ(lines(bad.err).size(), 1u) << bad.err;
+  // The same command line with --resume finishes the run: the same images and forces, bit for bit.
+  const CliResult r = cli("run " + scene + " --out " + out + opts + " --resume", out + "_resume");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(slurp(out + "/run.json"));
+  EXPECT_EQ(j["resumed_from_frame"].get<int>(), frames);
+  EXPECT_EQ(j["state_hash"], json::parse(slurp(ref + "/run.json"))["state_hash"]);
+  EXPECT_EQ(slurp(out + "/forces.csv"), slurp(ref + "/forces.csv"));
+  for (int f = 0; f < 60; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%05d.png", f);
+    ASSERT_TRUE(fs::exists(out + name)) << name;
+    EXPECT_EQ(slurp(out + name), slurp(ref + name)) << name;
+  }
+}
+
+TEST(Cli, FullDiskOrUnwritableFolderIsAClearErrorAndExitCode1) {
+  const std::string out = tmp("fulldisk");
+  fs::create_directories(out);
+  // A 20 KiB file-size limit (SIGXFSZ ignored) makes writes fail with EFBIG like a full disk.
+  const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 20; exec '" SOFTCONTACT_CLI "' run '" + kScenes +
+                          "fig4_two_tumours.json' --out '" + out + "/run' --frames 10 --width 320 --height 180 -q\" 2>'" +
+                          out + "/err' </dev/null";
+  const int st = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 1);
+  const std::string err = slurp(out + "/err");
+  EXPECT_NE(err.find("File too large"), std::string::npos) << err;
+  EXPECT_EQ(lines(err).size(), 1u) << err;
+  for (const auto& e : fs::directory_iterator(out + "/run")) {  // no partial frame, no temp file
+    const std::string n = e.path().filename().string();
+    EXPECT_EQ(n.find(".tmp"), std::string::npos) << n;
+    if (n.rfind("frame_", 0) == 0) {
+      EXPECT_TRUE(complete_png(e.path().string())) << n;
+    }
+  }
+  // An output folder that cannot be created (a path under a regular file).
+  testutil_write(out + "/file", "x");
+  const CliResult r = cli("run " + kScenes + "fig4_two_tumours.json --out " + out + "/file/sub --frames 2 -q", out + "/unw");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("cannot create the output folder"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
 }
