@@ -1,5 +1,6 @@
 #include "scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -571,8 +572,34 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
   return s;
 }
 
+constexpr int kMaxJsonDepth = 64;
+
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   const std::string text = read_text_file(path, size_t(64) << 20);
+  {
+    // Nesting deeper than any scene needs is refused before parsing (bounded memory and stack).
+    int depth = 0, line = 1;
+    size_t col = 0;
+    bool in_str = false, esc = false;
+    for (char c : text) {
+      ++col;
+      if (c == '\n') { ++line; col = 0; }
+      if (in_str) {
+        if (esc) esc = false;
+        else if (c == '\\') esc = true;
+        else if (c == '"') in_str = false;
+        continue;
+      }
+      if (c == '"') in_str = true;
+      else if (c == '[' || c == '{') {
+        if (++depth > kMaxJsonDepth)
+          throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected at most " +
+                           std::to_string(kMaxJsonDepth) + " levels of nesting");
+      } else if (c == ']' || c == '}') {
+        --depth;
+      }
+    }
+  }
   json doc;
   try {
     doc = json::parse(text);
@@ -589,6 +616,18 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     const auto p = what.find("syntax error");
     throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected valid JSON (" +
                      (p == std::string::npos ? what : what.substr(p)) + ")");
+  } catch (const json::exception& e) {
+    // A number out of double range ("1e999"): name it and where it first occurs.
+    std::string what = e.what(), lit;
+    const auto q = what.find('\'');
+    if (q != std::string::npos) lit = what.substr(q + 1, what.find('\'', q + 1) - q - 1);
+    std::string where;
+    if (const size_t off = lit.empty() ? std::string::npos : text.find(lit); off != std::string::npos) {
+      const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'));
+      const size_t nl = text.rfind('\n', off);
+      where = ":" + std::to_string(line) + ":" + std::to_string(off - (nl == std::string::npos ? 0 : nl + 1) + 1);
+    }
+    throw InputError(path + where + ": expected a number within double range" + (lit.empty() ? "" : ", found " + lit));
   }
   for (const auto& o : overrides) apply_override(doc, o);
   std::string base = std::filesystem::path(path).parent_path().string();

@@ -118,13 +118,34 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"run " + kScenes + "fig4_two_tumours.json --frames 0 --out " + out, "--frames"},
       {"frobnicate", "subcommand"},
       {"info " + out + "/missing.msh", "missing.msh"},
+      {"run " + out + " --out " + out + "/o", "expected a file, found a directory"},
+      {"info " + out + "/dir.msh", "dir.msh: expected a file, found a directory"},
+      {"run " + out + "/trunc.json --out " + out + "/o", "trunc.json:1:"},
+      {"run " + out + "/garbage.json --out " + out + "/o", "garbage.json:1: expected a text file"},
+      {"run " + out + "/empty.json --out " + out + "/o", "empty.json:1:1: expected valid JSON"},
+      {"run " + out + "/deep.json --out " + out + "/o", "deep.json:1:65: expected at most 64 levels of nesting"},
+      {"run " + out + "/overflow.json --out " + out + "/o", "overflow.json:2:22: expected a number within double range, found 1e999"},
+      {"run " + out + "/huge.json --out " + out + "/o", "huge.json: expected a file of at most"},
+      {"run " + kScenes + "fig4_two_tumours.json --set /bodies/0/material/density=0 --out " + out + "/o",
+       "/bodies/0/material/density: expected a number in (0"},
+      {"run " + kScenes + "fig4_two_tumours.json --set /simulation/dt=NaN --out " + out + "/o", "/simulation/dt: expected a number"},
   };
+  fs::create_directories(out + "/dir.msh");
+  testutil_write(out + "/trunc.json", "{\"bodies\": [{\"name\": \"a\", \"mesh\": {\"sha");
+  testutil_write(out + "/garbage.json", std::string("\x7f\x45\x4c\x46\x02\x01\x01\x00\x00\xff\xfe", 11));
+  testutil_write(out + "/empty.json", "");
+  testutil_write(out + "/deep.json", std::string(100000, '[') + std::string(100000, ']'));
+  testutil_write(out + "/overflow.json", "{\"bodies\": [\n  {\"name\": \"a\", \"x\": 1e999}]}");
+  testutil_write(out + "/huge.json", "{}");
+  fs::resize_file(out + "/huge.json", (size_t(64) << 20) + 1);
   for (const auto& c : cases) {
     const CliResult r = cli(c.args, out + "/bad");
     EXPECT_EQ(r.code, 2) << c.args << "\n" << r.err;
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << "\n" << r.err;
     EXPECT_EQ(lines(r.err).size(), 1u) << c.args << "\n" << r.err;
   }
+  // Bad input leaves no output folder behind (validation runs before anything is written).
+  EXPECT_FALSE(fs::exists(out + "/o"));
 }
 
 TEST(Cli, InfoDescribesScenes) {
