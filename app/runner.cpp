@@ -52,6 +52,7 @@ struct Track {
   sim::StageTimes ms;
   double max_depth = 0, last_depth = 0, conservation = 0;
   long long nan_count = 0;
+  long long tunnelling = 0, fallbacks = 0, capped = 0;  // steps the probe tunnelled; depth fallbacks; capped bodies
   std::deque<float> history;  // |F| per step over the HUD window
   sim::StepReport last;
   std::string failed;         // non-empty: this method diverged and stopped (its message)
@@ -254,6 +255,9 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
           tr->max_depth = std::max(tr->max_depth, r.max_depth);
           tr->last_depth = r.max_depth;
           tr->conservation = std::max(tr->conservation, r.conservation_error);
+          tr->tunnelling += r.probe_tunnelling;
+          tr->fallbacks += r.depth_fallbacks;
+          tr->capped += r.momentum_capped;
           tr->t.push_back(r.t);
           tr->fx.push_back(F.x()), tr->fy.push_back(F.y()), tr->fz.push_back(F.z());
           tr->fmag.push_back(F.norm());
@@ -350,6 +354,9 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
                        {"max_penetration_m", tr->max_depth},
                        {"force_conservation_error", tr->conservation},
                        {"nan_count", tr->nan_count},
+                       {"probe_tunnelling_steps", tr->tunnelling},
+                       {"depth_fallbacks", tr->fallbacks},
+                       {"momentum_capped", tr->capped},
                        {"state_hash", hex64(tr->world.state_hash())},
                        {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
                        {"force_continuity",
@@ -374,6 +381,12 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   j["max_residual_penetration_m"] = resid;
   j["force_conservation_error"] = cons;
   j["nan_count"] = nans;
+  j["probe_tunnelling_steps"] = first.tunnelling;
+  j["depth_fallbacks"] = first.fallbacks;
+  j["momentum_capped"] = first.capped;
+  if (first.tunnelling > 0 && !opt.quiet)
+    std::cerr << "softcontact: warning: the probe moved more than its radius in " << first.tunnelling
+              << " steps (contacts can be missed; use a smaller dt or a slower path)\n";
   j["state_hash"] = hex64(first.world.state_hash());
   j["interrupted"] = stopped;
   j["frames_written"] = opt.images ? frames_done : 0;

@@ -61,6 +61,8 @@ int World::add_body(BodyConfig bc) {
   b->cfg = std::move(bc);
   b->model = make_model(b->cfg.model, b->cfg.mesh, b->rest, mat, cfg_.solver);
   b->response = MatX3::Zero(nv, 3);
+  b->total_mass = b->rest.mass.sum();
+  b->free_body = std::none_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
   b->all_fixed = std::all_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
   // A body starts in its rest shape at rest: with no gravity that is an equilibrium.
   b->asleep = !cfg_.effects.gravity;
@@ -227,6 +229,10 @@ StepReport World::step() {
     cs.erase(std::unique(cs.begin(), cs.end(), [](const Contact& x, const Contact& y) { return x.vertex == y.vertex; }),
              cs.end());
     touched[i] = 1;
+    const bool momentum = rp.method == Method::Paper || rp.method == Method::Intersected;
+    const bool cap_on = momentum && A.free_body;
+    double v_need = 0;
+    cf_.clear();
     for (auto& c : cs) {
       PenaltyInputs in;
       in.dt = dt;
@@ -255,14 +261,34 @@ StepReport World::step() {
         for (int k = 0; k < 4; ++k) any_free |= !B.cfg.fixed[B.cfg.mesh.T(c.tet, k)];
         if (!any_free) in.mass_other = 0;
       }
-      const Vec3 F = penalty_force(in, params);
+      cf_.push_back(penalty_force(in, params));
+      if (momentum) {
+        const double vn = (in.v_point - in.v_contact).dot(in.dir);
+        v_need = std::max(v_need, in.depth / (std::max(rp.depth_steps, 1.0) * dt) - vn);
+      }
+    }
+    // Momentum cap (sim/METHOD.md): the penalty impulse on a free body (no fixed or attached
+    // vertex) never exceeds what moves the whole body at the largest separation speed any of its
+    // points needs. It binds when most of the body collides (total containment), where the
+    // effective masses overshoot; an anchored body's anchor takes the net impulse instead.
+    double scale = 1.0;
+    if (cap_on) {
+      Vec3 sum = Vec3::Zero();
+      for (const Vec3& F : cf_) sum += F;
+      const double cap = A.total_mass * std::max(v_need, 0.0) / dt;
+      if (sum.norm() > cap) scale = cap / sum.norm();
+      rep.momentum_capped += scale < 1.0;
+    }
+    for (size_t k = 0; k < cs.size(); ++k) {
+      const Contact& c = cs[k];
+      const Vec3 F = scale * cf_[k];
       own_force_[i].row(c.vertex) += F.transpose();
       if (c.other == kProbe) {
         rep.probe_force -= F;
       } else {
         touched[c.other] = 1;
-        for (int k = 0; k < 4; ++k)
-          reaction_[c.other].row(bodies_[c.other]->cfg.mesh.T(c.tet, k)) -= c.bary[k] * F.transpose();
+        for (int q = 0; q < 4; ++q)
+          reaction_[c.other].row(bodies_[c.other]->cfg.mesh.T(c.tet, q)) -= c.bary[q] * F.transpose();
       }
       A.colliding.push_back(c.vertex);
       A.depth.push_back(c.d.depth);

@@ -65,6 +65,7 @@ struct StepReport {
   int n_colliding = 0, n_border = 0, n_stage4 = 0;
   double max_depth = 0;              // deepest penetration this step, m
   double conservation_error = 0;     // max over bodies: |ΣF after − ΣF before| / Σ|F| of redistribution
+  int momentum_capped = 0;           // bodies whose penalty impulse hit the momentum cap this step
   int n_self = 0;                    // colliding points found by self-collision (before merging)
   int depth_fallbacks = 0;           // colliding points whose close-feature depth fell back
   bool probe_tunnelling = false;     // the probe moved more than its radius this step
@@ -88,6 +89,8 @@ struct Body {
   int slow_steps = 0;
   bool all_fixed = false;
   double rest_diag = 0;       // rest bounding-box diagonal (m), for the divergence guard
+  double total_mass = 0;      // kg
+  bool free_body = true;      // no fixed or attached vertex
   int num_vertices() const { return static_cast<int>(state.x.rows()); }
 };
 
@@ -144,6 +147,7 @@ class World {
   RedistScratch rscratch_;
   std::vector<int> roots_;
   std::vector<Aabb> boxes_;
+  std::vector<Vec3> cf_;  // stage-2 force per contact of the body in hand
 };
 
 }  // namespace sim

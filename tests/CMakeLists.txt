@@ -1,4 +1,4 @@
-add_executable(sim_tests test_main.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp
+add_executable(sim_tests test_main.cpp test_hard_cases.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp
   test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp
   test_scene.cpp)
 target_link_libraries(sim_tests PRIVATE sim GTest::gtest softcontact_warnings)
