@@ -12,6 +12,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(SOFTCONTACT_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
 option(SOFTCONTACT_BUILD_RENDER "Build the off-screen renderer (needs OSMesa or EGL)" ON)
+option(SOFTCONTACT_FUZZ "Build only sim/ and the libFuzzer targets (clang; see the fuzz preset)" OFF)
 
 set(SOFTCONTACT_TOP_LEVEL OFF)
 if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
@@ -28,6 +29,10 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(sim)
+if(SOFTCONTACT_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 if(SOFTCONTACT_BUILD_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)
 endif()

@@ -2,7 +2,7 @@
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD := build
 
-.PHONY: deps configure build demo test bench asan clean goldens
+.PHONY: deps configure build demo test bench asan fuzz clean goldens
 deps:
 	@bash .ci/install-deps
 
@@ -21,12 +21,19 @@ test: build
 bench: build
 	@bash bench/run.sh $(BUILD)
 
+# The whole suite under AddressSanitizer + UBSan, except the 100 000-step run (hours under ASan).
 asan: deps
-	cmake --preset asan >/dev/null && cmake --build build-asan -j $(JOBS) && cd build-asan && ctest --output-on-failure -j $(JOBS)
+	cmake --preset asan >/dev/null && cmake --build build-asan -j $(JOBS) && cd build-asan && ctest --output-on-failure -j $(JOBS) -LE long
+
+# libFuzzer targets (clang), FUZZ_SECONDS each (default 60); a finding fails.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@bash .ci/install-deps fuzz
+	bash tests/fuzz/run.sh $(FUZZ_SECONDS)
 
 # Re-render the golden images in screenshots/ (review them, then commit).
 goldens: build
 	SOFTCONTACT_UPDATE_GOLDENS=1 $(BUILD)/bin/render_tests --gtest_filter='Goldens.OsMesa*'
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan build-fuzz

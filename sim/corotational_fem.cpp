@@ -11,14 +11,14 @@
 namespace sim {
 namespace {
 
-void extract_rotation(const Mat3& A, Eigen::Quaterniond& q, int max_iter) {
+void extract_rotation(const Mat3& A, Eigen::Quaterniond& q, int max_iter, double tol = 1e-12) {
   for (int it = 0; it < max_iter; ++it) {
     Mat3 R = q.matrix();
     Vec3 omega = R.col(0).cross(A.col(0)) + R.col(1).cross(A.col(1)) + R.col(2).cross(A.col(2));
     double denom = std::abs(R.col(0).dot(A.col(0)) + R.col(1).dot(A.col(1)) + R.col(2).dot(A.col(2))) + 1e-9;
     omega /= denom;
     double w = omega.norm();
-    if (w < 1e-12) break;
+    if (w < tol) break;
     q = Eigen::Quaterniond(Eigen::AngleAxisd(w, omega / w)) * q;
     q.normalize();
   }
@@ -99,7 +99,7 @@ class CorotationalFEM final : public DeformableModel {
     for (auto& B : A_) B.setZero();
     for (int t = 0; t < nt; ++t) {
       Mat3 F = deformation_gradient(s.x, t);
-      extract_rotation(F, q_[t], opt_.rotation_iterations);
+      extract_rotation(F, q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
       Mat3 R = q_[t].matrix();
       add_tet_force(t, F, R, fe_);
       Vec3 g[4];

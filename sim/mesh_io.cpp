@@ -18,7 +18,9 @@ class Tokens {
   Tokens(const std::string& text, std::string name, char comment = 0)
       : s_(text), name_(std::move(name)), comment_(comment) {}
 
-  [[noreturn]] void fail(const std::string& what) const {
+  [[noreturn]] void fail(std::string what) const {
+    for (auto& c : what)  // bytes of a binary file would garble the one-line message
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
     throw InputError(name_ + ":" + std::to_string(line_) + ": expected " + what);
   }
   bool at_end() {
@@ -31,7 +33,9 @@ class Tokens {
     skip();
     if (pos_ >= s_.size()) fail(std::string(what) + ", found end of file");
     size_t b = pos_;
-    while (pos_ < s_.size() && !isspace_(s_[pos_]) && s_[pos_] != comment_) ++pos_;
+    // (comment_ == 0 means no comment character: a NUL byte is then part of a token, not an
+    // empty token forever — found by fuzz_gmsh.)
+    while (pos_ < s_.size() && !isspace_(s_[pos_]) && (comment_ == 0 || s_[pos_] != comment_)) ++pos_;
     return std::string_view(s_).substr(b, pos_ - b);
   }
   // True when the rest of the current line holds no token.

@@ -13,6 +13,10 @@
 #include "mesher.hpp"
 
 namespace sim {
+namespace {
+long long g_mesh_limit = 20000000;  // set_procedural_mesh_limit
+}  // namespace
+
 using nlohmann::json;
 namespace {
 
@@ -241,7 +245,7 @@ TetMesh read_body_mesh(Obj& m, const std::string& base_dir) {
   s.h = m.number("h", 0.005, 0, 1, "m, lattice spacing", true);
   const int max_tets = m.integer("max_tets", 500000, 1, 20000000);
   try {
-    return mesh_shape(s, max_tets);
+    return mesh_shape(s, std::min<long long>(max_tets, g_mesh_limit));
   } catch (const InputError& e) {
     m.fail_at(m.ptr(), e.what());
   }
@@ -430,6 +434,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     const std::string depth = r.string("depth", "close_features", {"close_features", "closest_surface"});
     rp.depth = depth == "close_features" ? DepthMethod::CloseFeatures : DepthMethod::ClosestSurface;
     rp.effective_mass = r.string("mass", "effective", {"effective", "point"}) == "effective";
+    rp.stiffness_share = r.number("stiffness_share", rp.stiffness_share, 0, 1, "θ of the effective mass m + θΔt²k");
     r.finish();
   }
   {
@@ -449,6 +454,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     wc.solver.cg_max_iterations = so.integer("cg_max_iterations", wc.solver.cg_max_iterations, 1, 10000);
     wc.solver.cg_tolerance = so.number("cg_tolerance", wc.solver.cg_tolerance, 0, 1, "relative residual", true);
     wc.solver.rotation_iterations = so.integer("rotation_iterations", wc.solver.rotation_iterations, 1, 100);
+    wc.solver.rotation_tolerance = so.number("rotation_tolerance", wc.solver.rotation_tolerance, 0, 1, "rad");
     wc.solver.xpbd_iterations = so.integer("xpbd_iterations", wc.solver.xpbd_iterations, 1, 1000);
     wc.sleep_velocity = so.number("sleep_velocity", wc.sleep_velocity, 0, 1e3, "m/s");
     wc.sleep_steps = so.integer("sleep_steps", wc.sleep_steps, 1, 1000000);
@@ -574,8 +580,13 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
 
 constexpr int kMaxJsonDepth = 64;
 
+void set_procedural_mesh_limit(long long max_tets) { g_mesh_limit = std::max(1LL, max_tets); }
+
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
-  const std::string text = read_text_file(path, size_t(64) << 20);
+  return parse_scene_text(read_text_file(path, size_t(64) << 20), path, overrides);
+}
+
+Scene parse_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
   {
     // Nesting deeper than any scene needs is refused before parsing (bounded memory and stack).
     int depth = 0, line = 1;

@@ -59,10 +59,16 @@ void apply_override(nlohmann::json& doc, const std::string& assignment);
 Scene parse_scene(const nlohmann::json& doc, const std::string& file, const std::string& base_dir);
 // Reads, overrides and parses a scene file (errors carry the file and line for JSON syntax).
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+// The same from the file's text (the fuzz target's entry): `path` names it and anchors relative paths.
+Scene parse_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides = {});
 
 // The pairs a world of this scene tests: the declared ones, plus [i, i] for every body not
 // wholly fixed when effects.self_collision is on.
 std::vector<std::pair<int, int>> tested_pairs(const Scene& s);
+
+// Caps every procedural mesh of later parses at max_tets (on top of the scene's own `max_tets`):
+// an embedding application's or the fuzz target's bound on memory. Default 20 000 000.
+void set_procedural_mesh_limit(long long max_tets);
 
 // Builds the world of a scene, optionally with another response method (comparisons).
 World build_world(const Scene& s, std::optional<Method> method = std::nullopt);

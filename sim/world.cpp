@@ -233,6 +233,11 @@ StepReport World::step() {
     const bool cap_on = momentum && A.free_body;
     double v_need = 0;
     cf_.clear();
+    // Effective mass m_i + θ·Δt²·k_ii·(share of i's neighbours that are not colliding): a
+    // neighbour pushed along with i does not hold it back (sim/METHOD.md).
+    Marks& coll = rscratch_.colliding;
+    coll.reset(static_cast<size_t>(A.num_vertices()));
+    for (auto& c : cs) coll.set(c.vertex);
     for (auto& c : cs) {
       PenaltyInputs in;
       in.dt = dt;
@@ -240,7 +245,14 @@ StepReport World::step() {
       in.dir = c.d.dir;
       in.v_point = row3(A.state.v, c.vertex);
       const double dt2 = dt * dt;
-      in.mass = A.rest.mass[c.vertex] + (rp.effective_mass ? dt2 * A.k_diag[c.vertex] : 0.0);
+      double held = 0;
+      if (rp.effective_mass) {
+        const auto nb_i = A.rest.adj.of(c.vertex);
+        int free_nb = 0;
+        for (int u : nb_i) free_nb += !coll.get(u);
+        held = nb_i.empty() ? 0.0 : double(free_nb) / double(nb_i.size());
+      }
+      in.mass = A.rest.mass[c.vertex] + rp.stiffness_share * held * dt2 * A.k_diag[c.vertex];
       in.friction_i = A.cfg.material.friction;
       if (c.other == kProbe) {
         in.v_contact = v_probe;
@@ -253,7 +265,7 @@ StepReport World::step() {
         for (int k = 0; k < 4; ++k) {
           const int u = B.cfg.mesh.T(c.tet, k);
           in.v_contact += c.bary[k] * row3(B.state.v, u);
-          in.mass_other += c.bary[k] * (B.rest.mass[u] + (rp.effective_mass ? dt2 * B.k_diag[u] : 0.0));
+          in.mass_other += c.bary[k] * (B.rest.mass[u] + (rp.effective_mass ? rp.stiffness_share * dt2 * B.k_diag[u] : 0.0));
         }
         in.friction_j = B.cfg.material.friction;
         // A fixed or attached contact point cannot take momentum: treat it as kinematic.
@@ -374,7 +386,9 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
   in.gravity = cfg_.effects.g;
   in.gravity_on = cfg_.effects.gravity;
-  B.model->step(B.state, in);
+  const StepStats ss = B.model->step(B.state, in);
+  rep.solver_iterations += ss.iterations;
+  rep.max_residual = std::max(rep.max_residual, ss.residual);
   {
     // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
     // too stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.

@@ -70,6 +70,8 @@ struct StepReport {
   int depth_fallbacks = 0;           // colliding points whose close-feature depth fell back
   bool probe_tunnelling = false;     // the probe moved more than its radius this step
   int bodies_integrated = 0;
+  int solver_iterations = 0;         // CG (or XPBD) iterations summed over the integrated bodies
+  double max_residual = 0;           // largest relative CG residual left (0 for XPBD)
   StageTimes ms;
 };
 

@@ -25,3 +25,11 @@ target_compile_definitions(cli_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_S
   SOFTCONTACT_CLI="$<TARGET_FILE:softcontact>" $<$<TARGET_EXISTS:render>:SOFTCONTACT_HAVE_RENDER=1>)
 add_dependencies(cli_tests softcontact)
 gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
+
+# The 100 000-step run: its own binary and ctest entry (LongRun.*), run by `make test` and CI,
+# not by the sanitizer run (`make asan` excludes it: hours under ASan).
+add_executable(long_tests test_main.cpp test_long_run.cpp)
+target_link_libraries(long_tests PRIVATE sim GTest::gtest softcontact_warnings)
+target_include_directories(long_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(long_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(long_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 5400 LABELS long)

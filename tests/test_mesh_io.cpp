@@ -173,3 +173,16 @@ TEST(MeshIO, MalformedInputGivesFileLineAndExpectation) {
   std::filesystem::create_directories(d / "dir.vtk");
   EXPECT_NE(error_of((d / "dir.vtk").string()).find("found a directory"), std::string::npos);
 }
+
+TEST(MeshIO, NulBytesInAnUnknownSectionEndWithAnErrorNotAHang) {
+  // Found by fuzz_gmsh: a NUL byte made the tokenizer return empty tokens forever.
+  const std::string text = std::string("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Elem\x80\0\0 1 2 3\n", 47);
+  try {
+    sim::parse_gmsh(text, "nul.msh");
+    FAIL() << "expected an InputError";
+  } catch (const sim::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("nul.msh:"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(sim::parse_vtk(std::string("# vtk DataFile Version 3.0\n\0\0", 30), "nul.vtk"), sim::InputError);
+  EXPECT_THROW(sim::parse_tetgen(std::string("\0\0 3", 4), "", "nul.node", "nul.ele"), sim::InputError);
+}

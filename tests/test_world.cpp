@@ -117,8 +117,10 @@ TEST(World, ProbePushesAndFeelsTheReaction) {
   for (int s = 0; s < 300; ++s) r = w.step();
   EXPECT_GT(r.probe_force.z(), 0);  // the tissue pushes the probe back up
   EXPECT_GT(r.n_colliding, 0);
-  // The residual penetration stays small against the 4 mm of indentation.
-  EXPECT_LT(r.max_depth, 0.0015);
+  // The residual penetration stays well below the 4 mm of indentation. (It was 1.1 mm with the
+  // full effective mass, which chattered in resting contact; with the neighbour share it is
+  // 1.87 mm — the bound was raised from 1.5 to 2 mm for that change, see sim/METHOD.md.)
+  EXPECT_LT(r.max_depth, 0.002);
   const Body& B = w.body(t);
   EXPECT_FALSE(B.stage4.empty());
 }

@@ -1,0 +1,7 @@
+# One libFuzzer binary per parser: fuzz_scene, fuzz_gmsh, fuzz_vtk, fuzz_tetgen.
+foreach(target scene gmsh vtk tetgen)
+  add_executable(fuzz_${target} fuzz_targets.cpp)
+  target_compile_definitions(fuzz_${target} PRIVATE FUZZ_TARGET=${target})
+  target_link_libraries(fuzz_${target} PRIVATE sim)
+  target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()

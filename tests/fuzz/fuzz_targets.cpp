@@ -1,0 +1,44 @@
+// libFuzzer targets for every parser a user's file reaches: the JSON scene loader and each mesh
+// reader. Built by the `fuzz` preset (clang, -fsanitize=fuzzer,address,undefined); run by
+// tests/fuzz/run.sh, a bounded time each, seeded from tests/fuzz/corpus/<target>/.
+// A target may reject its input only with sim::InputError (the one-line bad-input error); any
+// other exception, a crash, a leak or undefined behaviour is a finding.
+#include <cstdint>
+#include <string>
+
+#include "sim/mesh_io.hpp"
+#include "sim/scene.hpp"
+
+#ifndef FUZZ_TARGET
+#error "define FUZZ_TARGET as scene, gmsh, vtk or tetgen"
+#endif
+#define STR2(x) #x
+#define STR(x) STR2(x)
+
+namespace {
+void validated(sim::TetMesh m, const char* name) { sim::validate_mesh(m, name); }
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string in(reinterpret_cast<const char*>(data), size);
+  const std::string target = STR(FUZZ_TARGET);
+  static const bool limited = (sim::set_procedural_mesh_limit(20000), true);  // bounded memory per input
+  (void)limited;
+  try {
+    if (target == "scene") {
+      (void)sim::parse_scene_text(in, "/nonexistent/fuzz.json");
+    } else if (target == "gmsh") {
+      validated(sim::parse_gmsh(in, "fuzz.msh"), "fuzz.msh");
+    } else if (target == "vtk") {
+      validated(sim::parse_vtk(in, "fuzz.vtk"), "fuzz.vtk");
+    } else {
+      // One input holds both TetGen files: .node text, a NUL byte, .ele text.
+      const size_t cut = in.find('\0');
+      const std::string node = in.substr(0, cut), ele = cut == std::string::npos ? "" : in.substr(cut + 1);
+      validated(sim::parse_tetgen(node, ele, "fuzz.node", "fuzz.ele"), "fuzz.node");
+    }
+  } catch (const sim::InputError&) {
+    // the expected answer to bad input
+  }
+  return 0;
+}
