@@ -207,6 +207,8 @@ int main(int argc, char** argv) {
     if (*diff) throw sim::InputError("diff: this build has no renderer/PNG support");
 #endif
     if (*run || *compare || *demo) {
+      // Before the scene loads (meshing can take seconds): a signal from then on stops cleanly.
+      app::install_interrupt_handler();
       if (*demo) {
         file = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json";
         ro.out = demo_out;
@@ -220,7 +222,6 @@ int main(int argc, char** argv) {
       ro.images = !no_images;
       ro.compare = compare->parsed();
       ro.methods = ro.compare ? parse_methods(methods) : std::vector<sim::Method>{scene.world.response.method};
-      app::install_interrupt_handler();
       return app::run_scene(scene, ro);
     }
   } catch (const sim::InputError& e) {

@@ -23,10 +23,11 @@ inline std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-// Runs `softcontact ARGS` with stdout/stderr captured into files beside `tag`.
-inline CliResult cli(const std::string& args, const std::string& tag) {
+// Runs `ENV softcontact ARGS` (ENV: "VAR=value " assignments or empty) with stdout/stderr
+// captured into files beside `tag`.
+inline CliResult cli_env(const std::string& env, const std::string& args, const std::string& tag) {
   const std::string out = tag + ".stdout", err = tag + ".stderr";
-  const std::string cmd = std::string("'") + SOFTCONTACT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
+  const std::string cmd = env + "'" + SOFTCONTACT_CLI + "' " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
   const int st = std::system(cmd.c_str());
   CliResult r;
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -34,3 +35,5 @@ inline CliResult cli(const std::string& args, const std::string& tag) {
   r.err = slurp(err);
   return r;
 }
+
+inline CliResult cli(const std::string& args, const std::string& tag) { return cli_env("", args, tag); }

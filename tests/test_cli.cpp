@@ -175,8 +175,12 @@ TEST_P(CliSignal, StopsCleanlyAndSaysSo) {
     execl(SOFTCONTACT_CLI, SOFTCONTACT_CLI, "run", scene.c_str(), "--no-images", "--out", out.c_str(), (char*)nullptr);
     _exit(127);
   }
-  // Wait until the run is under way (its first CSV rows are not written yet, so wait on time).
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  // Wait until the run is under way: resume.json is written once the scene has loaded, after the
+  // handler is installed (a fixed sleep was too short on a loaded machine under ASan).
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out + "/resume.json") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   kill(pid, sig);
   int st = 0;
   waitpid(pid, &st, 0);

@@ -109,7 +109,15 @@ Image render_golden(const Golden& g, const std::string& backend) {
   const std::string out = kBin + "/golden_runs/" + g.name + "_" + backend;
   fs::remove_all(out);
   fs::create_directories(kBin + "/golden_runs");
-  const CliResult r = cli(g.command + " --quiet --backend " + backend + " --out '" + out + "'", out);
+  // Under ASan: Mesa's EGL driver is dlopened and unloaded before exit, so LeakSanitizer cannot
+  // attribute (or suppress) its process-lifetime allocations; leak checking of the renderer's own
+  // code runs on the OSMesa path, which shares it.
+#if defined(__SANITIZE_ADDRESS__)
+  const std::string env = backend == "egl" ? "ASAN_OPTIONS=detect_leaks=0 " : "";
+#else
+  const std::string env;
+#endif
+  const CliResult r = cli_env(env, g.command + " --quiet --backend " + backend + " --out '" + out + "'", out);
   EXPECT_EQ(r.code, 0) << r.err;
   return read_png(out + "/" + g.frame);
 }
