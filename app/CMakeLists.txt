@@ -1,4 +1,4 @@
-add_executable(softcontact main.cpp runner.cpp)
+add_executable(softcontact main.cpp runner.cpp study.cpp)
 target_link_libraries(softcontact PRIVATE sim CLI11::CLI11 softcontact_warnings)
 target_compile_definitions(softcontact PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET render)

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "runner.hpp"
+#include "study.hpp"
 #include "sim/mesh_io.hpp"
 #include "sim/mesher.hpp"
 #include "sim/scene.hpp"
@@ -185,6 +186,36 @@ int main(int argc, char** argv) {
   diff->add_option("--tolerance", tol, "per-channel tolerance (0-255)")->capture_default_str()->check(CLI::Range(0, 255));
   diff->add_option("--max-fraction", frac, "fraction of pixels allowed to differ")->capture_default_str()->check(CLI::Range(0.0, 1.0));
 
+  app::StudyOptions so;
+  std::string knobs_list;
+  std::vector<std::string> value_lists;
+  auto* study = app.add_subcommand("study", "Sweep accuracy knobs one at a time against a finest-settings reference: "
+                                            "DIR/study.csv, study.md, accuracy_vs_time.png");
+  study->add_option("SCENE", so.scene, "scene file (.json)")->required();
+  study->add_option("--out", so.out, "output folder")->capture_default_str();
+  study->add_option("--set", so.sets, "override a scene value for every configuration: /json/pointer=VALUE (repeatable)");
+  study->add_option("--knobs", knobs_list, "comma-separated subset of: resolution, dt, solver, model, depth, lambda, mu");
+  study->add_option("--values", value_lists, "KNOB=V1,V2,… replaces a knob's values (repeatable), e.g. dt=2,1,0.5");
+  study->add_option("--duration", so.duration, "simulated seconds per configuration (default: the scene's)")
+      ->check(CLI::PositiveNumber);
+  study->add_option("--backend", so.backend, "off-screen GL for the plot: osmesa | egl")->capture_default_str()
+      ->check(CLI::IsMember({"osmesa", "egl"}));
+  study->add_flag("--no-images", no_images, "no accuracy_vs_time.png");
+  study->add_flag("-q,--quiet", so.quiet, "no progress output");
+
+  app::HertzOptions ho;
+  ho.scene = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json";
+  auto* hertz = app.add_subcommand("hertz", "Rigid sphere into an elastic block, per mesh spacing, against Hertz: "
+                                            "DIR/hertz.csv, hertz_curves.csv, hertz.md, hertz.png");
+  hertz->add_option("SCENE", ho.scene, "indentation scene (one body, a probe)")->capture_default_str();
+  hertz->add_option("--out", ho.out, "output folder")->capture_default_str();
+  hertz->add_option("--set", ho.sets, "override a scene value: /json/pointer=VALUE (repeatable)");
+  hertz->add_option("--h", ho.h, "mesh spacings in m (default 0.005 0.004 0.0032 0.0025)")->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  hertz->add_option("--backend", ho.backend, "osmesa | egl")->capture_default_str()->check(CLI::IsMember({"osmesa", "egl"}));
+  hertz->add_flag("--no-images", no_images, "no hertz.png");
+  hertz->add_flag("-q,--quiet", ho.quiet, "no progress output");
+
   std::string demo_out = "out/demo";
   auto* demo = app.add_subcommand("demo", "Render the kidney-probe scene (scenes/fig6_kidney_probe.json)");
   demo->add_option("--out", demo_out, "output folder")->capture_default_str();
@@ -206,6 +237,26 @@ int main(int argc, char** argv) {
 #else
     if (*diff) throw sim::InputError("diff: this build has no renderer/PNG support");
 #endif
+    if (*study || *hertz) {
+      app::install_interrupt_handler();
+      if (*hertz) {
+        ho.images = !no_images;
+        return app::run_hertz(ho);
+      }
+      std::stringstream ks(knobs_list);
+      for (std::string k; std::getline(ks, k, ',');)
+        if (!k.empty()) so.knobs.push_back(k);
+      for (const auto& v : value_lists) {
+        const auto eq = v.find('=');
+        if (eq == std::string::npos || eq == 0) throw sim::InputError("--values " + v + ": expected KNOB=V1,V2,…");
+        std::stringstream vs(v.substr(eq + 1));
+        auto& dst = so.values[v.substr(0, eq)];
+        for (std::string x; std::getline(vs, x, ',');)
+          if (!x.empty()) dst.push_back(x);
+      }
+      so.images = !no_images;
+      return app::run_study(so);
+    }
     if (*run || *compare || *demo) {
       // Before the scene loads (meshing can take seconds): a signal from then on stops cleanly.
       app::install_interrupt_handler();

@@ -94,11 +94,6 @@ json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, do
           {"total", total_ms}};
 }
 
-uint64_t fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) { h ^= c; h *= 1099511628211ull; }
-  return h;
-}
 
 std::string frame_name(int f) {
   char name[32];
@@ -164,7 +159,8 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   json sig_doc = {{"scene", scene.normalized}, {"methods", json::array()}, {"images", opt.images},
                   {"backend", opt.backend}, {"compare", opt.compare}};
   for (auto m : opt.methods) sig_doc["methods"].push_back(sim::method_name(m));
-  const std::string signature = hex64(fnv1a(sig_doc.dump()));
+  const std::string sig_text = sig_doc.dump();
+  const std::string signature = hex64(sim::fnv1a(sig_text.data(), sig_text.size()));
   const fs::path marker = out / "resume.json";
   int resume_from = 0;
   if (opt.resume) {

@@ -68,8 +68,11 @@ struct Plot {
     std::string name;
     Rgb color = {0, 0, 0};
     std::vector<double> x, y;
+    bool line = true;      // join the points in order
+    bool markers = false;  // a dot at each point
   };
   std::string title, xlabel, ylabel;
+  bool log_x = false, log_y = false;  // logarithmic axes (points <= 0 are left out)
   std::vector<Series> series;
 };
 

@@ -25,4 +25,12 @@ struct InputError : std::runtime_error {
 
 inline Vec3 row3(const MatX3& M, int i) { return M.row(i).transpose(); }
 
+// FNV-1a over n bytes, continuing from `h` (start with kFnvOffset): state hashes, run signatures.
+constexpr uint64_t kFnvOffset = 1469598103934665603ull;
+inline uint64_t fnv1a(const void* p, size_t n, uint64_t h = kFnvOffset) {
+  const unsigned char* c = static_cast<const unsigned char*>(p);
+  for (size_t i = 0; i < n; ++i) { h ^= c[i]; h *= 1099511628211ull; }
+  return h;
+}
+
 }  // namespace sim

@@ -150,47 +150,21 @@ StepReport World::step() {
     const Aabb boxA = box_of(a);
     const Aabb boxB = box_of(b);
     rep.ms.detect += ms_since(tb);
-    if (b == a) {
-      // Self-collision: A's vertices in A's own tets away from their 1-ring; depths against A's
-      // own surface away from each point's 1-ring (see sim/METHOD.md).
-      auto t0 = Clock::now();
-      const double ell = A.rest.mean_edge;
-      detect_points_in_tets(A.state.x, A.state.x, A.cfg.mesh.T, boxA, ell, 1e-12 * ell * ell * ell, hash_, scratch_,
-                            hits_, &A.rest.adj);
-      rep.ms.detect += ms_since(t0);
-      if (hits_.empty()) continue;
-      t0 = Clock::now();
-      if (!normals_ready[a]) {
-        normals_[a] = vertex_normals(A.state.x, A.rest.faces);
-        normals_ready[a] = 1;
-      }
-      SurfaceView sv{&A.state.x, &A.rest.faces, &normals_[a]};
-      if (rp.depth == DepthMethod::CloseFeatures) {
-        close_feature_depths(A.state.x, A.rest.adj, ell, hits_, sv, boxA, tri_hash_, depths_, true);
-      } else {
-        depths_.resize(hits_.size());
-        for (size_t k = 0; k < hits_.size(); ++k)
-          depths_[k] = closest_surface_depth(row3(A.state.x, hits_[k].vertex), sv, ell, hits_[k].vertex, &A.rest.adj);
-      }
-      for (size_t k = 0; k < hits_.size(); ++k) {
-        contacts_[a].push_back({hits_[k].vertex, a, hits_[k].tet, hits_[k].bary, depths_[k]});
-        rep.depth_fallbacks += depths_[k].fallback;
-      }
-      rep.n_self += static_cast<int>(hits_.size());
-      rep.ms.depth += ms_since(t0);
-      continue;
-    }
-    const Aabb region = boxA.intersect(boxB);
+    // A self pair (b == a) is one direction: A's vertices in A's own tets away from their 1-ring,
+    // depths against A's own surface away from each point's 1-ring (see sim/METHOD.md).
+    const bool self = b == a;
+    const Aabb region = self ? boxA : boxA.intersect(boxB);
     if (region.empty()) continue;
-    for (int dir = 0; dir < 2; ++dir) {
+    for (int dir = 0; dir < (self ? 1 : 2); ++dir) {
       const int ia = dir ? b : a, ib = dir ? a : b;
       Body& P = *bodies_[ia];
       Body& Q = *bodies_[ib];
       auto t0 = Clock::now();
-      const double cell = 0.5 * (P.rest.mean_edge + Q.rest.mean_edge);
+      const double cell = self ? P.rest.mean_edge : 0.5 * (P.rest.mean_edge + Q.rest.mean_edge);
       const double ellq = Q.rest.mean_edge;
+      const Adjacency* self_adj = self ? &P.rest.adj : nullptr;
       detect_points_in_tets(P.state.x, Q.state.x, Q.cfg.mesh.T, region, cell, 1e-12 * ellq * ellq * ellq, hash_,
-                            scratch_, hits_);
+                            scratch_, hits_, self_adj);
       rep.ms.detect += ms_since(t0);
       if (hits_.empty()) continue;
       t0 = Clock::now();
@@ -200,16 +174,18 @@ StepReport World::step() {
       }
       SurfaceView sv{&Q.state.x, &Q.rest.faces, &normals_[ib]};
       if (rp.depth == DepthMethod::CloseFeatures) {
-        close_feature_depths(P.state.x, P.rest.adj, P.rest.mean_edge, hits_, sv, region, tri_hash_, depths_);
+        close_feature_depths(P.state.x, P.rest.adj, P.rest.mean_edge, hits_, sv, region, tri_hash_, depths_, self);
       } else {
         depths_.resize(hits_.size());
         for (size_t k = 0; k < hits_.size(); ++k)
-          depths_[k] = closest_surface_depth(row3(P.state.x, hits_[k].vertex), sv, P.rest.mean_edge);
+          depths_[k] = closest_surface_depth(row3(P.state.x, hits_[k].vertex), sv, P.rest.mean_edge,
+                                             self ? hits_[k].vertex : -1, self_adj);
       }
       for (size_t k = 0; k < hits_.size(); ++k) {
         contacts_[ia].push_back({hits_[k].vertex, ib, hits_[k].tet, hits_[k].bary, depths_[k]});
         rep.depth_fallbacks += depths_[k].fallback;
       }
+      if (self) rep.n_self += static_cast<int>(hits_.size());
       rep.ms.depth += ms_since(t0);
     }
   }
@@ -420,11 +396,8 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
 }
 
 uint64_t World::state_hash() const {
-  uint64_t h = 1469598103934665603ull;
-  auto mix = [&](const void* p, size_t n) {
-    const unsigned char* c = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) { h ^= c[i]; h *= 1099511628211ull; }
-  };
+  uint64_t h = kFnvOffset;
+  auto mix = [&](const void* p, size_t n) { h = fnv1a(p, n, h); };
   mix(&t_, sizeof t_);
   for (auto& b : bodies_) {
     mix(b->state.x.data(), sizeof(double) * static_cast<size_t>(b->state.x.size()));

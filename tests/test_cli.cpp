@@ -4,7 +4,9 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -278,4 +280,84 @@ TEST(Cli, FullDiskOrUnwritableFolderIsAClearErrorAndExitCode1) {
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("cannot create the output folder"), std::string::npos) << r.err;
   EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+}
+
+namespace {
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> v;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
+  return v;
+}
+}  // namespace
+
+TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
+  // A coarse Hertz block for 0.3 s (the probe touches at ~0.12 s): two knobs, small values.
+  const std::string out = tmp("study");
+  CliResult r = cli("study " + kScenes + "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
+                    "--knobs dt,lambda --values dt=2,1 --values lambda=0.25,1 -q --out " + out, out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = lines(slurp(out + "/study.csv"));
+  // reference + dt {2, 1} + lambda {0.25, 1, 0.5 (the scene's, appended)}.
+  ASSERT_EQ(rows.size(), 1u + 1 + 2 + 3);
+  const auto head = split_csv(rows[0]);
+  auto col = [&](const std::string& n) { return static_cast<size_t>(std::find(head.begin(), head.end(), n) - head.begin()); };
+  for (const char* c : {"knob", "value", "ms_step", "ms_contact", "force_error", "displacement_error", "max_depth_m",
+                        "force_jump", "pareto", "tets", "dt"})
+    ASSERT_LT(col(c), head.size()) << c;
+  const auto ref = split_csv(rows[1]);
+  EXPECT_EQ(ref[col("knob")], "reference");
+  EXPECT_EQ(std::stod(ref[col("force_error")]), 0.0);
+  int pareto = 0;
+  double base_err = -1;
+  for (size_t i = 2; i < rows.size(); ++i) {
+    const auto c = split_csv(rows[i]);
+    const double fe = std::stod(c[col("force_error")]), de = std::stod(c[col("displacement_error")]);
+    EXPECT_TRUE(std::isfinite(fe) && std::isfinite(de)) << rows[i];
+    // The reference refines the mesh (resolution 0.75) and tightens CG: every row differs from it.
+    EXPECT_GT(fe, 0.0) << rows[i];
+    EXPECT_GT(de, 0.0) << rows[i];
+    EXPECT_GT(std::stod(c[col("ms_step")]), 0.0);
+    EXPECT_GT(std::stoi(c[col("tets")]), 0);
+    pareto += c[col("pareto")] == "1";
+    if (c[col("baseline")] == "1") {
+      if (base_err >= 0) {
+        EXPECT_EQ(fe, base_err) << "the scene's own configuration recurs in every series";
+      }
+      base_err = fe;
+    }
+  }
+  EXPECT_GT(pareto, 0);
+  EXPECT_LT(std::stoi(ref[col("tets")]), 10 * std::stoi(split_csv(rows[2])[col("tets")]));
+  EXPECT_GT(std::stoi(ref[col("tets")]), std::stoi(split_csv(rows[2])[col("tets")]));  // finer mesh
+  const std::string md = slurp(out + "/study.md");
+  EXPECT_NE(md.find("| knob | value |"), std::string::npos);
+  EXPECT_NE(md.find("◆"), std::string::npos);
+#ifdef SOFTCONTACT_HAVE_RENDER
+  EXPECT_GT(fs::file_size(out + "/accuracy_vs_time.png"), 1000u);
+#endif
+  // Bad options: one line, exit code 2, nothing run.
+  for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt"}) {
+    const std::string o = tmp("study_bad");
+    r = cli("study " + kScenes + "hertz_indentation.json " + bad + " -q --out " + o, o);
+    EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
+    EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+    EXPECT_FALSE(fs::exists(o + "/study.csv")) << bad;
+  }
+}
+
+TEST(Cli, HertzWritesTheComparisonPerMeshSpacing) {
+  const std::string out = tmp("hertz");
+  CliResult r = cli("hertz --h 0.006,0.005 --set /simulation/duration=0.4 --set '/probe/path/keys/1/t=0.3' "
+                    "--set '/probe/path/keys/2/t=0.4' -q --out " + out, out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = lines(slurp(out + "/hertz.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].rfind("h,tets,vertices", 0), 0u);
+  const auto curves = lines(slurp(out + "/hertz_curves.csv"));
+  EXPECT_EQ(curves.size(), 1u + 2 * 400);
+  EXPECT_NE(slurp(out + "/hertz.md").find("F_Hertz"), std::string::npos);
+#ifdef SOFTCONTACT_HAVE_RENDER
+  EXPECT_GT(fs::file_size(out + "/hertz.png"), 1000u);
+#endif
 }

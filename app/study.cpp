@@ -1,0 +1,633 @@
+#include "study.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <sstream>
+
+#include "runner.hpp"
+#include "sim/atomic_file.hpp"
+#include "sim/validation.hpp"
+#include "sim/world.hpp"
+#ifdef SOFTCONTACT_HAVE_RENDER
+#include "render/context.hpp"
+#include "render/png_writer.hpp"
+#include "render/renderer.hpp"
+#endif
+
+namespace app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using sim::Vec3;
+
+namespace {
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+// %g without the exponent's leading zero ("1e-5", as a user writes it).
+std::string short_num(double v) {
+  std::string s = num(v);
+  for (const char* e : {"e-0", "e+0"})
+    if (auto p = s.find(e); p != std::string::npos) s.erase(p + 2, 1);
+  return s;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
+  return v[m];
+}
+
+std::string machine_line() {
+  std::string cpu = "unknown CPU";
+  std::ifstream f("/proc/cpuinfo");
+  for (std::string line; std::getline(f, line);)
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  return cpu + ", " + std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) + " cores online";
+}
+
+std::string today() {
+  char b[32];
+  const std::time_t t = std::time(nullptr);
+  std::strftime(b, sizeof b, "%Y-%m-%d", std::gmtime(&t));
+  return b;
+}
+
+// One knob: the values swept, the scene's own value and the reference's.
+struct Knob {
+  std::string name, what;
+  std::vector<std::string> values;
+  std::string baseline, finest;
+  std::function<std::vector<std::string>(const std::string&)> sets;
+};
+
+double parse_number(const std::string& knob, const std::string& v) {
+  try {
+    size_t used = 0;
+    const double d = std::stod(v, &used);
+    if (used == v.size() && std::isfinite(d) && d > 0) return d;
+  } catch (const std::exception&) {
+  }
+  throw sim::InputError("--values " + knob + ": expected positive numbers, found '" + v + "'");
+}
+
+std::vector<Knob> make_knobs(const sim::Scene& base) {
+  const json& doc = base.normalized;
+  std::vector<Knob> k;
+  std::vector<std::pair<int, double>> hs;
+  for (size_t i = 0; i < doc["bodies"].size(); ++i) {
+    const json& m = doc["bodies"][i]["mesh"];
+    if (m.contains("h")) hs.emplace_back(static_cast<int>(i), m["h"].get<double>());
+  }
+  if (!hs.empty())
+    k.push_back({"resolution", "mesh spacing h × value (every procedural mesh)", {"2", "1.5", "1", "0.75"}, "1", "",
+                 [hs](const std::string& v) {
+                   const double f = parse_number("resolution", v);
+                   std::vector<std::string> s;
+                   for (auto [i, h] : hs) s.push_back("/bodies/" + std::to_string(i) + "/mesh/h=" + num(h * f));
+                   return s;
+                 }});
+  const double dt = base.world.dt;
+  k.push_back({"dt", "time step × value", {"4", "2", "1", "0.5"}, "1", "", [dt](const std::string& v) {
+                 return std::vector<std::string>{"/simulation/dt=" + num(dt * parse_number("dt", v))};
+               }});
+  bool any_fem = false;
+  for (const auto& b : base.bodies) any_fem |= b.model == "corotational";
+  if (any_fem) {
+    const auto& so = base.world.solver;
+    k.push_back({"solver", "CG relative tolerance / iteration cap",
+                 {"1e-2/60", "1e-3/60", "1e-4/60", "1e-5/60", "1e-6/300"},
+                 short_num(so.cg_tolerance) + "/" + std::to_string(so.cg_max_iterations), "1e-8/2000",
+                 [](const std::string& v) {
+                   const auto slash = v.find('/');
+                   const double tol = parse_number("solver", v.substr(0, slash));
+                   std::vector<std::string> s{"/simulation/solver/cg_tolerance=" + num(tol)};
+                   if (slash != std::string::npos)
+                     s.push_back("/simulation/solver/cg_max_iterations=" +
+                                 std::to_string(static_cast<int>(parse_number("solver", v.substr(slash + 1)))));
+                   return s;
+                 }});
+  }
+  const int nb = static_cast<int>(base.bodies.size());
+  k.push_back({"model", "deformable model of every body", {"corotational", "xpbd"}, base.bodies[0].model, "corotational",
+               [nb](const std::string& v) {
+                 if (v != "corotational" && v != "xpbd")
+                   throw sim::InputError("--values model: expected corotational or xpbd, found '" + v + "'");
+                 std::vector<std::string> s;
+                 for (int i = 0; i < nb; ++i) s.push_back("/bodies/" + std::to_string(i) + "/model=" + v);
+                 return s;
+               }});
+  const auto& rp = base.world.response;
+  k.push_back({"depth", "penetration depth approach", {"close_features", "closest_surface"},
+               rp.depth == sim::DepthMethod::CloseFeatures ? "close_features" : "closest_surface", "close_features",
+               [](const std::string& v) {
+                 if (v != "close_features" && v != "closest_surface")
+                   throw sim::InputError("--values depth: expected close_features or closest_surface, found '" + v + "'");
+                 return std::vector<std::string>{"/simulation/response/depth=" + v};
+               }});
+  if (rp.method == sim::Method::Paper) {
+    k.push_back({"lambda", "λ, attenuation of stages 3–4", {"0.25", "0.5", "0.75", "1"}, num(rp.attenuation), "",
+                 [](const std::string& v) {
+                   const double d = std::stod(v);
+                   if (!(d >= 0 && d <= 1)) throw sim::InputError("--values lambda: expected numbers in [0, 1]");
+                   return std::vector<std::string>{"/simulation/response/attenuation=" + num(d)};
+                 }});
+    k.push_back({"mu", "μ, share of a body's points that respond (stage 4)", {"0.1", "0.3", "0.6"}, num(rp.mu), "",
+                 [](const std::string& v) {
+                   const double d = std::stod(v);
+                   if (!(d >= 0 && d <= 1)) throw sim::InputError("--values mu: expected numbers in [0, 1]");
+                   return std::vector<std::string>{"/simulation/response/mu=" + num(d)};
+                 }});
+  }
+  // The finest resolution and time step are the smallest factors swept; λ and μ keep the scene's.
+  for (auto& kn : k)
+    if (kn.finest.empty()) kn.finest = kn.name == "resolution" || kn.name == "dt" ? "" : kn.baseline;
+  return k;
+}
+
+void finish_knobs(std::vector<Knob>& k) {
+  for (auto& kn : k) {
+    if (std::find(kn.values.begin(), kn.values.end(), kn.baseline) == kn.values.end()) kn.values.push_back(kn.baseline);
+    if (kn.name == "resolution" || kn.name == "dt") {
+      double m = 1e300;
+      for (const auto& v : kn.values) m = std::min(m, parse_number(kn.name, v));
+      for (const auto& v : kn.values)
+        if (parse_number(kn.name, v) == m) kn.finest = v;
+      std::sort(kn.values.begin(), kn.values.end(),
+                [&](const std::string& a, const std::string& b) { return parse_number(kn.name, a) > parse_number(kn.name, b); });
+    }
+  }
+}
+
+// What a run records.
+struct RunData {
+  std::vector<double> t;
+  std::vector<Vec3> F;                      // feedback force (probe) or net contact force on body 0, per step
+  std::vector<std::vector<sim::MatX3>> x;   // reference only: per sample, per body, displacement x − X
+  std::vector<std::vector<Vec3>> u;         // configurations: per sample, the region points' displacements
+  std::vector<std::vector<uint8_t>> ever;   // reference only: per body, vertex ever colliding
+  double max_depth = 0, cg_mean = 0;
+  sim::StageTimes med;                      // medians per stage
+  double ms_step = 0, ms_mean = 0;           // median and mean wall time of a step
+  std::string failed;                       // non-empty: the configuration diverged (its message)
+  int tets = 0, vertices = 0, steps = 0;
+  double dt = 0;
+  long long tunnelling = 0;
+};
+
+struct Region {
+  std::vector<std::vector<int>> verts;  // per body, reference vertex ids
+  std::vector<sim::MatX3> rest;         // per body, the reference rest positions (all vertices)
+  size_t size() const {
+    size_t n = 0;
+    for (const auto& v : verts) n += v.size();
+    return n;
+  }
+};
+
+bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const Region* region, RunData& d) {
+  sim::World w = sim::build_world(s);
+  const int nb = static_cast<int>(w.bodies().size());
+  d.dt = s.world.dt;
+  d.steps = s.steps();
+  for (const auto& b : w.bodies()) d.tets += static_cast<int>(b->cfg.mesh.T.rows()), d.vertices += b->num_vertices();
+  std::vector<std::vector<sim::Attachment>> emb(nb);
+  if (region)
+    for (int b = 0; b < nb; ++b)
+      emb[b] = sim::World::bind_points(w.bodies()[b]->cfg.mesh.V, w.bodies()[b]->cfg.mesh.T, region->verts[b], region->rest[b]);
+  else
+    for (int b = 0; b < nb; ++b) d.ever.emplace_back(w.bodies()[b]->num_vertices(), 0);
+  std::vector<long long> sample_step;
+  for (double ts : sample_t) sample_step.push_back(std::llround(ts / d.dt));
+  size_t next = 0;
+  std::vector<double> st[7];
+  long long cg = 0;
+  double total = 0;
+  for (int k = 0; k < d.steps; ++k) {
+    if (interrupted()) return false;
+    sim::StepReport r;
+    try {
+      r = w.step();
+    } catch (const sim::NumericalError& e) {
+      // A configuration too coarse or too stiff for its time step is a result, not a failure of the study.
+      d.failed = e.what();
+      d.steps = k;
+      break;
+    }
+    total += r.ms.total();
+    Vec3 F = r.probe_force;
+    if (!s.probe) F = w.bodies()[0]->response.colwise().sum().transpose();
+    d.t.push_back(r.t);
+    d.F.push_back(F);
+    d.max_depth = std::max(d.max_depth, r.max_depth);
+    d.tunnelling += r.probe_tunnelling;
+    cg += r.solver_iterations;
+    const double v[7] = {r.ms.detect, r.ms.depth, r.ms.penalty, r.ms.stage3, r.ms.stage4, r.ms.integrate, r.ms.total()};
+    for (int i = 0; i < 7; ++i) st[i].push_back(v[i]);
+    if (!region)
+      for (int b = 0; b < nb; ++b)
+        for (int vtx : w.bodies()[b]->colliding) d.ever[b][vtx] = 1;
+    while (next < sample_step.size() && sample_step[next] <= k + 1) {
+      if (sample_step[next] == k + 1) {
+        if (!region) {
+          std::vector<sim::MatX3> xs;
+          for (const auto& b : w.bodies()) xs.push_back(b->state.x - b->cfg.mesh.V);
+          d.x.push_back(std::move(xs));
+        } else {
+          std::vector<Vec3> us;
+          for (int b = 0; b < nb; ++b) {
+            const auto& B = *w.bodies()[b];
+            for (const auto& a : emb[b]) {
+              Vec3 u = Vec3::Zero();
+              for (int c = 0; c < 4; ++c) {
+                const int vtx = B.cfg.mesh.T(a.tet, c);
+                u += a.bary[c] * (B.state.x.row(vtx) - B.cfg.mesh.V.row(vtx)).transpose();
+              }
+              us.push_back(u);
+            }
+          }
+          d.u.push_back(std::move(us));
+        }
+      }
+      ++next;
+    }
+  }
+  d.med.detect = median(st[0]), d.med.depth = median(st[1]), d.med.penalty = median(st[2]);
+  d.med.stage3 = median(st[3]), d.med.stage4 = median(st[4]), d.med.integrate = median(st[5]);
+  d.ms_step = median(st[6]);
+  d.ms_mean = d.steps ? total / d.steps : 0;
+  d.cg_mean = d.steps ? double(cg) / d.steps : 0;
+  return true;
+}
+
+struct Row {
+  std::string knob, value;
+  bool baseline = false, reference = false;
+  RunData d;
+  double force_err = 0, disp_err = 0, jump = 0;
+  bool pareto = false;
+  // Mean wall time per simulated millisecond: what a configuration costs to run (the median step
+  // says little when bodies sleep between contacts), comparable across time steps.
+  double cost() const { return d.dt > 0 ? d.ms_mean * 1e-3 / d.dt : d.ms_mean; }
+};
+
+std::string csv_text(const std::vector<Row>& rows) {
+  std::ostringstream o;
+  o << "knob,value,baseline,reference,tets,vertices,dt,steps,ms_step,ms_detect,ms_depth,ms_penalty,ms_stage3,ms_stage4,"
+       "ms_integrate,ms_contact,ms_step_mean,ms_per_sim_ms,cg_iterations_mean,force_error,displacement_error,max_depth_m,force_jump,"
+       "tunnelling_steps,pareto,failed\n";
+  for (const auto& r : rows) {
+    const auto& d = r.d;
+    o << r.knob << "," << r.value << "," << r.baseline << "," << r.reference << "," << d.tets << "," << d.vertices << ","
+      << num(d.dt) << "," << d.steps << "," << num(d.ms_step) << "," << num(d.med.detect) << "," << num(d.med.depth) << ","
+      << num(d.med.penalty) << "," << num(d.med.stage3) << "," << num(d.med.stage4) << "," << num(d.med.integrate) << ","
+      << num(d.med.contact()) << "," << num(d.ms_mean) << "," << num(r.cost()) << "," << num(d.cg_mean) << "," << num(r.force_err) << "," << num(r.disp_err) << ","
+      << num(d.max_depth) << "," << num(r.jump) << "," << d.tunnelling << "," << r.pareto << ",\""
+      << (d.failed.empty() ? "" : "diverged") << "\"\n";
+  }
+  return o.str();
+}
+
+}  // namespace
+
+int run_study(const StudyOptions& opt) {
+  std::vector<std::string> base_sets = opt.sets;
+  if (opt.duration > 0) base_sets.push_back("/simulation/duration=" + num(opt.duration));
+  const sim::Scene base = sim::load_scene(opt.scene, base_sets);
+  std::vector<Knob> all = make_knobs(base), knobs;
+  for (const auto& [name, vals] : opt.values) {
+    auto it = std::find_if(all.begin(), all.end(), [&](const Knob& k) { return k.name == name; });
+    if (it == all.end()) throw sim::InputError("--values " + name + ": not a knob of this scene");
+    if (vals.empty()) throw sim::InputError("--values " + name + ": expected at least one value");
+    it->values = vals;
+  }
+  if (opt.knobs.empty()) {
+    knobs = all;
+  } else {
+    for (const auto& n : opt.knobs) {
+      auto it = std::find_if(all.begin(), all.end(), [&](const Knob& k) { return k.name == n; });
+      if (it == all.end()) {
+        std::string known;
+        for (const auto& k : all) known += (known.empty() ? "" : ", ") + k.name;
+        throw sim::InputError("--knobs: '" + n + "' is not a knob of this scene (expected one of: " + known + ")");
+      }
+      knobs.push_back(*it);
+    }
+  }
+  finish_knobs(all);
+  finish_knobs(knobs);
+  // Every configuration is parsed before anything runs, so a bad value fails in a second.
+  auto scene_for = [&](const std::vector<std::string>& extra) {
+    auto s = base_sets;
+    s.insert(s.end(), extra.begin(), extra.end());
+    return sim::load_scene(opt.scene, s);
+  };
+  std::vector<std::string> ref_sets;
+  std::string ref_desc;
+  for (const auto& k : all) {
+    const auto s = k.sets(k.finest);
+    ref_sets.insert(ref_sets.end(), s.begin(), s.end());
+    ref_desc += (ref_desc.empty() ? "" : ", ") + k.name + " " + k.finest;
+  }
+  const sim::Scene ref_scene = scene_for(ref_sets);
+  struct Planned {
+    std::string knob, value;
+    bool baseline;
+  };
+  std::vector<Planned> plan;
+  for (const auto& k : knobs)
+    for (const auto& v : k.values) {
+      (void)scene_for(k.sets(v));
+      plan.push_back({k.name, v, v == k.baseline});
+    }
+
+  const fs::path out(opt.out);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec || !fs::is_directory(out)) throw OutputError("cannot create the output folder " + out.string());
+
+  // Samples for the displacement error: 100 Hz, on multiples of the coarsest time step swept.
+  double coarsest = base.world.dt;
+  for (const auto& k : knobs)
+    if (k.name == "dt")
+      for (const auto& v : k.values) coarsest = std::max(coarsest, base.world.dt * parse_number("dt", v));
+  const double interval = coarsest * std::max(1.0, std::round(0.01 / coarsest));
+  std::vector<double> sample_t;
+  for (double t = interval; t <= base.duration + 1e-9; t += interval) sample_t.push_back(t);
+
+  auto say = [&](const std::string& m) {
+    if (!opt.quiet) std::cerr << "softcontact study: " << m << "\n";
+  };
+  say("reference (" + ref_desc + "), " + std::to_string(ref_scene.steps()) + " steps");
+  Row ref;
+  ref.knob = "reference", ref.value = "finest", ref.reference = true;
+  if (!run_config(ref_scene, sample_t, nullptr, ref.d)) {
+    std::cerr << "softcontact: study interrupted during the reference run; nothing written\n";
+    return 1;
+  }
+  if (!ref.d.failed.empty()) {
+    std::cerr << "softcontact: study: the reference run failed: " << ref.d.failed << "\n";
+    return 1;
+  }
+  Region region;
+  for (size_t b = 0; b < ref_scene.bodies.size(); ++b) {
+    std::vector<int> v;
+    for (size_t i = 0; i < ref.d.ever[b].size(); ++i)
+      if (ref.d.ever[b][i]) v.push_back(static_cast<int>(i));
+    region.verts.push_back(std::move(v));
+    region.rest.push_back(ref_scene.bodies[b].mesh.V);
+  }
+  std::vector<std::vector<Vec3>> ref_u;
+  double ref_u2 = 0, ref_f2 = 0;
+  for (const auto& xs : ref.d.x) {
+    std::vector<Vec3> us;
+    for (size_t b = 0; b < region.verts.size(); ++b)
+      for (int v : region.verts[b]) {
+        us.push_back(xs[b].row(v).transpose());
+        ref_u2 += us.back().squaredNorm();
+      }
+    ref_u.push_back(std::move(us));
+  }
+  ref.d.x.clear();
+  for (const auto& f : ref.d.F) ref_f2 += f.squaredNorm();
+  say("reference: " + num(ref.d.ms_step) + " ms/step, " + std::to_string(region.size()) + " contact-region points");
+
+  auto continuity_of = [](const RunData& d) {
+    std::vector<double> fx, fy, fz;
+    for (const auto& f : d.F) fx.push_back(f.x()), fy.push_back(f.y()), fz.push_back(f.z());
+    const Continuity c = force_continuity(fx, fy, fz);
+    return c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0;
+  };
+  ref.jump = continuity_of(ref.d);
+  std::vector<Row> rows{ref};
+  std::map<std::string, size_t> done;  // override set -> row (the baseline recurs in every series)
+  auto write_csv = [&] { sim::write_file_atomic((out / "study.csv").string(), csv_text(rows)); };
+  for (size_t i = 0; i < plan.size(); ++i) {
+    const auto& p = plan[i];
+    const Knob& k = *std::find_if(knobs.begin(), knobs.end(), [&](const Knob& x) { return x.name == p.knob; });
+    auto sets = k.sets(p.value);
+    std::string key;
+    for (const auto& s : p.baseline ? std::vector<std::string>{} : sets) key += s + ";";
+    Row row;
+    row.knob = p.knob, row.value = p.value, row.baseline = p.baseline;
+    if (auto it = done.find(key); it != done.end()) {
+      row.d = rows[it->second].d;
+      row.force_err = rows[it->second].force_err, row.disp_err = rows[it->second].disp_err;
+      row.jump = rows[it->second].jump;
+    } else {
+      const sim::Scene sc = scene_for(p.baseline ? std::vector<std::string>{} : sets);
+      if (!run_config(sc, sample_t, &region, row.d)) {
+        write_csv();
+        std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the "
+                  << rows.size() << " finished rows\n";
+        return 1;
+      }
+      row.force_err = ref_f2 > 0 ? sim::relative_l2_resampled(ref.d.t, ref.d.F, row.d.t, row.d.F) : NAN;
+      if (!row.d.failed.empty()) row.force_err = NAN;
+      double e2 = 0;
+      for (size_t s = 0; s < ref_u.size() && s < row.d.u.size(); ++s)
+        for (size_t j = 0; j < ref_u[s].size(); ++j) e2 += (row.d.u[s][j] - ref_u[s][j]).squaredNorm();
+      row.disp_err = ref_u2 > 0 && row.d.failed.empty() ? std::sqrt(e2 / ref_u2) : NAN;
+      row.jump = continuity_of(row.d);
+      done[key] = rows.size();
+    }
+    say("[" + std::to_string(i + 1) + "/" + std::to_string(plan.size()) + "] " + p.knob + " = " + p.value + ": " +
+        (row.d.failed.empty() ? num(row.d.ms_mean) + " ms/step (mean), force error " + num(row.force_err) +
+                                    ", displacement error " + num(row.disp_err)
+                              : "failed: " + row.d.failed));
+    rows.push_back(std::move(row));
+    write_csv();
+  }
+  // Pareto front over distinct configurations: time per step against force error.
+  {
+    std::vector<double> c, e;
+    for (const auto& r : rows)
+      c.push_back(r.cost()), e.push_back(!r.d.failed.empty() ? NAN : std::isfinite(r.force_err) ? r.force_err : r.disp_err);
+    const auto front = sim::pareto_front(c, e);
+    for (size_t i = 0; i < rows.size(); ++i) rows[i].pareto = front[i];
+  }
+  write_csv();
+
+  // study.md
+  std::ostringstream md;
+  md << "# Accuracy against time: " << base.name << "\n\n"
+     << "Scene `" << opt.scene << "`, " << num(base.duration) << " s simulated; measured " << today() << " on "
+     << machine_line() << ", one thread.\n\n"
+     << "Reference: the finest setting of every knob (" << ref_desc << "): " << ref.d.tets << " tets, "
+     << num(ref.d.ms_step) << " ms per step. Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
+     << "- **force error**: relative L2 error of the " << (base.probe ? "probe's feedback force" : "net contact force on " + base.bodies[0].name)
+     << " over the run, against the reference, resampled at the reference's steps;\n"
+     << "- **displacement error**: relative RMS error of the displacement of the contact region (the "
+     << region.size() << " points that collided in the reference), every " << num(interval * 1e3) << " ms;\n"
+     << "- **max depth**: the deepest residual penetration of the run;\n"
+     << "- **jump**: RMS step-to-step change of the force over its mean (force continuity; lower is smoother; it "
+        "depends on the time step);\n"
+     << "- **ms/step**: median wall time of a whole step, of which **contact** is stages 1–4 (medians); **ms/sim ms**: "
+        "mean wall time per simulated millisecond (mean step × 1 ms / dt), the cost of the run, compared across time "
+        "steps (the median says little when bodies sleep between contacts);\n"
+     << "- **Pareto**: ◆ = no other row is both cheaper (ms/sim ms) and more accurate (force error). Timings of rows "
+        "within a few per cent of each other are within the machine's noise.\n\n"
+     << "| knob | value | tets | dt (ms) | ms/step | contact (ms) | ms/sim ms | force error | displacement error | max depth (mm) | jump | Pareto |\n"
+     << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|\n";
+  for (const auto& r : rows) {
+    char b[512];
+    std::snprintf(b, sizeof b, "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f | %.3g | %.3g | %.3f | %.3g | %s |\n",
+                  r.knob.c_str(), r.value.c_str(), r.baseline ? " *scene*" : "", r.d.tets, r.d.dt * 1e3, r.d.ms_step,
+                  r.d.med.contact(), r.cost(),
+                  r.force_err, r.disp_err, r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
+    md << b;
+    if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |\n";
+  }
+  md << "\nKnobs: ";
+  for (size_t i = 0; i < knobs.size(); ++i) md << (i ? "; " : "") << "`" << knobs[i].name << "` " << knobs[i].what;
+  md << ".\n";
+  sim::write_file_atomic((out / "study.md").string(), md.str());
+
+#ifdef SOFTCONTACT_HAVE_RENDER
+  if (opt.images) {
+    auto ctx = render::create_context(opt.backend);
+    render::Renderer renderer(*ctx);
+    render::Plot pl;
+    pl.title = base.name + ": force error against the reference vs time per step (one knob at a time)";
+    pl.xlabel = "wall ms per simulated ms (median step time x 1 ms / dt)";
+    pl.ylabel = "force error (relative L2)";
+    pl.log_x = pl.log_y = true;
+    const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f},
+                                   {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f}, {0.55f, 0.35f, 0.2f}};
+    for (size_t k = 0; k < knobs.size(); ++k) {
+      render::Plot::Series se;
+      se.name = knobs[k].name;
+      se.color = palette[k % 7];
+      se.markers = true;
+      for (const auto& r : rows)
+        if (r.knob == knobs[k].name) se.x.push_back(r.cost()), se.y.push_back(r.force_err);
+      pl.series.push_back(std::move(se));
+    }
+    render::Plot::Series front;
+    front.name = "Pareto front";
+    front.color = {0.1f, 0.1f, 0.1f};
+    std::vector<std::pair<double, double>> fp;
+    for (const auto& r : rows)
+      if (r.pareto && r.force_err > 0) fp.emplace_back(r.cost(), r.force_err);
+    std::sort(fp.begin(), fp.end());
+    for (auto [x, y] : fp) front.x.push_back(x), front.y.push_back(y);
+    pl.series.push_back(std::move(front));
+    render::write_png((out / "accuracy_vs_time.png").string(), renderer.plot(pl, 1200, 700));
+  }
+#endif
+  say("wrote " + (out / "study.csv").string() + ", study.md" + (opt.images ? ", accuracy_vs_time.png" : ""));
+  return 0;
+}
+
+int run_hertz(const HertzOptions& opt) {
+  std::vector<double> hs = opt.h.empty() ? std::vector<double>{0.005, 0.004, 0.0032, 0.0025} : opt.h;
+  std::vector<sim::Scene> scenes;
+  for (double h : hs) {
+    auto s = opt.sets;
+    s.push_back("/bodies/0/mesh/h=" + num(h));
+    scenes.push_back(sim::load_scene(opt.scene, s));
+    if (scenes.back().bodies.size() != 1 || !scenes.back().probe)
+      throw sim::InputError(opt.scene + ": expected one body and a probe for `hertz`");
+  }
+  const fs::path out(opt.out);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec || !fs::is_directory(out)) throw OutputError("cannot create the output folder " + out.string());
+  std::vector<sim::IndentationResult> res;
+  std::ostringstream sum, curves;
+  sum << "h,tets,vertices,mean_edge,hold_indentation,hold_approach,hold_residual_depth,hold_force,hertz_force,rel_error,"
+         "rel_error_elastic,rms_loading_error,ms_step\n";
+  curves << "h,t,approach,indentation,force,hertz,max_depth\n";
+  for (size_t i = 0; i < hs.size(); ++i) {
+    if (interrupted()) {
+      std::cerr << "softcontact: hertz interrupted; nothing written\n";
+      return 1;
+    }
+    if (!opt.quiet) std::cerr << "softcontact hertz: h = " << num(hs[i] * 1e3) << " mm\n";
+    res.push_back(sim::run_indentation(scenes[i]));
+    const auto& r = res.back();
+    sum << num(hs[i]) << "," << r.tets << "," << r.vertices << "," << num(r.mean_edge) << "," << num(r.hold_indentation)
+        << "," << num(r.hold_approach) << "," << num(r.hold_depth) << "," << num(r.hold_force) << "," << num(r.hold_hertz)
+        << "," << num(r.rel_error) << "," << num(r.rel_error_elastic) << "," << num(r.rms_loading_error) << "," << num(r.ms_per_step) << "\n";
+    for (const auto& s : r.samples)
+      curves << num(hs[i]) << "," << num(s.t) << "," << num(s.approach) << "," << num(s.indentation) << ","
+             << num(s.force) << "," << num(s.hertz) << "," << num(s.max_depth) << "\n";
+    if (!opt.quiet)
+      std::cerr << "  " << r.tets << " tets: F = " << num(r.hold_force) << " N at δ = " << num(r.hold_approach * 1e3)
+                << " mm, Hertz " << num(r.hold_hertz) << " N, error " << num(100 * r.rel_error) << " %\n";
+  }
+  sim::write_file_atomic((out / "hertz.csv").string(), sum.str());
+  sim::write_file_atomic((out / "hertz_curves.csv").string(), curves.str());
+  const sim::Material& m = scenes[0].bodies[0].material;
+  std::ostringstream md;
+  md << "# Hertz contact: " << scenes[0].name << "\n\n"
+     << "Rigid sphere R = " << num(res[0].R * 1e3) << " mm, E = " << num(m.young_modulus) << " Pa, ν = "
+     << num(m.poisson_ratio) << " (E* = " << num(res[0].E_star) << " Pa); measured " << today() << " on " << machine_line()
+     << ".\nF_Hertz = 4/3 · E* · √R · δ^{3/2} at the indenter's approach δ (rest top of the block − lowest point of the "
+        "sphere), as in a displacement-controlled test; the error is taken over the hold at the end of the run. The "
+        "residual depth is how far the sphere stays inside the mesh (the penalty method's share of the error); "
+        "*max displacement* is the body's largest downward vertex displacement, and *error at it* compares the force "
+        "with Hertz at that displacement (the body's own response, without the residual penetration).\n\n"
+     << "| h (mm) | tets | max displacement (mm) | approach δ (mm) | residual depth (mm) | F (N) | F_Hertz (N) | error | RMS error, loading | error at max displacement | ms/step |\n"
+     << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (size_t i = 0; i < hs.size(); ++i) {
+    const auto& r = res[i];
+    char b[400];
+    std::snprintf(b, sizeof b, "| %.2f | %d | %.3f | %.3f | %.3f | %.4f | %.4f | %+.1f %% | %.1f %% | %+.0f %% | %.2f |\n",
+                  hs[i] * 1e3, r.tets, r.hold_indentation * 1e3, r.hold_approach * 1e3, r.hold_depth * 1e3, r.hold_force,
+                  r.hold_hertz, 100 * r.rel_error, 100 * r.rms_loading_error, 100 * r.rel_error_elastic, r.ms_per_step);
+    md << b;
+  }
+  sim::write_file_atomic((out / "hertz.md").string(), md.str());
+#ifdef SOFTCONTACT_HAVE_RENDER
+  if (opt.images) {
+    auto ctx = render::create_context(opt.backend);
+    render::Renderer renderer(*ctx);
+    render::Plot pl;
+    pl.title = scenes[0].name + ": feedback force vs indentation, per mesh spacing, and Hertz";
+    pl.xlabel = "approach delta (mm)";
+    pl.ylabel = "F (N)";
+    const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.9f, 0.55f, 0.0f}, {0.1f, 0.6f, 0.2f}, {0.1f, 0.35f, 0.85f},
+                                   {0.6f, 0.3f, 0.7f}};
+    double dmax = 0;
+    for (size_t i = 0; i < res.size(); ++i) {
+      render::Plot::Series se;
+      se.name = "h = " + num(hs[i] * 1e3) + " mm (" + std::to_string(res[i].tets) + " tets)";
+      se.color = palette[i % 5];
+      for (const auto& s : res[i].samples)
+        if (s.t <= res[i].samples.back().t * 0.85) {  // the loading part; the hold is one point
+          se.x.push_back(s.approach * 1e3), se.y.push_back(s.force);
+          dmax = std::max(dmax, s.approach);
+        }
+      pl.series.push_back(std::move(se));
+    }
+    render::Plot::Series hz;
+    hz.name = "Hertz";
+    hz.color = {0.1f, 0.1f, 0.1f};
+    for (int k = 0; k <= 100; ++k) {
+      const double d = std::max(0.0, dmax) * k / 100.0;
+      hz.x.push_back(d * 1e3), hz.y.push_back(sim::hertz_force(m.young_modulus, m.poisson_ratio, res[0].R, d));
+    }
+    pl.series.push_back(std::move(hz));
+    render::write_png((out / "hertz.png").string(), renderer.plot(pl, 1200, 700));
+  }
+#endif
+  return 0;
+}
+
+}  // namespace app

@@ -1,0 +1,67 @@
+// Validation and accuracy metrics: Hertz contact against the shipped indentation scene, the
+// resampled relative L2 error and the Pareto front of the accuracy/time study.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/validation.hpp"
+
+using namespace sim;
+
+TEST(Validation, HertzForceByHand) {
+  // 4/3 · 20000/(1 − 0.09) · √0.01 · 0.002^1.5 = 0.26210 N.
+  EXPECT_NEAR(hertz_force(20000, 0.3, 0.01, 0.002), 4.0 / 3.0 * 20000 / 0.91 * 0.1 * 8.94427191e-5, 1e-9);
+  EXPECT_EQ(hertz_force(20000, 0.3, 0.01, 0.0), 0.0);
+  EXPECT_EQ(hertz_force(20000, 0.3, 0.01, -1e-3), 0.0);
+}
+
+TEST(Validation, RelativeL2ResamplesOntoTheReferenceTimes) {
+  std::vector<double> tr, t2;
+  std::vector<Vec3> Fr, F2, Fs;
+  for (int k = 1; k <= 100; ++k) tr.push_back(k * 1e-3), Fr.push_back(Vec3(0, 0, 3.0 * k * 1e-3 + 1));
+  for (int k = 1; k <= 25; ++k) t2.push_back(k * 4e-3), F2.push_back(Vec3(0, 0, 3.0 * k * 4e-3 + 1));
+  // A linear signal on a 4× coarser grid interpolates exactly (the first 3 reference samples sit
+  // before t2.front() and are held, so they carry a small error).
+  const double e = relative_l2_resampled(tr, Fr, t2, F2);
+  EXPECT_LT(e, 1e-3);
+  EXPECT_GT(e, 0.0);
+  EXPECT_EQ(relative_l2_resampled(tr, Fr, tr, Fr), 0.0);
+  for (const auto& f : Fr) Fs.push_back(1.1 * f);
+  EXPECT_NEAR(relative_l2_resampled(tr, Fr, tr, Fs), 0.1, 1e-12);
+  EXPECT_EQ(relative_l2_resampled(tr, std::vector<Vec3>(100, Vec3::Zero()), tr, Fs), 0.0);  // no signal
+}
+
+TEST(Validation, ParetoFront) {
+  //                 cost: 1    2    3    4     5
+  const std::vector<double> c{1, 2, 3, 4, 5}, e{0.5, 0.6, 0.2, 0.2, NAN};
+  const auto f = pareto_front(c, e);
+  EXPECT_TRUE(f[0]);   // cheapest
+  EXPECT_FALSE(f[1]);  // dearer and worse than 0
+  EXPECT_TRUE(f[2]);   // most accurate, cheapest among the most accurate
+  EXPECT_FALSE(f[3]);  // as accurate as 2, dearer
+  EXPECT_FALSE(f[4]);  // NaN error
+}
+
+// The shipped Hertz scene (sphere R = 10 mm pressed 2 mm into a 40×40×20 mm block, E = 20 kPa,
+// ν = 0.3) at two mesh spacings. Measured 2026-12-14: force at the approach −1.9 % (h = 5 mm) and
+// −20.7 % (3.2 mm) from Hertz; force against the body's own largest displacement +305 % and
+// +179 %. The paper's method leaves ~1.2 mm of the 2 mm approach as residual penetration at every
+// resolution and stage 4 spreads the load over μN points, so only the body's response converges.
+TEST(Validation, HertzIndentationTrendAndLooseBound) {
+  auto run = [](double h) {
+    return run_indentation(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json",
+                                      {"/bodies/0/mesh/h=" + std::to_string(h)}));
+  };
+  const IndentationResult coarse = run(0.005), fine = run(0.0032);
+  EXPECT_GT(fine.tets, 2 * coarse.tets);
+  for (const auto* r : {&coarse, &fine}) {
+    EXPECT_GT(r->hold_force, 0.0);
+    EXPECT_NEAR(r->hold_approach, 0.002, 2e-4);                 // the scene presses 2 mm
+    EXPECT_LT(std::abs(r->rel_error), 0.35) << r->tets << " tets";  // loose bound at the approach
+    EXPECT_GT(r->hold_depth, 0.0);
+  }
+  // The body's own response moves toward Hertz as the mesh refines (stiffer than Hertz: a finite
+  // block on a fixed base, linear tets, and the distributed stage-4 load).
+  EXPECT_GT(coarse.rel_error_elastic, 0.0);
+  EXPECT_LT(fine.rel_error_elastic, coarse.rel_error_elastic - 0.3);
+}
