@@ -503,8 +503,8 @@ int run_study(const StudyOptions& opt) {
     auto ctx = render::create_context(opt.backend);
     render::Renderer renderer(*ctx);
     render::Plot pl;
-    pl.title = base.name + ": force error against the reference vs time per step (one knob at a time)";
-    pl.xlabel = "wall ms per simulated ms (median step time x 1 ms / dt)";
+    pl.title = base.name + ": force error against the reference vs cost (one knob at a time from the scene's settings)";
+    pl.xlabel = "wall ms per simulated ms (mean step time x 1 ms / dt)";
     pl.ylabel = "force error (relative L2)";
     pl.log_x = pl.log_y = true;
     const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f},

@@ -38,7 +38,8 @@ void BM_ModelStep(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(w.step());
   st.counters["tets"] = double(tets);
 }
-BENCHMARK(BM_ModelStep)->Arg(60)->Arg(40)->Arg(25)->Arg(16)->Unit(benchmark::kMillisecond);
+// Lattice spacings 11, 7, 4.4, 2.8 mm: about 1k, 4k, 16k and 64k tets (the scaling slope in README).
+BENCHMARK(BM_ModelStep)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond);
 
 // Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
 // the time the paper's accuracy costs over the baselines, the model integration excluded.

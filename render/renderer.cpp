@@ -583,7 +583,7 @@ struct Renderer::Impl {
       dl->AddText(ImVec2(8, Y(y) - 7), ink, buf);
     }
     dl->AddRect(ImVec2(L, T), ImVec2(R, B), ink);
-    dl->AddText(ImVec2(L, 12), ink, pl.title.c_str());
+    dl->AddText(ImVec2(L, 4), ink, pl.title.c_str());
     dl->AddText(ImVec2((L + R) / 2 - 30, B + 26), ink, pl.xlabel.c_str());
     dl->AddText(ImVec2(8, T - 22), ink, pl.ylabel.c_str());
     float ly = T + 10;
