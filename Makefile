@@ -21,11 +21,12 @@ test: build
 bench: build
 	@bash bench/run.sh $(BUILD)
 
-# The whole suite under AddressSanitizer + UBSan, except the 100 000-step run (slow under ASan);
+# The whole suite under AddressSanitizer + UBSan, except the 100 000-step run (slow under ASan) and
+# the Bullet peer smoke (Bullet itself is not instrumented);
 # Mesa's own process-lifetime allocations are suppressed (.ci/lsan.supp), ours are not.
 asan: deps
 	cmake --preset asan >/dev/null && cmake --build build-asan -j $(JOBS) && cd build-asan && \
-	  LSAN_OPTIONS=suppressions=$(CURDIR)/.ci/lsan.supp:print_suppressions=0 ctest --output-on-failure -j $(JOBS) -LE long
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/.ci/lsan.supp:print_suppressions=0 ctest --output-on-failure -j $(JOBS) -LE "long|peer"
 
 # libFuzzer targets (clang), FUZZ_SECONDS each (default 60); a finding fails.
 FUZZ_SECONDS ?= 60

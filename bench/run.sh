@@ -28,4 +28,9 @@ with open(f"{out}/summary.txt", "w") as f:
         f.write(f"{b['run_name']}: {b['real_time']:.4g} {b['time_unit']} median" + (f" ({extra})" if extra else "") + "\n")
 print(open(f"{out}/summary.txt").read(), end="")
 PY
+if [ -x "$BUILD/bin/softcontact_bullet_peer" ]; then
+  "$BUILD/bin/softcontact_bullet_peer" --csv "$OUT/bullet_peer.csv" | grep -v '^\(Nodes\|Links\|Faces\|Tetras\):' \
+    | tee "$OUT/bullet_peer.txt"
+  cat "$OUT/bullet_peer.txt" >> "$OUT/summary.txt"
+fi
 echo "bench: results in $OUT/bench.csv, $OUT/bench.json, $OUT/summary.txt"
