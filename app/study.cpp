@@ -68,6 +68,18 @@ std::string today() {
   return b;
 }
 
+#ifdef SOFTCONTACT_HAVE_RENDER
+const render::Rgb kPalette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f},
+                                {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f}, {0.55f, 0.35f, 0.2f}};
+constexpr size_t kColors = sizeof kPalette / sizeof kPalette[0];
+
+void write_plot(const std::string& backend, const render::Plot& pl, const fs::path& file) {
+  auto ctx = render::create_context(backend);
+  render::Renderer renderer(*ctx);
+  render::write_png(file.string(), renderer.plot(pl, 1200, 700));
+}
+#endif
+
 // One knob: the values swept, the scene's own value and the reference's.
 struct Knob {
   std::string name, what;
@@ -500,19 +512,15 @@ int run_study(const StudyOptions& opt) {
 
 #ifdef SOFTCONTACT_HAVE_RENDER
   if (opt.images) {
-    auto ctx = render::create_context(opt.backend);
-    render::Renderer renderer(*ctx);
     render::Plot pl;
     pl.title = base.name + ": force error against the reference vs cost (one knob at a time from the scene's settings)";
     pl.xlabel = "wall ms per simulated ms (mean step time x 1 ms / dt)";
     pl.ylabel = "force error (relative L2)";
     pl.log_x = pl.log_y = true;
-    const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f},
-                                   {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f}, {0.55f, 0.35f, 0.2f}};
     for (size_t k = 0; k < knobs.size(); ++k) {
       render::Plot::Series se;
       se.name = knobs[k].name;
-      se.color = palette[k % 7];
+      se.color = kPalette[k % kColors];
       se.markers = true;
       for (const auto& r : rows)
         if (r.knob == knobs[k].name) se.x.push_back(r.cost()), se.y.push_back(r.force_err);
@@ -527,7 +535,7 @@ int run_study(const StudyOptions& opt) {
     std::sort(fp.begin(), fp.end());
     for (auto [x, y] : fp) front.x.push_back(x), front.y.push_back(y);
     pl.series.push_back(std::move(front));
-    render::write_png((out / "accuracy_vs_time.png").string(), renderer.plot(pl, 1200, 700));
+    write_plot(opt.backend, pl, out / "accuracy_vs_time.png");
   }
 #endif
   say("wrote " + (out / "study.csv").string() + ", study.md" + (opt.images ? ", accuracy_vs_time.png" : ""));
@@ -596,19 +604,15 @@ int run_hertz(const HertzOptions& opt) {
   sim::write_file_atomic((out / "hertz.md").string(), md.str());
 #ifdef SOFTCONTACT_HAVE_RENDER
   if (opt.images) {
-    auto ctx = render::create_context(opt.backend);
-    render::Renderer renderer(*ctx);
     render::Plot pl;
-    pl.title = scenes[0].name + ": feedback force vs indentation, per mesh spacing, and Hertz";
+    pl.title = scenes[0].name + ": feedback force vs the sphere's approach, per mesh spacing, and Hertz";
     pl.xlabel = "approach delta (mm)";
     pl.ylabel = "F (N)";
-    const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.9f, 0.55f, 0.0f}, {0.1f, 0.6f, 0.2f}, {0.1f, 0.35f, 0.85f},
-                                   {0.6f, 0.3f, 0.7f}};
     double dmax = 0;
     for (size_t i = 0; i < res.size(); ++i) {
       render::Plot::Series se;
       se.name = "h = " + num(hs[i] * 1e3) + " mm (" + std::to_string(res[i].tets) + " tets)";
-      se.color = palette[i % 5];
+      se.color = kPalette[i % kColors];
       for (const auto& s : res[i].samples)
         if (s.t <= res[i].samples.back().t * 0.85) {  // the loading part; the hold is one point
           se.x.push_back(s.approach * 1e3), se.y.push_back(s.force);
@@ -624,7 +628,7 @@ int run_hertz(const HertzOptions& opt) {
       hz.x.push_back(d * 1e3), hz.y.push_back(sim::hertz_force(m.young_modulus, m.poisson_ratio, res[0].R, d));
     }
     pl.series.push_back(std::move(hz));
-    render::write_png((out / "hertz.png").string(), renderer.plot(pl, 1200, 700));
+    write_plot(opt.backend, pl, out / "hertz.png");
   }
 #endif
   return 0;
