@@ -172,6 +172,10 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "Simulate a scene and render DIR/frame_NNNNN.png, forces.csv, run.json");
   add_run_opts(run);
   run->add_option("--method", method, "override the scene's response method");
+  run->add_option("--haptic-rate", ro.haptic_rate,
+                  "decoupled haptic loop: the probe's feedback force at this rate (Hz) in forces.csv, against the "
+                  "latest deformation; the deformation keeps the scene's dt (per-step rows in forces_steps.csv)")
+      ->check(CLI::Range(1.0, 1e6));
   auto* compare = app.add_subcommand("compare", "Simulate a scene with several methods, side by side");
   add_run_opts(compare);
   compare->add_option("--methods", methods, "comma-separated methods")->capture_default_str();

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -55,6 +56,10 @@ struct Track {
   long long tunnelling = 0, fallbacks = 0, capped = 0;  // steps the probe tunnelled; depth fallbacks; capped bodies
   std::deque<float> history;  // |F| per step over the HUD window
   sim::StepReport last;
+  std::ostringstream steps_csv;   // haptic mode: the per-step rows (forces_steps.csv)
+  long long next_tick = 1;        // haptic mode: index of the next tick (t = k / rate)
+  std::vector<double> haptic_ms;  // wall time per haptic evaluation
+  std::vector<double> hx, hy, hz; // haptic force per tick
   std::string failed;         // non-empty: this method diverged and stopped (its message)
 };
 
@@ -149,6 +154,7 @@ Continuity force_continuity(const std::vector<double>& fx, const std::vector<dou
 
 int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
+  if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
   const fs::path out(opt.out);
   std::error_code ec;
   fs::create_directories(out, ec);
@@ -159,6 +165,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   json sig_doc = {{"scene", scene.normalized}, {"methods", json::array()}, {"images", opt.images},
                   {"backend", opt.backend}, {"compare", opt.compare}};
   for (auto m : opt.methods) sig_doc["methods"].push_back(sim::method_name(m));
+  if (opt.haptic_rate > 0) sig_doc["haptic_rate"] = opt.haptic_rate;
   const std::string sig_text = sig_doc.dump();
   const std::string signature = hex64(sim::fnv1a(sig_text.data(), sig_text.size()));
   const fs::path marker = out / "resume.json";
@@ -194,7 +201,15 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   const int spf = std::max(1, static_cast<int>(std::llround(1.0 / (scene.render.fps * dt))));
   const int steps = frames * spf;
   const size_t hist_len = static_cast<size_t>(std::max(1.0, std::round(2.0 / dt)));  // HUD plot: last 2 s
-  for (auto& tr : tracks) tr->csv << csv_header();
+  const bool haptic = opt.haptic_rate > 0;
+  for (auto& tr : tracks) {
+    if (haptic) {
+      tr->csv << "t,fx,fy,fz,f_mag,n_probe_contacts,max_depth,deformation_t\n";
+      tr->steps_csv << csv_header();
+    } else {
+      tr->csv << csv_header();
+    }
+  }
 
 #ifdef SOFTCONTACT_HAVE_RENDER
   std::unique_ptr<render::GlContext> ctx;
@@ -237,6 +252,18 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
         for (auto& tr : tracks) {
           if (!tr->failed.empty()) continue;
           try {
+            // Haptic loop: every tick up to the end of this step, against the latest deformation.
+            const double t_end = tr->world.time() + dt;
+            while (haptic && static_cast<double>(tr->next_tick) / opt.haptic_rate <= t_end + 1e-9 * dt) {
+              const double th = static_cast<double>(tr->next_tick++) / opt.haptic_rate;
+              const sim::HapticSample hs = tr->world.probe_feedback(th);
+              tr->haptic_ms.push_back(hs.ms);
+              tr->hx.push_back(hs.force.x()), tr->hy.push_back(hs.force.y()), tr->hz.push_back(hs.force.z());
+              char hl[256];
+              std::snprintf(hl, sizeof hl, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.6f\n", th, hs.force.x(), hs.force.y(),
+                            hs.force.z(), hs.force.norm(), hs.n_contacts, hs.max_depth, tr->world.time());
+              tr->csv << hl;
+            }
             tr->last = tr->world.step();
           } catch (const sim::NumericalError& e) {
             tr->failed = e.what();
@@ -260,7 +287,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
           char line[256];
           std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
                         r.n_colliding, r.n_border, r.n_stage4, r.max_depth);
-          tr->csv << line;
+          (haptic ? tr->steps_csv : tr->csv) << line;
           tr->history.push_back(static_cast<float>(tr->fmag.back()));
           if (tr->history.size() > hist_len) tr->history.pop_front();
         }
@@ -341,7 +368,25 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
     const Continuity& c = cont.back();
     const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
     sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
+    json hj = nullptr;
+    if (haptic) {
+      const std::string steps_name = opt.compare ? "forces_steps_" + tr->name + ".csv" : "forces_steps.csv";
+      sim::write_file_atomic((out / steps_name).string(), tr->steps_csv.str());
+      std::vector<double> hm = tr->haptic_ms;
+      double mx = 0;
+      for (double v : hm) mx = std::max(mx, v);
+      std::sort(hm.begin(), hm.end());
+      const Continuity hc = force_continuity(tr->hx, tr->hy, tr->hz);
+      hj = {{"rate_hz", opt.haptic_rate},
+            {"samples", tr->haptic_ms.size()},
+            {"forces_csv", csv_name},
+            {"steps_csv", steps_name},
+            {"ms_median", hm.empty() ? 0.0 : hm[hm.size() / 2]},
+            {"ms_max", mx},
+            {"force_continuity", {{"max_jump_N", hc.max_jump}, {"rms_jump_N", hc.rms_jump}, {"mean_force_N", hc.mean_force}}}};
+    }
     methods.push_back({{"method", tr->name},
+                       {"haptic", hj},
                        {"forces_csv", csv_name},
                        {"steps", tr->world.steps()},
                        {"sim_time_s", tr->world.time()},
@@ -391,6 +436,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   j["backend"] = opt.images ? opt.backend : "none";
   if (!error.empty()) j["error"] = error;
   if (opt.compare || tracks.size() > 1) j["methods"] = methods;
+  if (haptic) j["haptic"] = methods[0]["haptic"];
 
   if (opt.compare && scene.probe) {
     write_continuity(tracks, cont, out);

@@ -22,6 +22,7 @@ struct RunOptions {
   bool quiet = false;
   bool resume = false;               // continue the interrupted run in `out` from its last complete frame
   int threads_hint = 0;
+  double haptic_rate = 0;            // Hz; > 0: the decoupled haptic loop (forces.csv at this rate)
 };
 
 // The output folder cannot be created or written: the run fails (exit code 1), it is not bad input.

@@ -89,6 +89,23 @@ void BM_IdleBody(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(w.step());
   st.counters["bodies"] = double(s.bodies.size());
 }
+// The decoupled haptic loop's evaluation (probe detection + depth + stage 2 against the latest
+// deformation) on fig6 with the probe on the kidney: what a 1 kHz tick costs.
+void BM_HapticFeedback(benchmark::State& st) {
+  const Scene s = load_scene(kScenes + "fig6_kidney_probe.json");
+  World w = build_world(s);
+  for (int i = 0; i < 1450; ++i) w.step();
+  int contacts = 0, i = 0;
+  for (auto _ : st) {
+    // Ten ticks within the next step: the probe moves on, the bodies stay where the last step left them.
+    const HapticSample h = w.probe_feedback(w.time() + 1e-4 * (1 + i++ % 10));
+    contacts = h.n_contacts;
+    benchmark::DoNotOptimize(h.force);
+  }
+  st.counters["probe_contacts"] = contacts;
+}
+BENCHMARK(BM_HapticFeedback)->Unit(benchmark::kMicrosecond);
+
 BENCHMARK(BM_IdleBody)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 #ifdef SOFTCONTACT_HAVE_RENDER

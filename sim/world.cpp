@@ -111,6 +111,77 @@ std::vector<Attachment> World::bind_points(const MatX3& XT, const MatX4i& TT, co
   return out;
 }
 
+// Stage 2 for one body's contacts (one per vertex, ascending): the penalty force of each into
+// cf_, and the momentum cap's scale (1 when it does not bind). Reads the state, changes nothing
+// else, so the haptic feedback (probe_feedback) can call it between steps.
+double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, double dt, const Vec3& v_probe,
+                            const ResponseParams& params, bool& capped) {
+  const ResponseParams& rp = cfg_.response;
+  const bool momentum = rp.method == Method::Paper || rp.method == Method::Intersected;
+  const bool cap_on = momentum && A.free_body;
+  double v_need = 0;
+  cf_.clear();
+  // Effective mass m_i + θ·Δt²·k_ii·(share of i's neighbours that are not colliding): a
+  // neighbour pushed along with i does not hold it back (sim/METHOD.md).
+  Marks& coll = rscratch_.colliding;
+  coll.reset(static_cast<size_t>(A.num_vertices()));
+  for (auto& c : cs) coll.set(c.vertex);
+  for (auto& c : cs) {
+    PenaltyInputs in;
+    in.dt = dt;
+    in.depth = c.d.depth;
+    in.dir = c.d.dir;
+    in.v_point = row3(A.state.v, c.vertex);
+    const double dt2 = dt * dt;
+    double held = 0;
+    if (rp.effective_mass) {
+      const auto nb_i = A.rest.adj.of(c.vertex);
+      int free_nb = 0;
+      for (int u : nb_i) free_nb += !coll.get(u);
+      held = nb_i.empty() ? 0.0 : double(free_nb) / double(nb_i.size());
+    }
+    in.mass = A.rest.mass[c.vertex] + rp.stiffness_share * held * dt2 * A.k_diag[c.vertex];
+    in.friction_i = A.cfg.material.friction;
+    if (c.other == kProbe) {
+      in.v_contact = v_probe;
+      in.mass_other = 0;
+      in.friction_j = probe_.friction;
+    } else {
+      const Body& B = *bodies_[c.other];
+      in.v_contact.setZero();
+      in.mass_other = 0;
+      for (int k = 0; k < 4; ++k) {
+        const int u = B.cfg.mesh.T(c.tet, k);
+        in.v_contact += c.bary[k] * row3(B.state.v, u);
+        in.mass_other += c.bary[k] * (B.rest.mass[u] + (rp.effective_mass ? rp.stiffness_share * dt2 * B.k_diag[u] : 0.0));
+      }
+      in.friction_j = B.cfg.material.friction;
+      // A fixed or attached contact point cannot take momentum: treat it as kinematic.
+      bool any_free = false;
+      for (int k = 0; k < 4; ++k) any_free |= !B.cfg.fixed[B.cfg.mesh.T(c.tet, k)];
+      if (!any_free) in.mass_other = 0;
+    }
+    cf_.push_back(penalty_force(in, params));
+    if (momentum) {
+      const double vn = (in.v_point - in.v_contact).dot(in.dir);
+      v_need = std::max(v_need, in.depth / (std::max(rp.depth_steps, 1.0) * dt) - vn);
+    }
+  }
+  // Momentum cap (sim/METHOD.md): the penalty impulse on a free body (no fixed or attached
+  // vertex) never exceeds what moves the whole body at the largest separation speed any of its
+  // points needs. It binds when most of the body collides (total containment), where the
+  // effective masses overshoot; an anchored body's anchor takes the net impulse instead.
+  double scale = 1.0;
+  if (cap_on) {
+    Vec3 sum = Vec3::Zero();
+    for (const Vec3& F : cf_) sum += F;
+    const double cap = A.total_mass * std::max(v_need, 0.0) / dt;
+    if (sum.norm() > cap) scale = cap / sum.norm();
+    capped = scale < 1.0;
+  }
+  return scale;
+}
+
 StepReport World::step() {
   StepReport rep;
   const double dt = cfg_.dt;
@@ -205,68 +276,9 @@ StepReport World::step() {
     cs.erase(std::unique(cs.begin(), cs.end(), [](const Contact& x, const Contact& y) { return x.vertex == y.vertex; }),
              cs.end());
     touched[i] = 1;
-    const bool momentum = rp.method == Method::Paper || rp.method == Method::Intersected;
-    const bool cap_on = momentum && A.free_body;
-    double v_need = 0;
-    cf_.clear();
-    // Effective mass m_i + θ·Δt²·k_ii·(share of i's neighbours that are not colliding): a
-    // neighbour pushed along with i does not hold it back (sim/METHOD.md).
-    Marks& coll = rscratch_.colliding;
-    coll.reset(static_cast<size_t>(A.num_vertices()));
-    for (auto& c : cs) coll.set(c.vertex);
-    for (auto& c : cs) {
-      PenaltyInputs in;
-      in.dt = dt;
-      in.depth = c.d.depth;
-      in.dir = c.d.dir;
-      in.v_point = row3(A.state.v, c.vertex);
-      const double dt2 = dt * dt;
-      double held = 0;
-      if (rp.effective_mass) {
-        const auto nb_i = A.rest.adj.of(c.vertex);
-        int free_nb = 0;
-        for (int u : nb_i) free_nb += !coll.get(u);
-        held = nb_i.empty() ? 0.0 : double(free_nb) / double(nb_i.size());
-      }
-      in.mass = A.rest.mass[c.vertex] + rp.stiffness_share * held * dt2 * A.k_diag[c.vertex];
-      in.friction_i = A.cfg.material.friction;
-      if (c.other == kProbe) {
-        in.v_contact = v_probe;
-        in.mass_other = 0;
-        in.friction_j = probe_.friction;
-      } else {
-        const Body& B = *bodies_[c.other];
-        in.v_contact.setZero();
-        in.mass_other = 0;
-        for (int k = 0; k < 4; ++k) {
-          const int u = B.cfg.mesh.T(c.tet, k);
-          in.v_contact += c.bary[k] * row3(B.state.v, u);
-          in.mass_other += c.bary[k] * (B.rest.mass[u] + (rp.effective_mass ? rp.stiffness_share * dt2 * B.k_diag[u] : 0.0));
-        }
-        in.friction_j = B.cfg.material.friction;
-        // A fixed or attached contact point cannot take momentum: treat it as kinematic.
-        bool any_free = false;
-        for (int k = 0; k < 4; ++k) any_free |= !B.cfg.fixed[B.cfg.mesh.T(c.tet, k)];
-        if (!any_free) in.mass_other = 0;
-      }
-      cf_.push_back(penalty_force(in, params));
-      if (momentum) {
-        const double vn = (in.v_point - in.v_contact).dot(in.dir);
-        v_need = std::max(v_need, in.depth / (std::max(rp.depth_steps, 1.0) * dt) - vn);
-      }
-    }
-    // Momentum cap (sim/METHOD.md): the penalty impulse on a free body (no fixed or attached
-    // vertex) never exceeds what moves the whole body at the largest separation speed any of its
-    // points needs. It binds when most of the body collides (total containment), where the
-    // effective masses overshoot; an anchored body's anchor takes the net impulse instead.
-    double scale = 1.0;
-    if (cap_on) {
-      Vec3 sum = Vec3::Zero();
-      for (const Vec3& F : cf_) sum += F;
-      const double cap = A.total_mass * std::max(v_need, 0.0) / dt;
-      if (sum.norm() > cap) scale = cap / sum.norm();
-      rep.momentum_capped += scale < 1.0;
-    }
+    bool capped = false;
+    const double scale = stage2_forces(A, cs, dt, v_probe, params, capped);
+    rep.momentum_capped += capped;
     for (size_t k = 0; k < cs.size(); ++k) {
       const Contact& c = cs[k];
       const Vec3 F = scale * cf_[k];
@@ -393,6 +405,35 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
   } else {
     B.slow_steps = 0;
   }
+}
+
+HapticSample World::probe_feedback(double t) {
+  HapticSample hs;
+  if (!has_probe_) return hs;
+  const auto t0 = Clock::now();
+  const double dt = cfg_.dt;
+  ResponseParams params = cfg_.response;
+  params.friction = params.friction && cfg_.effects.friction;
+  const Vec3 pos = probe_.path.position(t), v_probe = probe_.path.velocity(t);
+  std::vector<Contact> cs;
+  for (auto [a, b] : pairs_) {
+    if (b != kProbe) continue;
+    const Body& A = *bodies_[a];
+    probe_contacts(A.state.x, pos, probe_.radius, -v_probe, sphere_hits_);
+    cs.clear();
+    for (auto& h : sphere_hits_) cs.push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
+    if (cs.empty()) continue;
+    bool capped = false;
+    const double scale = stage2_forces(A, cs, dt, v_probe, params, capped);
+    for (size_t k = 0; k < cs.size(); ++k) {
+      hs.force -= scale * cf_[k];
+      hs.max_depth = std::max(hs.max_depth, cs[k].d.depth);
+    }
+    hs.n_contacts += static_cast<int>(cs.size());
+  }
+  if (!hs.force.allFinite()) throw NumericalError("probe feedback: non-finite force");
+  hs.ms = ms_since(t0);
+  return hs;
 }
 
 uint64_t World::state_hash() const {

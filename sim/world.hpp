@@ -75,6 +75,14 @@ struct StepReport {
   StageTimes ms;
 };
 
+// The probe's feedback force at time t against the latest deformation (no state changes).
+struct HapticSample {
+  Vec3 force = Vec3::Zero();  // N, on the probe
+  int n_contacts = 0;         // body vertices inside the probe
+  double max_depth = 0;       // m
+  double ms = 0;              // wall time of the evaluation
+};
+
 // One body's state and its contact output of the last step.
 struct Body {
   BodyConfig cfg;
@@ -113,6 +121,10 @@ class World {
   double time() const { return t_; }
   int steps() const { return step_; }
   uint64_t state_hash() const;  // FNV-1a over t and every body's x and v bits
+  // The decoupled haptic loop: stage 1 (probe pairs) and stage 2 with the probe at path(t) against
+  // the bodies as the last step left them; stages 3–4 conserve the total, so this is the force a
+  // full step would report for the same state and probe position (World.HapticFeedback… tests).
+  HapticSample probe_feedback(double t);
 
   // For attachments: the tet of `target` that best contains each point (largest minimum
   // barycentric coordinate), with its barycentric coordinates. X_points is the attached body's
@@ -127,6 +139,8 @@ class World {
     DepthResult d;
   };
   void integrate(Body& b, int index, StepReport& rep);
+  double stage2_forces(const Body& A, const std::vector<Contact>& cs, double dt, const Vec3& v_probe,
+                       const ResponseParams& params, bool& capped);
 
   WorldConfig cfg_;
   std::vector<std::unique_ptr<Body>> bodies_;

@@ -361,3 +361,37 @@ TEST(Cli, HertzWritesTheComparisonPerMeshSpacing) {
   EXPECT_GT(fs::file_size(out + "/hertz.png"), 1000u);
 #endif
 }
+
+TEST(Cli, HapticRateWritesTheFeedbackForceAtThatRate) {
+  // Deformation at 4 ms, feedback force at 1 kHz.
+  const std::string out = tmp("haptic");
+  CliResult r = cli("run " + kScenes + "fig5_force_continuity.json --set /simulation/dt=0.004 --frames 30 "
+                    "--haptic-rate 1000 --no-images -q --out " + out, out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(slurp(out + "/run.json"));
+  const int steps = j["steps"].get<int>();
+  const auto ticks = lines(slurp(out + "/forces.csv"));
+  const auto step_rows = lines(slurp(out + "/forces_steps.csv"));
+  EXPECT_EQ(ticks[0], "t,fx,fy,fz,f_mag,n_probe_contacts,max_depth,deformation_t");
+  EXPECT_EQ(static_cast<int>(ticks.size()) - 1, 4 * steps);
+  EXPECT_EQ(static_cast<int>(step_rows.size()) - 1, steps);
+  EXPECT_EQ(j["haptic"]["samples"].get<int>(), 4 * steps);
+  EXPECT_EQ(j["haptic"]["rate_hz"].get<double>(), 1000.0);
+  int touching = 0;
+  double last_t = 0;
+  for (size_t i = 1; i < ticks.size(); ++i) {
+    const auto c = split_csv(ticks[i]);
+    ASSERT_EQ(c.size(), 8u) << ticks[i];
+    const double t = std::stod(c[0]), f = std::stod(c[4]), td = std::stod(c[7]);
+    EXPECT_NEAR(t - last_t, 1e-3, 1e-6);
+    EXPECT_LT(td, t + 1e-9);          // the deformation used is never from the future
+    EXPECT_GT(td, t - 0.004 - 1e-9);  // and at most one deformation step old
+    EXPECT_TRUE(std::isfinite(f));
+    touching += std::stoi(c[5]) > 0;
+    last_t = t;
+  }
+  EXPECT_GT(touching, 100);
+  r = cli("run " + kScenes + "fig4_two_tumours.json --haptic-rate 1000 --no-images -q --out " + tmp("haptic_bad"), tmp("haptic_bad"));
+  EXPECT_EQ(r.code, 2) << r.err;  // no probe
+  EXPECT_FALSE(fs::exists(tmp("haptic_bad") + "/run.json"));
+}

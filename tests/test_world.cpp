@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/mesher.hpp"
+#include "sim/scene.hpp"
 #include "sim/world.hpp"
 
 using namespace sim;
@@ -252,4 +253,27 @@ TEST(World, SelfCollisionReportsNothingForABodyPressedHardByTheProbe) {
   EXPECT_GT(probe, 0);
   EXPECT_EQ(self, 0);
   EXPECT_LT(w.bodies()[0]->state.x.col(2).minCoeff(), 0.0);
+}
+
+TEST(World, HapticFeedbackEqualsTheStepsProbeForceAndChangesNothing) {
+  // fig5: one tumour and the probe. Before each step, the haptic evaluation at the step's end time
+  // sees the same state and probe position as the step's stage 2; stages 3–4 conserve the total,
+  // so the two forces agree to round-off. It must not change the state (same hash as a run without it).
+  const Scene s = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json");
+  World w = build_world(s), plain = build_world(s);
+  int in_contact = 0;
+  for (int k = 0; k < 400; ++k) {
+    const HapticSample mid = w.probe_feedback(w.time() + 0.5 * s.world.dt);  // between steps
+    EXPECT_TRUE(mid.force.allFinite());
+    const HapticSample hs = w.probe_feedback(w.time() + s.world.dt);
+    const StepReport r = w.step();
+    plain.step();
+    EXPECT_EQ(hs.n_contacts, r.n_colliding) << "step " << k;
+    EXPECT_LE((hs.force - r.probe_force).norm(), 1e-12 * (r.probe_force.norm() + 1e-12)) << "step " << k;
+    in_contact += r.n_colliding > 0;
+  }
+  EXPECT_GT(in_contact, 100);
+  EXPECT_EQ(w.state_hash(), plain.state_hash());
+  World none = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json"));
+  EXPECT_EQ(none.probe_feedback(0.1).n_contacts, 0);  // no probe: nothing
 }
