@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
   mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele");
 
   app::RunOptions ro;
-  int frames = 0, width = 0, height = 0;
+  int frames = 0, width = 0, height = 0, threads = 0;
   bool no_hud = false, no_images = false;
   std::string methods = "paper,linear,exponential,intersected", method;
   auto add_run_opts = [&](CLI::App* c) {
@@ -165,6 +165,8 @@ int main(int argc, char** argv) {
     c->add_option("--width", width, "image width (px)")->check(CLI::Range(16, 8192));
     c->add_option("--height", height, "image height (px)")->check(CLI::Range(16, 8192));
     c->add_flag("--no-hud", no_hud, "no HUD overlay");
+    c->add_option("--threads", threads, "threads for the FEM solve (bitwise the same result for any count; default: the "
+                                        "scene's simulation.solver.threads, 1)")->check(CLI::Range(1, 64));
     c->add_flag("--no-images", no_images, "simulate and write CSV/JSON only");
     c->add_flag("-q,--quiet", ro.quiet, "no progress output");
     c->add_flag("--resume", ro.resume, "continue the interrupted run in --out from its last complete frame (same command line)");
@@ -205,6 +207,8 @@ int main(int argc, char** argv) {
   study->add_option("--backend", so.backend, "off-screen GL for the plot: osmesa | egl")->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
   study->add_flag("--no-images", no_images, "no accuracy_vs_time.png");
+  study->add_option("--threads", threads, "threads for the FEM solve of every configuration (timings change, results do not)")
+      ->check(CLI::Range(1, 64));
   study->add_flag("-q,--quiet", so.quiet, "no progress output");
 
   app::HertzOptions ho;
@@ -259,6 +263,7 @@ int main(int argc, char** argv) {
           if (!x.empty()) dst.push_back(x);
       }
       so.images = !no_images;
+      if (threads > 0) so.sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
       return app::run_study(so);
     }
     if (*run || *compare || *demo) {
@@ -272,6 +277,7 @@ int main(int argc, char** argv) {
       if (width > 0) sets.push_back("/render/width=" + std::to_string(width));
       if (height > 0) sets.push_back("/render/height=" + std::to_string(height));
       if (no_hud) sets.push_back("/render/hud=false");
+      if (threads > 0) sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
       if (!method.empty()) sets.push_back("/simulation/method=\"" + method + "\"");
       const sim::Scene scene = sim::load_scene(file, sets);
       ro.images = !no_images;

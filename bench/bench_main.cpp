@@ -70,6 +70,11 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig4_intersected, "fig4_two_tumours.json", Metho
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_linear, "fig4_two_tumours.json", Method::Linear, 50)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper, "fig6_kidney_probe.json", Method::Paper, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_intersected, "fig6_kidney_probe.json", Method::Intersected, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
+// Both cores (solver.threads = 2): the same state bit for bit, wall time side by side.
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_2threads, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper_2threads, "fig4_two_tumours.json", Method::Paper, 50,
+                  "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->UseRealTime();
 // Self-collision is an effect the scene pays for only when it asks: fig6 with it on.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_self, "fig6_kidney_probe.json", Method::Paper, 1450,
                   "/simulation/effects/self_collision=true")->Unit(benchmark::kMillisecond)->Iterations(50);

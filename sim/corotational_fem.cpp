@@ -3,9 +3,13 @@
 // survives inverted tets); force f_a = −V·R·σ(sym(RᵀF) − I)·g_a; stiffness blocks
 // K_ab = V(λ ĝ_a ĝ_bᵀ + μ(ĝ_a·ĝ_b)I + μ ĝ_b ĝ_aᵀ), ĝ = R g (rest shape-function gradients).
 // Step: (M(1 + hα) + (hβ + h²)K) v⁺ = M v + h (f_e(x) + f_ext + M g), x⁺ = x + h v⁺.
+// Threads (solver.threads): the per-tet rotations and the per-row matrix-vector products and
+// preconditioner run in parallel, each item writing only its own output; accumulation into shared
+// rows and every reduction stay serial in a fixed order, so any thread count is bitwise identical.
 #include <cmath>
 
 #include "deformable.hpp"
+#include "parallel.hpp"
 #include "xpbd.hpp"
 
 namespace sim {
@@ -64,6 +68,9 @@ class CorotationalFEM final : public DeformableModel {
           slot_[static_cast<size_t>(t) * 16 + a * 4 + b] = k;
         }
     A_.resize(col_.size());
+    F_.resize(nt);
+    R_.resize(nt);
+    if (opt_.threads > 1) pool_ = std::make_unique<ThreadPool>(opt_.threads);
   }
 
   const char* name() const override { return "corotational"; }
@@ -97,11 +104,18 @@ class CorotationalFEM final : public DeformableModel {
     const double cK = h * beta_ + h * h;
     fe_.setZero(nv, 3);
     for (auto& B : A_) B.setZero();
+    // Per tet, independent: deformation gradient and warm-started rotation.
+    par(nt, [&](int t0, int t1) {
+      for (int t = t0; t < t1; ++t) {
+        F_[t] = deformation_gradient(s.x, t);
+        extract_rotation(F_[t], q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
+        R_[t] = q_[t].matrix();
+      }
+    }, 64);
+    // Into shared rows: serial, in tet order.
     for (int t = 0; t < nt; ++t) {
-      Mat3 F = deformation_gradient(s.x, t);
-      extract_rotation(F, q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
-      Mat3 R = q_[t].matrix();
-      add_tet_force(t, F, R, fe_);
+      const Mat3& R = R_[t];
+      add_tet_force(t, F_[t], R, fe_);
       Vec3 g[4];
       for (int a = 0; a < 4; ++a) g[a] = R * grads_[t][a];
       const double V = rd_.volume[t] * cK;
@@ -142,13 +156,24 @@ class CorotationalFEM final : public DeformableModel {
     Mat3 P = R * sigma;
     for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (rd_.volume[t] * P * grads_[t][a]).transpose();
   }
-  void matvec(const MatX3& p, MatX3& out) const {
-    const int nv = static_cast<int>(p.rows());
-    for (int i = 0; i < nv; ++i) {
-      Vec3 acc = Vec3::Zero();
-      for (int k = row_[i]; k < row_[i + 1]; ++k) acc.noalias() += A_[k] * row3(p, col_[k]);
-      out.row(i) = acc.transpose();
-    }
+  template <class F>
+  void par(int n, F&& f, int min_items = 256) {
+    if (pool_) pool_->run(n, f, min_items);
+    else f(0, n);
+  }
+  void matvec(const MatX3& p, MatX3& out) {
+    par(static_cast<int>(p.rows()), [&](int i0, int i1) {
+      for (int i = i0; i < i1; ++i) {
+        Vec3 acc = Vec3::Zero();
+        for (int k = row_[i]; k < row_[i + 1]; ++k) acc.noalias() += A_[k] * row3(p, col_[k]);
+        out.row(i) = acc.transpose();
+      }
+    });
+  }
+  void precondition(const MatX3& r, MatX3& z) {
+    par(static_cast<int>(r.rows()), [&](int i0, int i1) {
+      for (int i = i0; i < i1; ++i) z.row(i) = (Pinv_[i] * row3(r, i)).transpose();
+    });
   }
   StepStats solve(MatX3& v, const StepInputs& in) {
     const int nv = static_cast<int>(v.rows());
@@ -157,7 +182,9 @@ class CorotationalFEM final : public DeformableModel {
     for (int i = 0; i < nv; ++i)
       if (is_fixed(i)) v.row(i) = in.v_fixed ? Eigen::RowVector3d(in.v_fixed->row(i)) : Eigen::RowVector3d::Zero();
     Pinv_.resize(nv);
-    for (int i = 0; i < nv; ++i) Pinv_[i] = A_[diag_[i]].inverse();
+    par(nv, [&](int i0, int i1) {
+      for (int i = i0; i < i1; ++i) Pinv_[i] = A_[diag_[i]].inverse();
+    });
     r_.resize(nv, 3); z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
     matvec(v, q_v_);
     r_ = rhs_ - q_v_;
@@ -166,7 +193,7 @@ class CorotationalFEM final : public DeformableModel {
       if (is_fixed(i)) { r_.row(i).setZero(); continue; }
       bnorm2 += rhs_.row(i).squaredNorm();
     }
-    for (int i = 0; i < nv; ++i) z_.row(i) = (Pinv_[i] * row3(r_, i)).transpose();
+    precondition(r_, z_);
     p_ = z_;
     double rz = (r_.array() * z_.array()).sum();
     const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * std::max(bnorm2, 1e-300);
@@ -181,7 +208,7 @@ class CorotationalFEM final : public DeformableModel {
       double a = rz / pq;
       v += a * p_;
       r_ -= a * q_v_;
-      for (int i = 0; i < nv; ++i) z_.row(i) = (Pinv_[i] * row3(r_, i)).transpose();
+      precondition(r_, z_);
       double rz2 = (r_.array() * z_.array()).sum();
       p_ = z_ + (rz2 / rz) * p_;
       rz = rz2;
@@ -201,7 +228,8 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<Eigen::Quaterniond> q_;
   std::vector<std::array<Vec3, 4>> grads_;
   std::vector<int> row_, col_, diag_, slot_;
-  std::vector<Mat3> A_, Pinv_;
+  std::vector<Mat3> A_, Pinv_, F_, R_;
+  std::unique_ptr<ThreadPool> pool_;
   MatX3 fe_, rhs_, r_, z_, p_, q_v_;
 };
 

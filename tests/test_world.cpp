@@ -277,3 +277,19 @@ TEST(World, HapticFeedbackEqualsTheStepsProbeForceAndChangesNothing) {
   World none = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json"));
   EXPECT_EQ(none.probe_feedback(0.1).n_contacts, 0);  // no probe: nothing
 }
+
+TEST(World, TwoThreadsGiveBitwiseTheSameStateAsOne) {
+  // The Hertz block (3072 tets, ~800 vertices: the rotation phase and every CG row loop split in
+  // two) pressed by the probe for 400 steps.
+  auto run = [](int threads) {
+    World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json",
+                                     {"/bodies/0/mesh/h=0.005", "/simulation/solver/threads=" + std::to_string(threads)}));
+    double f = 0;
+    for (int k = 0; k < 400; ++k) f = std::max(f, w.step().probe_force.norm());
+    EXPECT_GT(f, 0.0);
+    return w.state_hash();
+  };
+  const uint64_t one = run(1);
+  EXPECT_EQ(run(2), one);
+  EXPECT_EQ(run(3), one);
+}
