@@ -2,6 +2,7 @@
 // Run with `make bench`; README quotes medians of one side-by-side run (--benchmark_repetitions).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "sim/mesher.hpp"
@@ -78,6 +79,52 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper_2threads, "fig4_two_tumours.json", Me
 // Self-collision is an effect the scene pays for only when it asks: fig6 with it on.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_self, "fig6_kidney_probe.json", Method::Paper, 1450,
                   "/simulation/effects/self_collision=true")->Unit(benchmark::kMillisecond)->Iterations(50);
+
+// Does the contact pipeline grow with the contact region or with the body? A kidney meshed at
+// spacing arg (0.1 mm), hilum fixed, the fig6 probe (r = 6 mm) held 2 mm into its top: per step,
+// stages 1-4 (contact_us), stage 4 alone, and one haptic evaluation (stage 1 + 2 for the probe).
+void BM_ContactScaling(benchmark::State& st, Method m) {
+  WorldConfig wc;
+  wc.response.method = m;
+  World w(wc);
+  BodyConfig b;
+  b.name = "kidney";
+  b.mesh = mesh_shape(ShapeSpec{"kidney", Vec3(1, 1, 1), st.range(0) * 1e-4});
+  b.fixed.assign(b.mesh.V.rows(), 0);
+  for (int i = 0; i < b.mesh.V.rows(); ++i)
+    b.fixed[i] = std::abs(b.mesh.V(i, 0)) < 0.016 && b.mesh.V(i, 1) < -0.012;  // the fig6 hilum box
+  double top = -1;
+  for (int i = 0; i < b.mesh.V.rows(); ++i)
+    if (std::hypot(b.mesh.V(i, 0), b.mesh.V(i, 1) - 0.006) < 0.003) top = std::max(top, b.mesh.V(i, 2));
+  const long tets = b.mesh.T.rows();
+  const int id = w.add_body(std::move(b));
+  Probe p;
+  p.radius = 0.006;
+  p.friction = 0.1;
+  p.path = ProbePath({{0, Vec3(0, 0.006, top + 0.006 - 0.002)}}, Interp::Linear, false);
+  w.set_probe(p);
+  w.add_pair(id, kProbe);
+  w.step();
+  StageTimes sum;
+  double haptic = 0;
+  long n = 0;
+  int contacts = 0;
+  for (auto _ : st) {
+    const StepReport r = w.step();
+    sum += r.ms;
+    const HapticSample h = w.probe_feedback(w.time() + 5e-4);
+    haptic += h.ms;
+    contacts = h.n_contacts;
+    ++n;
+  }
+  st.counters["tets"] = double(tets);
+  st.counters["probe_contacts"] = contacts;
+  st.counters["contact_us"] = 1e3 * sum.contact() / n;
+  st.counters["stage4_us"] = 1e3 * sum.stage4 / n;
+  st.counters["haptic_us"] = 1e3 * haptic / n;
+}
+BENCHMARK_CAPTURE(BM_ContactScaling, paper, Method::Paper)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK_CAPTURE(BM_ContactScaling, intersected, Method::Intersected)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 // Simulate only what the scene calls for: a large idle body beside the fig5 scene.
 void BM_IdleBody(benchmark::State& st) {
