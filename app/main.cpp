@@ -207,6 +207,9 @@ int main(int argc, char** argv) {
   study->add_option("--backend", so.backend, "off-screen GL for the plot: osmesa | egl")->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
   study->add_flag("--no-images", no_images, "no accuracy_vs_time.png");
+  study->add_option("--error", so.error, "error of the Pareto front and the plot: force | displacement (better for "
+                                         "body-body scenes, whose net contact force is chaotic)")
+      ->capture_default_str()->check(CLI::IsMember({"force", "displacement"}));
   study->add_option("--threads", threads, "threads for the FEM solve of every configuration (timings change, results do not)")
       ->check(CLI::Range(1, 64));
   study->add_flag("-q,--quiet", so.quiet, "no progress output");

@@ -296,6 +296,7 @@ struct Row {
   // Mean wall time per simulated millisecond: what a configuration costs to run (the median step
   // says little when bodies sleep between contacts), comparable across time steps.
   double cost() const { return d.dt > 0 ? d.ms_mean * 1e-3 / d.dt : d.ms_mean; }
+  double error(bool displacement) const { return d.failed.empty() ? (displacement ? disp_err : force_err) : NAN; }
 };
 
 std::string csv_text(const std::vector<Row>& rows) {
@@ -321,6 +322,9 @@ int run_study(const StudyOptions& opt) {
   std::vector<std::string> base_sets = opt.sets;
   if (opt.duration > 0) base_sets.push_back("/simulation/duration=" + num(opt.duration));
   const sim::Scene base = sim::load_scene(opt.scene, base_sets);
+  if (opt.error != "force" && opt.error != "displacement")
+    throw sim::InputError("--error: expected force or displacement, found '" + opt.error + "'");
+  bool by_disp = opt.error == "displacement";
   std::vector<Knob> all = make_knobs(base), knobs;
   for (const auto& [name, vals] : opt.values) {
     auto it = std::find_if(all.begin(), all.end(), [&](const Knob& k) { return k.name == name; });
@@ -417,6 +421,10 @@ int run_study(const StudyOptions& opt) {
   }
   ref.d.x.clear();
   for (const auto& f : ref.d.F) ref_f2 += f.squaredNorm();
+  if (!by_disp && !(ref_f2 > 0)) {
+    by_disp = true;
+    say("the reference has no contact force: the Pareto front and the plot use the displacement error");
+  }
   say("reference: " + num(ref.d.ms_step) + " ms/step, " + std::to_string(region.size()) + " contact-region points");
 
   auto continuity_of = [](const RunData& d) {
@@ -465,11 +473,11 @@ int run_study(const StudyOptions& opt) {
     rows.push_back(std::move(row));
     write_csv();
   }
-  // Pareto front over distinct configurations: time per step against force error.
+  // Pareto front over distinct configurations: cost against the chosen error.
   {
     std::vector<double> c, e;
     for (const auto& r : rows)
-      c.push_back(r.cost()), e.push_back(!r.d.failed.empty() ? NAN : std::isfinite(r.force_err) ? r.force_err : r.disp_err);
+      c.push_back(r.cost()), e.push_back(r.error(by_disp));
     const auto front = sim::pareto_front(c, e);
     for (size_t i = 0; i < rows.size(); ++i) rows[i].pareto = front[i];
   }
@@ -492,7 +500,8 @@ int run_study(const StudyOptions& opt) {
      << "- **ms/step**: median wall time of a whole step, of which **contact** is stages 1–4 (medians); **ms/sim ms**: "
         "mean wall time per simulated millisecond (mean step × 1 ms / dt), the cost of the run, compared across time "
         "steps (the median says little when bodies sleep between contacts);\n"
-     << "- **Pareto**: ◆ = no other row is both cheaper (ms/sim ms) and more accurate (force error). Timings of rows "
+     << "- **Pareto**: ◆ = no other row is both cheaper (ms/sim ms) and more accurate ("
+     << (by_disp ? "displacement" : "force") << " error; `--error` chooses). Timings of rows "
         "within a few per cent of each other are within the machine's noise.\n\n"
      << "| knob | value | tets | dt (ms) | ms/step | contact (ms) | ms/sim ms | force error | displacement error | max depth (mm) | jump | Pareto |\n"
      << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|\n";
@@ -513,9 +522,10 @@ int run_study(const StudyOptions& opt) {
 #ifdef SOFTCONTACT_HAVE_RENDER
   if (opt.images) {
     render::Plot pl;
-    pl.title = base.name + ": force error against the reference vs cost (one knob at a time from the scene's settings)";
+    pl.title = base.name + ": " + (by_disp ? "displacement" : "force") +
+               " error against the reference vs cost (one knob at a time from the scene's settings)";
     pl.xlabel = "wall ms per simulated ms (mean step time x 1 ms / dt)";
-    pl.ylabel = "force error (relative L2)";
+    pl.ylabel = by_disp ? "displacement error (relative RMS)" : "force error (relative L2)";
     pl.log_x = pl.log_y = true;
     for (size_t k = 0; k < knobs.size(); ++k) {
       render::Plot::Series se;
@@ -523,7 +533,7 @@ int run_study(const StudyOptions& opt) {
       se.color = kPalette[k % kColors];
       se.markers = true;
       for (const auto& r : rows)
-        if (r.knob == knobs[k].name) se.x.push_back(r.cost()), se.y.push_back(r.force_err);
+        if (r.knob == knobs[k].name) se.x.push_back(r.cost()), se.y.push_back(r.error(by_disp));
       pl.series.push_back(std::move(se));
     }
     render::Plot::Series front;
@@ -531,7 +541,7 @@ int run_study(const StudyOptions& opt) {
     front.color = {0.1f, 0.1f, 0.1f};
     std::vector<std::pair<double, double>> fp;
     for (const auto& r : rows)
-      if (r.pareto && r.force_err > 0) fp.emplace_back(r.cost(), r.force_err);
+      if (r.pareto && r.error(by_disp) > 0) fp.emplace_back(r.cost(), r.error(by_disp));
     std::sort(fp.begin(), fp.end());
     for (auto [x, y] : fp) front.x.push_back(x), front.y.push_back(y);
     pl.series.push_back(std::move(front));

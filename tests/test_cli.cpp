@@ -337,7 +337,14 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   EXPECT_GT(fs::file_size(out + "/accuracy_vs_time.png"), 1000u);
 #endif
   // Bad options: one line, exit code 2, nothing run.
-  for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt"}) {
+  // --error displacement: the same rows, the front by displacement error.
+  const std::string out2 = tmp("study_disp");
+  r = cli("study " + kScenes + "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
+          "--knobs lambda --values lambda=0.25,1 --error displacement --no-images -q --out " + out2, out2);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(slurp(out2 + "/study.md").find("displacement error; `--error` chooses"), std::string::npos);
+  for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt",
+                          "--error speed"}) {
     const std::string o = tmp("study_bad");
     r = cli("study " + kScenes + "hertz_indentation.json " + bad + " -q --out " + o, o);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
