@@ -425,7 +425,7 @@ int run_study(const StudyOptions& opt) {
     by_disp = true;
     say("the reference has no contact force: the Pareto front and the plot use the displacement error");
   }
-  say("reference: " + num(ref.d.ms_step) + " ms/step, " + std::to_string(region.size()) + " contact-region points");
+  say("reference: " + num(ref.d.ms_mean) + " ms/step (mean), " + std::to_string(region.size()) + " contact-region points");
 
   auto continuity_of = [](const RunData& d) {
     std::vector<double> fx, fy, fz;

@@ -1,5 +1,5 @@
 add_library(sim STATIC
-  atomic_file.cpp mesh.cpp mesh_io.cpp mesher.cpp corotational_fem.cpp xpbd.cpp
+  atomic_file.cpp mesh.cpp mesh_io.cpp mesher.cpp corotational_fem.cpp rotation.cpp xpbd.cpp
   geometry.cpp spatial_hash.cpp penetration.cpp penalty.cpp redistribute.cpp probe.cpp world.cpp snapshot.cpp scene.cpp validation.cpp parallel.cpp)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads

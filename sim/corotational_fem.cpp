@@ -1,32 +1,22 @@
 // Co-rotational linear FEM (Müller & Gross 2004 warped stiffness), implicit Euler, PCG.
-// Per tet: R from F = Ds·Dm⁻¹ by Müller et al. 2016's robust rotation extraction (warm started,
-// survives inverted tets); force f_a = −V·R·σ(sym(RᵀF) − I)·g_a; stiffness blocks
+// Per tet: R from F = Ds·Dm⁻¹ by a warm-started Newton iteration on the polar rotation with
+// Müller et al. 2016's robust step as its fallback (sim/rotation.hpp; survives inverted tets);
+// force f_a = −V·R·σ(sym(RᵀF) − I)·g_a; stiffness blocks
 // K_ab = V(λ ĝ_a ĝ_bᵀ + μ(ĝ_a·ĝ_b)I + μ ĝ_b ĝ_aᵀ), ĝ = R g (rest shape-function gradients).
 // Step: (M(1 + hα) + (hβ + h²)K) v⁺ = M v + h (f_e(x) + f_ext + M g), x⁺ = x + h v⁺.
 // Threads (solver.threads): the per-tet rotations and the per-row matrix-vector products and
 // preconditioner run in parallel, each item writing only its own output; accumulation into shared
 // rows and every reduction stay serial in a fixed order, so any thread count is bitwise identical.
+#include <algorithm>
 #include <cmath>
 
 #include "deformable.hpp"
 #include "parallel.hpp"
+#include "rotation.hpp"
 #include "xpbd.hpp"
 
 namespace sim {
 namespace {
-
-void extract_rotation(const Mat3& A, Eigen::Quaterniond& q, int max_iter, double tol = 1e-12) {
-  for (int it = 0; it < max_iter; ++it) {
-    Mat3 R = q.matrix();
-    Vec3 omega = R.col(0).cross(A.col(0)) + R.col(1).cross(A.col(1)) + R.col(2).cross(A.col(2));
-    double denom = std::abs(R.col(0).dot(A.col(0)) + R.col(1).dot(A.col(1)) + R.col(2).dot(A.col(2))) + 1e-9;
-    omega /= denom;
-    double w = omega.norm();
-    if (w < tol) break;
-    q = Eigen::Quaterniond(Eigen::AngleAxisd(w, omega / w)) * q;
-    q.normalize();
-  }
-}
 
 class CorotationalFEM final : public DeformableModel {
  public:
@@ -80,7 +70,7 @@ class CorotationalFEM final : public DeformableModel {
     for (int t = 0; t < T_.rows(); ++t) {
       Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
       Mat3 F = deformation_gradient(x, t);
-      extract_rotation(F, q, 100);
+      extract_rotation(F, q, 100, 1e-12);
       add_tet_force(t, F, q.matrix(), f);
     }
   }
@@ -90,7 +80,7 @@ class CorotationalFEM final : public DeformableModel {
     for (int t = 0; t < T_.rows(); ++t) {
       Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
       Mat3 F = deformation_gradient(x, t);
-      extract_rotation(F, q, 100);
+      extract_rotation(F, q, 100, 1e-12);
       Mat3 S = q.matrix().transpose() * F;
       Mat3 eps = 0.5 * (S + S.transpose()) - Mat3::Identity();
       e += rd_.volume[t] * (mu_ * eps.squaredNorm() + 0.5 * lambda_ * eps.trace() * eps.trace());
@@ -120,23 +110,38 @@ class CorotationalFEM final : public DeformableModel {
       for (int a = 0; a < 4; ++a) g[a] = R * grads_[t][a];
       const double V = rd_.volume[t] * cK;
       const size_t base = static_cast<size_t>(t) * 16;
+      // K_ba = K_abᵀ: each pair a ≤ b computed once.
+      Vec3 lg[4], mg[4];
+      for (int a = 0; a < 4; ++a) { lg[a] = (V * lambda_) * g[a]; mg[a] = (V * mu_) * g[a]; }
       for (int a = 0; a < 4; ++a)
-        for (int b = 0; b < 4; ++b) {
-          Mat3& B = A_[slot_[base + a * 4 + b]];
-          B.noalias() += V * (lambda_ * g[a] * g[b].transpose() + mu_ * g[b] * g[a].transpose());
-          B.diagonal().array() += V * mu_ * g[a].dot(g[b]);
+        for (int b = a; b < 4; ++b) {
+          Mat3 K = lg[a] * g[b].transpose() + g[b] * mg[a].transpose();
+          K.diagonal().array() += mg[a].dot(g[b]);
+          A_[slot_[base + a * 4 + b]] += K;
+          if (b != a) A_[slot_[base + b * 4 + a]] += K.transpose();
         }
     }
     const auto& M = rd_.mass;
     rhs_.resize(nv, 3);
+    // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
+    // ‖Mg‖) over the free vertices. Not ‖b‖ itself: at rest or in resting contact the terms cancel,
+    // b → 0, and ‖r‖ ≤ tol·‖b‖ asks for ever more digits of a vanishing number (fig4 ran every
+    // step into the iteration cap that way).
+    double mv2 = 0, fe2 = 0, fx2 = 0, mg2 = 0;
     for (int i = 0; i < nv; ++i) {
       A_[diag_[i]].diagonal().array() += M[i] * (1.0 + h * alpha_);
       Eigen::RowVector3d f = fe_.row(i);
       if (in.f_ext) f += in.f_ext->row(i);
       if (in.gravity_on) f += M[i] * in.gravity.transpose();
       rhs_.row(i) = M[i] * s.v.row(i) + h * f;
+      if (in.fixed && (*in.fixed)[i]) continue;
+      mv2 += M[i] * M[i] * s.v.row(i).squaredNorm();
+      fe2 += fe_.row(i).squaredNorm();
+      if (in.f_ext) fx2 += in.f_ext->row(i).squaredNorm();
+      if (in.gravity_on) mg2 += M[i] * M[i];
     }
-    StepStats st = solve(s.v, in);
+    const double scale = std::sqrt(mv2) + h * (std::sqrt(fe2) + std::sqrt(fx2) + std::sqrt(mg2) * in.gravity.norm());
+    StepStats st = solve(s.v, in, scale);
     s.x += h * s.v;
     if (!s.x.allFinite()) throw NumericalError("corotational FEM: non-finite positions after the step");
     return st;
@@ -175,7 +180,7 @@ class CorotationalFEM final : public DeformableModel {
       for (int i = i0; i < i1; ++i) z.row(i) = (Pinv_[i] * row3(r, i)).transpose();
     });
   }
-  StepStats solve(MatX3& v, const StepInputs& in) {
+  StepStats solve(MatX3& v, const StepInputs& in, double scale) {
     const int nv = static_cast<int>(v.rows());
     const auto* fixed = in.fixed;
     auto is_fixed = [&](int i) { return fixed && (*fixed)[i]; };
@@ -188,17 +193,18 @@ class CorotationalFEM final : public DeformableModel {
     r_.resize(nv, 3); z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
     matvec(v, q_v_);
     r_ = rhs_ - q_v_;
-    double bnorm2 = 0;
-    for (int i = 0; i < nv; ++i) {
-      if (is_fixed(i)) { r_.row(i).setZero(); continue; }
-      bnorm2 += rhs_.row(i).squaredNorm();
-    }
+    for (int i = 0; i < nv; ++i)
+      if (is_fixed(i)) r_.row(i).setZero();
+    // Or the initial residual, when it is larger: prescribed velocities of fixed (attached)
+    // vertices put a residual into a body whose own terms are all zero (a resting tumour carried
+    // by its kidney); a warm start is then asked for a 1/tol reduction, not for 1e-300.
+    double rr = r_.squaredNorm();
+    const double scale2 = std::max({scale * scale, rr, 1e-300});
     precondition(r_, z_);
     p_ = z_;
     double rz = (r_.array() * z_.array()).sum();
-    const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * std::max(bnorm2, 1e-300);
+    const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
     StepStats st;
-    double rr = r_.squaredNorm();
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
       matvec(p_, q_v_);
       for (int i = 0; i < nv; ++i)
@@ -215,7 +221,7 @@ class CorotationalFEM final : public DeformableModel {
       rr = r_.squaredNorm();
       ++st.iterations;
     }
-    st.residual = std::sqrt(rr / std::max(bnorm2, 1e-300));
+    st.residual = std::sqrt(rr / scale2);
     if (!v.allFinite()) throw NumericalError("corotational FEM: the linear solve produced non-finite velocities");
     return st;
   }

@@ -20,7 +20,7 @@ struct Material {
 
 struct SolverOptions {
   int cg_max_iterations = 60;      // conjugate-gradient cap per step
-  double cg_tolerance = 1e-5;      // relative residual ‖r‖/‖b‖
+  double cg_tolerance = 1e-3;      // ‖r‖ ≤ tol·max(‖Mv‖ + h(‖f_elastic‖ + ‖f_ext‖ + ‖Mg‖), ‖r₀‖)
   int rotation_iterations = 8;     // warm-started rotation-extraction iterations per tet (at most)
   double rotation_tolerance = 1e-7; // rad: a tet's rotation update smaller than this ends its iterations
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
