@@ -4,9 +4,10 @@
 // force f_a = −V·R·σ(sym(RᵀF) − I)·g_a; stiffness blocks
 // K_ab = V(λ ĝ_a ĝ_bᵀ + μ(ĝ_a·ĝ_b)I + μ ĝ_b ĝ_aᵀ), ĝ = R g (rest shape-function gradients).
 // Step: (M(1 + hα) + (hβ + h²)K) v⁺ = M v + h (f_e(x) + f_ext + M g), x⁺ = x + h v⁺.
-// Threads (solver.threads): the per-tet rotations and the per-row matrix-vector products and
-// preconditioner run in parallel, each item writing only its own output; accumulation into shared
-// rows and every reduction stay serial in a fixed order, so any thread count is bitwise identical.
+// Threads (solver.threads): the per-tet rotations and stresses, the per-row gathers of forces and
+// stiffness blocks, and the per-row matrix-vector products and preconditioner run in parallel, each
+// item writing only its own output; reductions stay serial in a fixed order, so any thread count
+// is bitwise identical.
 #include <algorithm>
 #include <cmath>
 
@@ -57,9 +58,20 @@ class CorotationalFEM final : public DeformableModel {
           while (col_[k] != j) ++k;
           slot_[static_cast<size_t>(t) * 16 + a * 4 + b] = k;
         }
+    // Incidence: the (tet, corner) pairs at each vertex, tets ascending.
+    inc_row_.assign(nv + 1, 0);
+    for (int t = 0; t < nt; ++t)
+      for (int a = 0; a < 4; ++a) ++inc_row_[T_(t, a) + 1];
+    for (int i = 0; i < nv; ++i) inc_row_[i + 1] += inc_row_[i];
+    inc_.resize(static_cast<size_t>(nt) * 4);
+    {
+      std::vector<int> fill(inc_row_.begin(), inc_row_.end() - 1);
+      for (int t = 0; t < nt; ++t)
+        for (int a = 0; a < 4; ++a) inc_[fill[T_(t, a)]++] = t * 4 + a;
+    }
     A_.resize(col_.size());
-    F_.resize(nt);
-    R_.resize(nt);
+    PV_.resize(nt);
+    G_.resize(nt);
     if (opt_.threads > 1) pool_ = std::make_unique<ThreadPool>(opt_.threads);
   }
 
@@ -92,35 +104,41 @@ class CorotationalFEM final : public DeformableModel {
     const int nv = static_cast<int>(s.x.rows()), nt = static_cast<int>(T_.rows());
     const double h = in.dt;
     const double cK = h * beta_ + h * h;
-    fe_.setZero(nv, 3);
-    for (auto& B : A_) B.setZero();
-    // Per tet, independent: deformation gradient and warm-started rotation.
+    // Per tet, independent: deformation gradient, warm-started rotation, the stress times the
+    // volume (PV = V·R·σ) and the rotated, scaled shape-function gradients.
     par(nt, [&](int t0, int t1) {
       for (int t = t0; t < t1; ++t) {
-        F_[t] = deformation_gradient(s.x, t);
-        extract_rotation(F_[t], q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
-        R_[t] = q_[t].matrix();
+        const Mat3 F = deformation_gradient(s.x, t);
+        extract_rotation(F, q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
+        const Mat3 R = q_[t].matrix();
+        PV_[t] = stress_volume(t, F, R);
+        for (int a = 0; a < 4; ++a) G_[t][a] = R * grads_[t][a];
       }
     }, 64);
-    // Into shared rows: serial, in tet order.
-    for (int t = 0; t < nt; ++t) {
-      const Mat3& R = R_[t];
-      add_tet_force(t, F_[t], R, fe_);
-      Vec3 g[4];
-      for (int a = 0; a < 4; ++a) g[a] = R * grads_[t][a];
-      const double V = rd_.volume[t] * cK;
-      const size_t base = static_cast<size_t>(t) * 16;
-      // K_ba = K_abᵀ: each pair a ≤ b computed once.
-      Vec3 lg[4], mg[4];
-      for (int a = 0; a < 4; ++a) { lg[a] = (V * lambda_) * g[a]; mg[a] = (V * mu_) * g[a]; }
-      for (int a = 0; a < 4; ++a)
-        for (int b = a; b < 4; ++b) {
-          Mat3 K = lg[a] * g[b].transpose() + g[b] * mg[a].transpose();
-          K.diagonal().array() += mg[a].dot(g[b]);
-          A_[slot_[base + a * 4 + b]] += K;
-          if (b != a) A_[slot_[base + b * 4 + a]] += K.transpose();
+    // Per row, independent (a gather over the tets at vertex i, in ascending tet order): the
+    // elastic force f_i = −Σ V·P·g_a and the stiffness blocks of row i. No row is written by two
+    // items, so any thread count sums in the same order.
+    fe_.resize(nv, 3);
+    par(nv, [&](int i0, int i1) {
+      for (int i = i0; i < i1; ++i) {
+        for (int k = row_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
+        Vec3 f = Vec3::Zero();
+        for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
+          const int t = inc_[m] >> 2, a = inc_[m] & 3;
+          f.noalias() -= PV_[t] * grads_[t][a];
+          const auto& g = G_[t];
+          const double V = rd_.volume[t] * cK;
+          const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
+          const size_t base = static_cast<size_t>(t) * 16 + a * 4;
+          for (int b = 0; b < 4; ++b) {
+            Mat3& B = A_[slot_[base + b]];
+            B.noalias() += lga * g[b].transpose() + g[b] * mga.transpose();
+            B.diagonal().array() += mga.dot(g[b]);
+          }
         }
-    }
+        fe_.row(i) = f.transpose();
+      }
+    }, 128);
     const auto& M = rd_.mass;
     rhs_.resize(nv, 3);
     // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
@@ -154,12 +172,15 @@ class CorotationalFEM final : public DeformableModel {
     for (int k = 0; k < 3; ++k) Ds.col(k) = row3(x, T_(t, k + 1)) - x0;
     return Ds * rd_.Dm_inv[t];
   }
+  // V·P with P = R·σ(sym(RᵀF) − I): the tet's first Piola stress times its rest volume.
+  Mat3 stress_volume(int t, const Mat3& F, const Mat3& R) const {
+    const Mat3 S = R.transpose() * F;
+    const Mat3 eps = 0.5 * (S + S.transpose()) - Mat3::Identity();
+    return rd_.volume[t] * (R * (2.0 * mu_ * eps + lambda_ * eps.trace() * Mat3::Identity()));
+  }
   void add_tet_force(int t, const Mat3& F, const Mat3& R, MatX3& f) const {
-    Mat3 S = R.transpose() * F;
-    Mat3 eps = 0.5 * (S + S.transpose()) - Mat3::Identity();
-    Mat3 sigma = 2.0 * mu_ * eps + lambda_ * eps.trace() * Mat3::Identity();
-    Mat3 P = R * sigma;
-    for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (rd_.volume[t] * P * grads_[t][a]).transpose();
+    const Mat3 PV = stress_volume(t, F, R);
+    for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (PV * grads_[t][a]).transpose();
   }
   template <class F>
   void par(int n, F&& f, int min_items = 256) {
@@ -233,8 +254,9 @@ class CorotationalFEM final : public DeformableModel {
   SolverOptions opt_;
   std::vector<Eigen::Quaterniond> q_;
   std::vector<std::array<Vec3, 4>> grads_;
-  std::vector<int> row_, col_, diag_, slot_;
-  std::vector<Mat3> A_, Pinv_, F_, R_;
+  std::vector<int> row_, col_, diag_, slot_, inc_row_, inc_;
+  std::vector<Mat3> A_, Pinv_, PV_;
+  std::vector<std::array<Vec3, 4>> G_;
   std::unique_ptr<ThreadPool> pool_;
   MatX3 fe_, rhs_, r_, z_, p_, q_v_;
 };

@@ -28,7 +28,7 @@ ThreadPool::~ThreadPool() {
   for (auto& t : workers_) t.join();
 }
 
-void ThreadPool::run(int n, const std::function<void(int, int)>& f, int min_items) {
+void ThreadPool::run(int n, RangeFn f, int min_items) {
   if (n <= 0) return;
   const int chunks = std::clamp(n / std::max(1, min_items), 1, size());
   if (chunks == 1) {

@@ -5,12 +5,29 @@
 #pragma once
 #include <atomic>
 #include <condition_variable>
-#include <functional>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace sim {
+
+// A non-owning reference to a callable void(int, int): no allocation, no copy of the captures
+// (a std::function built per call would allocate once the captures pass its small buffer). The
+// callable must outlive the reference — true for ThreadPool::run, which blocks until done.
+class RangeFn {
+ public:
+  template <class F>
+    requires(!std::is_same_v<std::decay_t<F>, RangeFn>)
+  RangeFn(F&& f)  // NOLINT: implicit, like std::function
+      : obj_(const_cast<void*>(static_cast<const void*>(&f))),
+        call_([](void* o, int b, int e) { (*static_cast<std::remove_reference_t<F>*>(o))(b, e); }) {}
+  void operator()(int b, int e) const { call_(obj_, b, e); }
+
+ private:
+  void* obj_;
+  void (*call_)(void*, int, int);
+};
 
 class ThreadPool {
  public:
@@ -20,7 +37,7 @@ class ThreadPool {
   ThreadPool& operator=(const ThreadPool&) = delete;
   int size() const { return static_cast<int>(workers_.size()) + 1; }
   // Blocks until every chunk is done. Below `min_items` items per extra thread it runs serially.
-  void run(int n, const std::function<void(int, int)>& f, int min_items = 256);
+  void run(int n, RangeFn f, int min_items = 256);
 
  private:
   void work(int index);
@@ -29,7 +46,7 @@ class ThreadPool {
   std::vector<std::thread> workers_;
   std::mutex m_;
   std::condition_variable go_;
-  const std::function<void(int, int)>* job_ = nullptr;
+  const RangeFn* job_ = nullptr;
   int n_ = 0, chunks_ = 1;
   std::atomic<unsigned long long> generation_{0};
   std::atomic<int> pending_{0}, sleepers_{0};

@@ -44,9 +44,14 @@ int extract_rotation(const Mat3& A, Eigen::Quaterniond& q, int max_iter, double 
       newton = d.squaredNorm() <= 0.25;
     }
     if (!newton) d = tau / (std::abs(tr) + 1e-9 * scale);
-    if (d.squaredNorm() < tol2) break;
+    const double d2 = d.squaredNorm();
+    if (d2 < tol2) break;
     q = q * quat_exp(d);
     q.normalize();
+    // After a Newton step of |d| the error left is ≈ 0.6·|d|³ (measured: third order near a
+    // symmetric stretch, constant ≤ 0.62 up to 40 % strain; tests/test_rotation.cpp): with
+    // |d|³ < tol it is below the tolerance already, so no iteration is spent to confirm it.
+    if (newton && d2 * std::sqrt(d2) < tol) break;
   }
   return it;
 }

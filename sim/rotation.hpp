@@ -1,7 +1,8 @@
 // Rotation of a 3×3 matrix (the R of its polar decomposition A = R·S), warm started.
 // In: A (a tet's deformation gradient; may be inverted or degenerate), q (the last step's rotation).
 // Out: q, a unit quaternion; returns the iterations used (≤ max_iter). Invariants: q stays a unit
-// quaternion and finite for any finite A; a step smaller than `tol` (rad) ends the iterations.
+// quaternion and finite for any finite A; iterations end once the remaining error is below `tol`
+// (rad): a step smaller than tol, or a Newton step d with |d|³ < tol (its error is then ≈ 0.6·|d|³).
 #pragma once
 #include "types.hpp"
 

@@ -51,8 +51,8 @@ TEST(Rotation, MatchesTheSvdPolarRotationFromAColdStart) {
 }
 
 // What the solver relies on: warm started from the last step's rotation, a per-step change of
-// 1e-3 rad at 20 % strain converges to 1e-7 rad in 2 iterations (one step, one check; measured
-// worst 2 of 500). Müller's scalar step alone (factor 1/3 per iteration) misses 1e-7 in 8.
+// 1e-3 rad at 20 % strain converges to 1e-7 rad in at most 2 iterations (measured worst 2 of
+// 500). Müller's scalar step alone (factor 1/3 per iteration) misses 1e-7 in 8.
 TEST(Rotation, WarmStartConvergesInAFewNewtonIterations) {
   std::mt19937 rng(11);
   int worst = 0;
@@ -67,6 +67,27 @@ TEST(Rotation, WarmStartConvergesInAFewNewtonIterations) {
     EXPECT_LT(angle_between(q.toRotationMatrix(), polar_svd(A2)), 1e-7) << "case " << k;
   }
   EXPECT_LE(worst, 2);
+}
+
+// The early stop after a Newton step with |d|³ < tol (no confirming step): the rotation it leaves
+// is within tol of the SVD's, over per-step changes of 1e-6 … 3e-2 rad (rotation and strain) and
+// strains up to 40 %. (A rule twice as loose in |d| fails here.)
+TEST(Rotation, EarlyStopLeavesLessThanTheTolerance) {
+  std::mt19937 rng(5);
+  int single = 0, n = 0;
+  for (double change : {1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 2e-2, 3e-2})
+    for (int k = 0; k < 300; ++k) {
+      const Mat3 A = stretched(rng, random_rotation(rng, 3.1), 0.4);
+      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+      extract_rotation(A, q, 200, 1e-14);
+      Mat3 E = Mat3::Random() * change;  // the strain changes too, not only the rotation
+      const Mat3 A2 = random_rotation(rng, change) * A * (Mat3::Identity() + 0.5 * (E + E.transpose()));
+      const int it = extract_rotation(A2, q, 8, 1e-7);
+      single += it == 1;
+      ++n;
+      EXPECT_LT(angle_between(q.toRotationMatrix(), polar_svd(A2)), 1e-7) << "change " << change << " case " << k;
+    }
+  EXPECT_GT(single, n / 2);  // changes up to ~3e-3 rad take one iteration
 }
 
 TEST(Rotation, HardCasesStayFiniteUnitRotations) {
