@@ -132,26 +132,6 @@ void install_interrupt_handler() {
 }
 bool interrupted() { return g_interrupted != 0; }
 
-Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz) {
-  Continuity c;
-  const size_t n = std::min({fx.size(), fy.size(), fz.size()});
-  c.samples = static_cast<int>(n);
-  double sum_sq = 0, sum_f = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const double f = std::sqrt(fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i]);
-    sum_f += f;
-    c.max_force = std::max(c.max_force, f);
-    if (i == 0) continue;
-    const double dx = fx[i] - fx[i - 1], dy = fy[i] - fy[i - 1], dz = fz[i] - fz[i - 1];
-    const double j = std::sqrt(dx * dx + dy * dy + dz * dz);
-    c.max_jump = std::max(c.max_jump, j);
-    sum_sq += j * j;
-  }
-  if (n > 1) c.rms_jump = std::sqrt(sum_sq / double(n - 1));
-  if (n > 0) c.mean_force = sum_f / double(n);
-  return c;
-}
-
 int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
   if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
@@ -372,16 +352,14 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
     if (haptic) {
       const std::string steps_name = opt.compare ? "forces_steps_" + tr->name + ".csv" : "forces_steps.csv";
       sim::write_file_atomic((out / steps_name).string(), tr->steps_csv.str());
-      std::vector<double> hm = tr->haptic_ms;
       double mx = 0;
-      for (double v : hm) mx = std::max(mx, v);
-      std::sort(hm.begin(), hm.end());
+      for (double v : tr->haptic_ms) mx = std::max(mx, v);
       const Continuity hc = force_continuity(tr->hx, tr->hy, tr->hz);
       hj = {{"rate_hz", opt.haptic_rate},
             {"samples", tr->haptic_ms.size()},
             {"forces_csv", csv_name},
             {"steps_csv", steps_name},
-            {"ms_median", hm.empty() ? 0.0 : hm[hm.size() / 2]},
+            {"ms_median", sim::median(tr->haptic_ms)},
             {"ms_max", mx},
             {"force_continuity", {{"max_jump_N", hc.max_jump}, {"rms_jump_N", hc.rms_jump}, {"mean_force_N", hc.mean_force}}}};
     }

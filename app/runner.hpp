@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sim/scene.hpp"
+#include "sim/validation.hpp"
 
 namespace app {
 
@@ -33,12 +34,8 @@ struct OutputError : std::runtime_error {
 // Returns the process exit code: 0 done, 1 run failed or interrupted.
 int run_scene(const sim::Scene& scene, const RunOptions& opt);
 
-// Force-continuity statistics of one method's feedback force, sampled every step.
-struct Continuity {
-  double max_jump = 0, rms_jump = 0, mean_force = 0, max_force = 0;
-  int samples = 0;
-};
-Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz);
+using sim::Continuity;
+using sim::force_continuity;
 
 void install_interrupt_handler();
 bool interrupted();

@@ -43,12 +43,7 @@ std::string short_num(double v) {
   return s;
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
-  return v[m];
-}
+using sim::median;
 
 std::string machine_line() {
   std::string cpu = "unknown CPU";

@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -25,6 +26,7 @@
 #include "sim/atomic_file.hpp"
 #include "sim/deformable.hpp"
 #include "sim/scene.hpp"
+#include "sim/validation.hpp"
 
 using namespace sim;
 using Clock = std::chrono::steady_clock;
@@ -36,29 +38,16 @@ struct Result {
   std::vector<double> ms;       // per step
   std::vector<Vec3> force;      // probe force per step
   double max_pen = 0;           // m
-  double median() const {
-    auto v = ms;
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  }
+  double median() const { return sim::median(ms); }
   double mean() const {
     double s = 0;
     for (double x : ms) s += x;
-    return s / ms.size();
+    return ms.empty() ? 0.0 : s / ms.size();
   }
+  double mean_force() const { return force_continuity(force).mean_force; }
   double jump_over_mean() const {
-    double j2 = 0, f = 0;
-    for (size_t i = 0; i < force.size(); ++i) {
-      f += force[i].norm();
-      if (i) j2 += (force[i] - force[i - 1]).squaredNorm();
-    }
-    const double mean_f = f / force.size();
-    return mean_f > 0 ? std::sqrt(j2 / (force.size() - 1)) / mean_f : 0.0;
-  }
-  double mean_force() const {
-    double f = 0;
-    for (const auto& x : force) f += x.norm();
-    return f / force.size();
+    const Continuity c = force_continuity(force);
+    return c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0;
   }
 };
 
@@ -75,87 +64,103 @@ ProbePath shifted(const ProbePath& p, double t0) {
   return ProbePath(keys, p.interp(), false);
 }
 
-Result run_ours(const Scene& s, const ProbePath& path, int steps) {
-  World w(s.world);
-  w.add_body(s.bodies[0]);
-  Probe pr = *s.probe;
-  pr.path = path;
-  w.set_probe(pr);
-  w.add_pair(0, kProbe);
-  Result r;
-  r.engine = "softcontact (paper)";
-  for (int k = 0; k < steps; ++k) {
+// Each engine advances one step at a time; main() alternates them step by step, so a noisy
+// neighbour on a shared machine slows both alike (whole runs one after the other measured
+// ratios from 0.8 to 1.3 between two invocations).
+class Ours {
+ public:
+  Ours(const Scene& s, const ProbePath& path) : w_(s.world), radius_(s.probe->radius) {
+    w_.add_body(s.bodies[0]);
+    Probe pr = *s.probe;
+    pr.path = path;
+    w_.set_probe(pr);
+    w_.add_pair(0, kProbe);
+    r.engine = "softcontact (paper)";
+  }
+  void step() {
     const auto t0 = Clock::now();
-    const StepReport rep = w.step();
+    const StepReport rep = w_.step();
     r.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     r.force.push_back(rep.probe_force);
-    r.max_pen = std::max(r.max_pen, penetration(w.bodies()[0]->state.x, w.probe_position(), pr.radius));
+    r.max_pen = std::max(r.max_pen, penetration(w_.bodies()[0]->state.x, w_.probe_position(), radius_));
   }
-  return r;
-}
-
-Result run_bullet(const Scene& s, const ProbePath& path, int steps, const RestData& rd) {
-  const BodyConfig& b = s.bodies[0];
-  const double dt = s.world.dt, R = s.probe->radius;
-  // TetGen text, 0-based (CreateFromTetGenData indexes its node array directly).
-  std::ostringstream node, ele;
-  node.precision(17);
-  node << b.mesh.V.rows() << " 3 0 0\n";
-  for (int i = 0; i < b.mesh.V.rows(); ++i) node << i << " " << b.mesh.V(i, 0) << " " << b.mesh.V(i, 1) << " " << b.mesh.V(i, 2) << "\n";
-  ele << b.mesh.T.rows() << " 4 0\n";
-  for (int t = 0; t < b.mesh.T.rows(); ++t)
-    ele << t << " " << b.mesh.T(t, 0) << " " << b.mesh.T(t, 1) << " " << b.mesh.T(t, 2) << " " << b.mesh.T(t, 3) << "\n";
-  const std::string node_s = node.str(), ele_s = ele.str();
-
-  auto* config = new btSoftBodyRigidBodyCollisionConfiguration();
-  auto* dispatcher = new btCollisionDispatcher(config);
-  auto* broadphase = new btDbvtBroadphase();
-  auto* dsolver = new btDeformableBodySolver();
-  auto* solver = new btDeformableMultiBodyConstraintSolver();
-  solver->setDeformableSolver(dsolver);
-  auto* world = new btDeformableMultiBodyDynamicsWorld(dispatcher, broadphase, solver, config, dsolver);
-  world->setGravity(btVector3(0, 0, 0));
-  world->getWorldInfo().m_gravity = btVector3(0, 0, 0);
-  world->getWorldInfo().m_sparsesdf.setDefaultVoxelsz(0.005);
-  world->getWorldInfo().m_sparsesdf.Reset();
-  world->setImplicit(true);
-  world->setLineSearch(false);
-
-  btSoftBody* psb = btSoftBodyHelpers::CreateFromTetGenData(world->getWorldInfo(), ele_s.c_str(), nullptr, node_s.c_str(),
-                                                            false, true, true);
-  world->addSoftBody(psb);
-  psb->getCollisionShape()->setMargin(0.0005);
-  for (int i = 0; i < psb->m_nodes.size(); ++i) psb->setMass(i, b.fixed[i] ? 0.0 : rd.mass[i]);
-  psb->m_cfg.kKHR = 1;  // collision hardness with kinematic objects
-  psb->m_cfg.kCHR = 1;
-  psb->m_cfg.kDF = b.material.friction;
-  psb->m_cfg.collisions = btSoftBody::fCollision::SDF_RD | btSoftBody::fCollision::SDF_RDN;  // node contacts
-  psb->setActivationState(DISABLE_DEACTIVATION);
-  psb->setCollisionFlags(0);
-  psb->m_sleepingThreshold = 0;
-  btSoftBodyHelpers::generateBoundaryFaces(psb);
-  auto* corot = new btDeformableCorotatedForce(b.material.lame_mu(), b.material.lame_lambda());
-  world->addForce(psb, corot);
-
-  auto* sphere = new btSphereShape(R);
-  btTransform tr;
-  tr.setIdentity();
-  const Vec3 p0 = path.position(0);
-  tr.setOrigin(btVector3(p0.x(), p0.y(), p0.z()));
-  auto* ms = new btDefaultMotionState(tr);
-  btRigidBody::btRigidBodyConstructionInfo info(0.0, ms, sphere, btVector3(0, 0, 0));
-  auto* probe = new btRigidBody(info);
-  probe->setCollisionFlags(probe->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
-  probe->setActivationState(DISABLE_DEACTIVATION);
-  probe->setFriction(s.probe->friction);
-  world->addRigidBody(probe);
-
   Result r;
-  r.engine = "Bullet 3.24 deformable";
-  MatX3 x(psb->m_nodes.size(), 3), v = MatX3::Zero(psb->m_nodes.size(), 3), v_prev = v, fel;
-  auto elastic = make_model("corotational", b.mesh, rd, b.material, s.world.solver);
-  for (int k = 0; k < steps; ++k) {
-    const Vec3 c = path.position((k + 1) * dt);
+
+ private:
+  World w_;
+  double radius_;
+};
+
+class Bullet {
+ public:
+  Bullet(const Scene& s, const ProbePath& path, const RestData& rd)
+      : b_(s.bodies[0]), rd_(rd), path_(path), dt_(s.world.dt), R_(s.probe->radius) {
+    const BodyConfig& b = b_;
+    const double R = R_;
+    // TetGen text, 0-based (CreateFromTetGenData indexes its node array directly).
+    std::ostringstream node, ele;
+    node.precision(17);
+    node << b.mesh.V.rows() << " 3 0 0\n";
+    for (int i = 0; i < b.mesh.V.rows(); ++i) node << i << " " << b.mesh.V(i, 0) << " " << b.mesh.V(i, 1) << " " << b.mesh.V(i, 2) << "\n";
+    ele << b.mesh.T.rows() << " 4 0\n";
+    for (int t = 0; t < b.mesh.T.rows(); ++t)
+      ele << t << " " << b.mesh.T(t, 0) << " " << b.mesh.T(t, 1) << " " << b.mesh.T(t, 2) << " " << b.mesh.T(t, 3) << "\n";
+    const std::string node_s = node.str(), ele_s = ele.str();
+
+    config = new btSoftBodyRigidBodyCollisionConfiguration();
+    dispatcher = new btCollisionDispatcher(config);
+    broadphase = new btDbvtBroadphase();
+    dsolver = new btDeformableBodySolver();
+    solver = new btDeformableMultiBodyConstraintSolver();
+    solver->setDeformableSolver(dsolver);
+    world = new btDeformableMultiBodyDynamicsWorld(dispatcher, broadphase, solver, config, dsolver);
+    world->setGravity(btVector3(0, 0, 0));
+    world->getWorldInfo().m_gravity = btVector3(0, 0, 0);
+    world->getWorldInfo().m_sparsesdf.setDefaultVoxelsz(0.005);
+    world->getWorldInfo().m_sparsesdf.Reset();
+    world->setImplicit(true);
+    world->setLineSearch(false);
+
+    psb = btSoftBodyHelpers::CreateFromTetGenData(world->getWorldInfo(), ele_s.c_str(), nullptr, node_s.c_str(), false,
+                                                  true, true);
+    world->addSoftBody(psb);
+    psb->getCollisionShape()->setMargin(0.0005);
+    for (int i = 0; i < psb->m_nodes.size(); ++i) psb->setMass(i, b.fixed[i] ? 0.0 : rd.mass[i]);
+    psb->m_cfg.kKHR = 1;  // collision hardness with kinematic objects
+    psb->m_cfg.kCHR = 1;
+    psb->m_cfg.kDF = b.material.friction;
+    psb->m_cfg.collisions = btSoftBody::fCollision::SDF_RD | btSoftBody::fCollision::SDF_RDN;  // node contacts
+    psb->setActivationState(DISABLE_DEACTIVATION);
+    psb->setCollisionFlags(0);
+    psb->m_sleepingThreshold = 0;
+    btSoftBodyHelpers::generateBoundaryFaces(psb);
+    corot = new btDeformableCorotatedForce(b.material.lame_mu(), b.material.lame_lambda());
+    world->addForce(psb, corot);
+
+    sphere = new btSphereShape(R);
+    tr.setIdentity();
+    const Vec3 p0 = path_.position(0);
+    tr.setOrigin(btVector3(p0.x(), p0.y(), p0.z()));
+    ms = new btDefaultMotionState(tr);
+    btRigidBody::btRigidBodyConstructionInfo info(0.0, ms, sphere, btVector3(0, 0, 0));
+    probe = new btRigidBody(info);
+    probe->setCollisionFlags(probe->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+    probe->setActivationState(DISABLE_DEACTIVATION);
+    probe->setFriction(s.probe->friction);
+    world->addRigidBody(probe);
+
+    r.engine = "Bullet 3.24 deformable";
+    x.resize(psb->m_nodes.size(), 3);
+    v = MatX3::Zero(psb->m_nodes.size(), 3);
+    v_prev = v;
+    elastic = make_model("corotational", b.mesh, rd, b.material, s.world.solver);
+  }
+  // Returns false once Bullet's state is non-finite.
+  bool step(int k) {
+    const BodyConfig& b = b_;
+    const auto& rd = rd_;
+    const double dt = dt_, R = R_;
+    const Vec3 c = path_.position((k + 1) * dt);
     tr.setOrigin(btVector3(c.x(), c.y(), c.z()));
     ms->setWorldTransform(tr);
     const auto t0 = Clock::now();
@@ -185,42 +190,70 @@ Result run_bullet(const Scene& s, const ProbePath& path, int steps, const RestDa
     r.force.push_back(f);
     if (!x.allFinite()) {
       std::fprintf(stderr, "bullet: non-finite node positions at step %d\n", k);
-      break;
+      return false;
     }
     r.max_pen = std::max(r.max_pen, penetration(x, c, R));
+    return true;
   }
-  world->removeRigidBody(probe);
-  delete probe;
-  delete ms;
-  delete sphere;
-  world->removeSoftBody(psb);
-  delete psb;
-  delete corot;
-  delete world;
-  delete solver;
-  delete dsolver;
-  delete broadphase;
-  delete dispatcher;
-  delete config;
-  return r;
-}
+  ~Bullet() {
+    world->removeRigidBody(probe);
+    delete probe;
+    delete ms;
+    delete sphere;
+    world->removeSoftBody(psb);
+    delete psb;
+    delete corot;
+    delete world;
+    delete solver;
+    delete dsolver;
+    delete broadphase;
+    delete dispatcher;
+    delete config;
+  }
+  Bullet(const Bullet&) = delete;
+  Bullet& operator=(const Bullet&) = delete;
+  Result r;
+
+ private:
+  const BodyConfig& b_;
+  const RestData& rd_;
+  ProbePath path_;
+  double dt_, R_;
+  btSoftBodyRigidBodyCollisionConfiguration* config = nullptr;
+  btCollisionDispatcher* dispatcher = nullptr;
+  btDbvtBroadphase* broadphase = nullptr;
+  btDeformableBodySolver* dsolver = nullptr;
+  btDeformableMultiBodyConstraintSolver* solver = nullptr;
+  btDeformableMultiBodyDynamicsWorld* world = nullptr;
+  btSoftBody* psb = nullptr;
+  btDeformableCorotatedForce* corot = nullptr;
+  btSphereShape* sphere = nullptr;
+  btTransform tr;
+  btDefaultMotionState* ms = nullptr;
+  btRigidBody* probe = nullptr;
+  MatX3 x, v, v_prev, fel;
+  std::unique_ptr<DeformableModel> elastic;
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string scene = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json", csv;
+  std::vector<std::string> overrides;
   double t0 = 1.2, duration = 0.6;  // the probe's press on the kidney
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
     else if (!std::strcmp(argv[i], "--duration") && i + 1 < argc) duration = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--scene") && i + 1 < argc) scene = argv[++i];
+    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc)  // ours only; Bullet's step is single-threaded
+      overrides.push_back(std::string("/simulation/solver/threads=") + argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--scene FILE] [--duration S] [--csv FILE]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--scene FILE] [--duration S] [--threads N] [--csv FILE]\n", argv[0]);
       return 2;
     }
   }
   try {
-    const Scene s = load_scene(scene);
+    const Scene s = load_scene(scene, overrides);
     if (!s.probe) throw InputError(scene + ": expected a probe");
     const int steps = std::max(1, static_cast<int>(std::lround(duration / s.world.dt)));
     const ProbePath path = shifted(s.probe->path, t0);
@@ -228,8 +261,15 @@ int main(int argc, char** argv) {
     std::printf("%s: body '%s' (%ld tets, %ld vertices), probe r = %.1f mm, %d steps of %.1f ms from t = %.2f s\n",
                 scene.c_str(), s.bodies[0].name.c_str(), static_cast<long>(s.bodies[0].mesh.T.rows()),
                 static_cast<long>(s.bodies[0].mesh.V.rows()), s.probe->radius * 1e3, steps, s.world.dt * 1e3, t0);
-    const Result ours = run_ours(s, path, steps);
-    const Result bullet = run_bullet(s, path, steps, rd);
+    Ours o_engine(s, path);
+    Bullet b_engine(s, path, rd);
+    bool bullet_ok = true;
+    for (int k = 0; k < steps; ++k) {  // alternating, step by step (see Ours)
+      o_engine.step();
+      if (bullet_ok) bullet_ok = b_engine.step(k);
+    }
+    const Result& ours = o_engine.r;
+    const Result& bullet = b_engine.r;
     std::ostringstream o;
     o << "engine,median_ms_step,mean_ms_step,max_penetration_m,mean_force_N,force_jump_over_mean\n";
     for (const Result* r : {&ours, &bullet}) {

@@ -104,9 +104,41 @@ IndentationResult run_indentation(const Scene& scene, double hold_fraction) {
     if (sm.approach > 0.3 * dmax && sm.hertz > 0) e2 += std::pow(sm.force / sm.hertz - 1.0, 2), ++ne;
   }
   res.rms_loading_error = ne ? std::sqrt(e2 / ne) : 0.0;
-  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
-  res.ms_per_step = ms[ms.size() / 2];
+  res.ms_per_step = median(std::move(ms));
   return res;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
+  return v[m];
+}
+
+Continuity force_continuity(const std::vector<Vec3>& f) {
+  Continuity c;
+  const size_t n = f.size();
+  c.samples = static_cast<int>(n);
+  double sum_sq = 0, sum_f = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double m = f[i].norm();
+    sum_f += m;
+    c.max_force = std::max(c.max_force, m);
+    if (i == 0) continue;
+    const double j = (f[i] - f[i - 1]).norm();
+    c.max_jump = std::max(c.max_jump, j);
+    sum_sq += j * j;
+  }
+  if (n > 1) c.rms_jump = std::sqrt(sum_sq / double(n - 1));
+  if (n > 0) c.mean_force = sum_f / double(n);
+  return c;
+}
+
+Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz) {
+  const size_t n = std::min({fx.size(), fy.size(), fz.size()});
+  std::vector<Vec3> f(n);
+  for (size_t i = 0; i < n; ++i) f[i] = Vec3(fx[i], fy[i], fz[i]);
+  return force_continuity(f);
 }
 
 }  // namespace sim

@@ -45,6 +45,18 @@ double relative_l2_resampled(const std::vector<double>& t_ref, const std::vector
 // strict. NaN errors are never on the front.
 std::vector<bool> pareto_front(const std::vector<double>& cost, const std::vector<double>& err);
 
+// Median of v (the upper median for even sizes; 0 when empty). Takes a copy: v is reordered.
+double median(std::vector<double> v);
+
+// Force-continuity statistics of a feedback force sampled every step: the largest and the RMS
+// step-to-step jump |F_k − F_{k−1}| (N), the mean and largest |F| (N). Zeros for fewer than 2 samples.
+struct Continuity {
+  double max_jump = 0, rms_jump = 0, mean_force = 0, max_force = 0;
+  int samples = 0;
+};
+Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz);
+Continuity force_continuity(const std::vector<Vec3>& f);
+
 // Runs the scene to its end. Throws InputError unless it has exactly one body and a probe.
 IndentationResult run_indentation(const Scene& scene, double hold_fraction = 0.15);
 

@@ -31,6 +31,24 @@ TEST(Validation, RelativeL2ResamplesOntoTheReferenceTimes) {
   EXPECT_EQ(relative_l2_resampled(tr, std::vector<Vec3>(100, Vec3::Zero()), tr, Fs), 0.0);  // no signal
 }
 
+TEST(Validation, MedianAndForceContinuityByHand) {
+  EXPECT_EQ(median({}), 0.0);
+  EXPECT_EQ(median({3.0}), 3.0);
+  EXPECT_EQ(median({5.0, 1.0, 4.0}), 4.0);
+  EXPECT_EQ(median({4.0, 1.0, 3.0, 2.0}), 3.0);  // the upper median
+  // |F| = 0, 5, 5, 0 (a 3-4-5 triangle, then back): jumps 5, 0, 5.
+  const std::vector<Vec3> f{Vec3(0, 0, 0), Vec3(3, 4, 0), Vec3(3, 4, 0), Vec3(0, 0, 0)};
+  const Continuity c = force_continuity(f);
+  EXPECT_EQ(c.samples, 4);
+  EXPECT_DOUBLE_EQ(c.max_jump, 5.0);
+  EXPECT_DOUBLE_EQ(c.rms_jump, std::sqrt(50.0 / 3.0));
+  EXPECT_DOUBLE_EQ(c.mean_force, 2.5);
+  EXPECT_DOUBLE_EQ(c.max_force, 5.0);
+  const Continuity d = force_continuity({0, 3, 3, 0}, {0, 4, 4, 0}, {0, 0, 0, 0});
+  EXPECT_DOUBLE_EQ(d.rms_jump, c.rms_jump);
+  EXPECT_EQ(force_continuity(std::vector<Vec3>{Vec3(1, 0, 0)}).rms_jump, 0.0);
+}
+
 TEST(Validation, ParetoFront) {
   //                 cost: 1    2    3    4     5
   const std::vector<double> c{1, 2, 3, 4, 5}, e{0.5, 0.6, 0.2, 0.2, NAN};
