@@ -10,6 +10,8 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include "runner.hpp"
@@ -118,7 +120,8 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
   if (any_fem) {
     const auto& so = base.world.solver;
     k.push_back({"solver", "CG relative tolerance / iteration cap",
-                 {"1e-2/60", "1e-3/60", "1e-4/60", "1e-5/60", "1e-6/300"},
+                 {short_num(1e-2) + "/60", short_num(1e-3) + "/60", short_num(1e-4) + "/60", short_num(1e-5) + "/60",
+                  short_num(1e-6) + "/300"},  // formatted as the baseline is, so it is found among them
                  short_num(so.cg_tolerance) + "/" + std::to_string(so.cg_max_iterations), "1e-8/2000",
                  [](const std::string& v) {
                    const auto slash = v.find('/');
@@ -356,15 +359,18 @@ int run_study(const StudyOptions& opt) {
     ref_desc += (ref_desc.empty() ? "" : ", ") + k.name + " " + k.finest;
   }
   const sim::Scene ref_scene = scene_for(ref_sets);
+  // The parsed (and meshed) scenes are kept for the run: each configuration is meshed once.
   struct Planned {
     std::string knob, value;
     bool baseline;
+    std::optional<sim::Scene> scene;  // empty for a baseline row: it runs `base`
   };
   std::vector<Planned> plan;
   for (const auto& k : knobs)
     for (const auto& v : k.values) {
-      (void)scene_for(k.sets(v));
-      plan.push_back({k.name, v, v == k.baseline});
+      sim::Scene sc = scene_for(k.sets(v));
+      const bool baseline = v == k.baseline;
+      plan.push_back({k.name, v, baseline, baseline ? std::nullopt : std::optional<sim::Scene>(std::move(sc))});
     }
 
   const fs::path out(opt.out);
@@ -423,9 +429,7 @@ int run_study(const StudyOptions& opt) {
   say("reference: " + num(ref.d.ms_mean) + " ms/step (mean), " + std::to_string(region.size()) + " contact-region points");
 
   auto continuity_of = [](const RunData& d) {
-    std::vector<double> fx, fy, fz;
-    for (const auto& f : d.F) fx.push_back(f.x()), fy.push_back(f.y()), fz.push_back(f.z());
-    const Continuity c = force_continuity(fx, fy, fz);
+    const Continuity c = force_continuity(d.F);
     return c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0;
   };
   ref.jump = continuity_of(ref.d);
@@ -445,8 +449,7 @@ int run_study(const StudyOptions& opt) {
       row.force_err = rows[it->second].force_err, row.disp_err = rows[it->second].disp_err;
       row.jump = rows[it->second].jump;
     } else {
-      const sim::Scene sc = scene_for(p.baseline ? std::vector<std::string>{} : sets);
-      if (!run_config(sc, sample_t, &region, row.d)) {
+      if (!run_config(p.scene ? *p.scene : base, sample_t, &region, row.d)) {
         write_csv();
         std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the "
                   << rows.size() << " finished rows\n";
