@@ -487,7 +487,7 @@ int run_study(const StudyOptions& opt) {
      << "Scene `" << opt.scene << "`, " << num(base.duration) << " s simulated; measured " << today() << " on "
      << machine_line() << ", one thread.\n\n"
      << "Reference: the finest setting of every knob (" << ref_desc << "): " << ref.d.tets << " tets, "
-     << num(ref.d.ms_step) << " ms per step. Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
+     << num(ref.d.ms_mean) << " ms per step (mean). Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
      << "- **force error**: relative L2 error of the " << (base.probe ? "probe's feedback force" : "net contact force on " + base.bodies[0].name)
      << " over the run, against the reference, resampled at the reference's steps;\n"
      << "- **displacement error**: relative RMS error of the displacement of the contact region (the "

@@ -29,8 +29,12 @@ with open(f"{out}/summary.txt", "w") as f:
 print(open(f"{out}/summary.txt").read(), end="")
 PY
 if [ -x "$BUILD/bin/softcontact_bullet_peer" ]; then
+  # Single-threaded (the comparison the README quotes), then ours on both cores.
   "$BUILD/bin/softcontact_bullet_peer" --csv "$OUT/bullet_peer.csv" | grep -v '^\(Nodes\|Links\|Faces\|Tetras\):' \
     | tee "$OUT/bullet_peer.txt"
+  "$BUILD/bin/softcontact_bullet_peer" --threads 2 --csv "$OUT/bullet_peer_2threads.csv" \
+    | grep -v '^\(Nodes\|Links\|Faces\|Tetras\):' | sed 's/^softcontact (paper)  /softcontact, 2 threads/' \
+    | tee -a "$OUT/bullet_peer.txt"
   cat "$OUT/bullet_peer.txt" >> "$OUT/summary.txt"
 fi
 echo "bench: results in $OUT/bench.csv, $OUT/bench.json, $OUT/summary.txt"
