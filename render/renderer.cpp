@@ -587,6 +587,10 @@ struct Renderer::Impl {
     dl->AddText(ImVec2((L + R) / 2 - 30, B + 26), ink, pl.xlabel.c_str());
     dl->AddText(ImVec2(8, T - 22), ink, pl.ylabel.c_str());
     float ly = T + 10;
+    // Legend in the top-right corner, as wide as its longest label (plus a 30 px swatch).
+    float label_w = 0;
+    for (const auto& se : pl.series) label_w = std::max(label_w, ImGui::CalcTextSize(se.name.c_str()).x);
+    const float lx = std::max(L + 10.0f, R - 10.0f - 38.0f - label_w);
     for (const auto& se : pl.series) {
       const ImU32 col = IM_COL32(int(se.color[0] * 255), int(se.color[1] * 255), int(se.color[2] * 255), 255);
       std::vector<ImVec2> pts;
@@ -603,9 +607,9 @@ struct Renderer::Impl {
         }
       if (se.markers)
         for (const auto& p : pts) dl->AddCircleFilled(p, 4.5f, col, 12);
-      if (se.line) dl->AddLine(ImVec2(R - 190, ly + 7), ImVec2(R - 160, ly + 7), col, 3.0f);
-      if (se.markers) dl->AddCircleFilled(ImVec2(R - 175, ly + 7), 4.5f, col, 12);
-      dl->AddText(ImVec2(R - 152, ly), ink, se.name.c_str());
+      if (se.line) dl->AddLine(ImVec2(lx, ly + 7), ImVec2(lx + 30, ly + 7), col, 3.0f);
+      if (se.markers) dl->AddCircleFilled(ImVec2(lx + 15, ly + 7), 4.5f, col, 12);
+      dl->AddText(ImVec2(lx + 38, ly), ink, se.name.c_str());
       ly += 18;
     }
     ImGui::Render();

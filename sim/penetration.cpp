@@ -5,20 +5,32 @@
 
 namespace sim {
 
-void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir, std::vector<SphereHit>& out) {
+void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir, std::vector<SphereHit>& out,
+                    const std::vector<int>* subset) {
   out.clear();
   const double r2 = radius * radius;
   Vec3 fb = fallback_dir.squaredNorm() > 0 ? Vec3(fallback_dir.normalized()) : Vec3::UnitZ();
-  for (int i = 0; i < XA.rows(); ++i) {
+  auto test = [&](int i) {
     Vec3 d = row3(XA, i) - c;
     double l2 = d.squaredNorm();
-    if (!(l2 < r2)) continue;
+    if (!(l2 < r2)) return;
     double l = std::sqrt(l2);
     DepthResult r;
     r.depth = radius - l;
     r.dir = l > 1e-12 * radius ? Vec3(d / l) : fb;
     out.push_back({i, r});
-  }
+  };
+  if (subset)
+    for (int i : *subset) test(i);
+  else
+    for (int i = 0; i < XA.rows(); ++i) test(i);
+}
+
+void vertices_within(const MatX3& XA, const Vec3& c, double reach, std::vector<int>& out) {
+  out.clear();
+  const double r2 = reach * reach;
+  for (int i = 0; i < XA.rows(); ++i)
+    if ((row3(XA, i) - c).squaredNorm() < r2) out.push_back(i);
 }
 
 DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double ell, int self_vertex,

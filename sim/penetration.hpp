@@ -24,7 +24,12 @@ struct SphereHit {
   int vertex;
   DepthResult d;
 };
-void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir, std::vector<SphereHit>& out);
+// `subset` (ascending vertex indices), when given, limits the test to those vertices — the same
+// hits in the same order as the full pass whenever it holds every vertex inside the sphere.
+void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir, std::vector<SphereHit>& out,
+                    const std::vector<int>* subset = nullptr);
+// Vertices of XA strictly within `reach` of c, ascending (one pass over every vertex).
+void vertices_within(const MatX3& XA, const Vec3& c, double reach, std::vector<int>& out);
 
 // Surface of body B in its current configuration, for depth queries.
 struct SurfaceView {

@@ -210,9 +210,22 @@ StepReport World::step() {
   for (auto [a, b] : pairs_) {
     Body& A = *bodies_[a];
     if (b == kProbe) {
-      // One pass over A's vertices: a box test first would cost the same pass again.
+      // The candidates when they still cover the probe, else one pass over A's vertices that
+      // rebuilds them (a box test first would cost the same pass again).
       auto t0 = Clock::now();
-      probe_contacts(A.state.x, probe_pos_, probe_.radius, -v_probe, sphere_hits_);
+      const std::vector<int>* subset = nullptr;
+      if (cfg_.probe_candidates) {
+        auto& pc = A.probe_cand;
+        if (!pc.covers(probe_pos_, probe_.radius)) {
+          pc.centre = probe_pos_;
+          pc.reach = 2 * probe_.radius;
+          pc.moved = 0;
+          vertices_within(A.state.x, pc.centre, pc.reach, pc.verts);
+          pc.valid = true;
+        }
+        subset = &pc.verts;
+      }
+      probe_contacts(A.state.x, probe_pos_, probe_.radius, -v_probe, sphere_hits_, subset);
       for (auto& h : sphere_hits_) contacts_[a].push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
       rep.ms.detect += ms_since(t0);
       continue;
@@ -374,6 +387,7 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
   in.gravity = cfg_.effects.g;
   in.gravity_on = cfg_.effects.gravity;
+  if (B.probe_cand.valid) B.x_before = B.state.x;
   const StepStats ss = B.model->step(B.state, in);
   rep.solver_iterations += ss.iterations;
   rep.max_residual = std::max(rep.max_residual, ss.residual);
@@ -393,6 +407,11 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
       for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
       B.state.x.row(a.vertex) = target.transpose();
     }
+  }
+  if (B.probe_cand.valid) {  // the largest vertex displacement of this step, attachments included
+    double d2 = 0;
+    for (int i = 0; i < B.num_vertices(); ++i) d2 = std::max(d2, (B.state.x.row(i) - B.x_before.row(i)).squaredNorm());
+    B.probe_cand.moved += std::sqrt(d2);
   }
   ++rep.bodies_integrated;
   double vmax2 = 0;
@@ -419,7 +438,8 @@ HapticSample World::probe_feedback(double t) {
   for (auto [a, b] : pairs_) {
     if (b != kProbe) continue;
     const Body& A = *bodies_[a];
-    probe_contacts(A.state.x, pos, probe_.radius, -v_probe, sphere_hits_);
+    const bool cached = cfg_.probe_candidates && A.probe_cand.covers(pos, probe_.radius);
+    probe_contacts(A.state.x, pos, probe_.radius, -v_probe, sphere_hits_, cached ? &A.probe_cand.verts : nullptr);
     cs.clear();
     for (auto& h : sphere_hits_) cs.push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
     if (cs.empty()) continue;

@@ -49,6 +49,11 @@ struct WorldConfig {
   SolverOptions solver;
   double sleep_velocity = 1e-5;  // m/s: a body slower than this for sleep_steps, touching nothing, sleeps
   int sleep_steps = 20;
+  // Probe detection tests only the vertices found within two probe radii at the last full pass,
+  // until the probe's travel plus the body's largest vertex displacement since then could bring
+  // another vertex inside (then one full pass again). Same contacts as a full pass every step
+  // (tested); false = a full pass every step.
+  bool probe_candidates = true;
 };
 
 struct StageTimes {
@@ -101,6 +106,17 @@ struct Body {
   double rest_diag = 0;       // rest bounding-box diagonal (m), for the divergence guard
   double total_mass = 0;      // kg
   bool free_body = true;      // no fixed or attached vertex
+  // Probe-detection candidates (WorldConfig::probe_candidates): every vertex within `reach` of
+  // `centre` when built; `moved` bounds every vertex's displacement since. Valid for a probe at c
+  // of radius R while |c − centre| + moved + R < reach.
+  struct ProbeCandidates {
+    std::vector<int> verts;
+    Vec3 centre = Vec3::Zero();
+    double reach = 0, moved = 0;
+    bool valid = false;
+    bool covers(const Vec3& c, double R) const { return valid && (c - centre).norm() + moved + R < reach * (1 - 1e-9); }
+  } probe_cand;
+  MatX3 x_before;  // positions before the model step (to bound `moved`), kept allocated
   int num_vertices() const { return static_cast<int>(state.x.rows()); }
 };
 
@@ -113,7 +129,11 @@ class World {
   StepReport step();
 
   const std::vector<std::unique_ptr<Body>>& bodies() const { return bodies_; }
-  Body& body(int i) { return *bodies_[i]; }
+  // Mutable access: the caller may move vertices, so the probe candidates are dropped.
+  Body& body(int i) {
+    for (auto& b : bodies_) b->probe_cand.valid = false;
+    return *bodies_[i];
+  }
   const WorldConfig& config() const { return cfg_; }
   bool has_probe() const { return has_probe_; }
   const Probe& probe() const { return probe_; }

@@ -278,6 +278,48 @@ TEST(World, HapticFeedbackEqualsTheStepsProbeForceAndChangesNothing) {
   EXPECT_EQ(none.probe_feedback(0.1).n_contacts, 0);  // no probe: nothing
 }
 
+TEST(World, ProbeCandidatesGiveTheSameContactsAsAFullPass) {
+  // fig5: the probe presses into the tumour and slides across its top, so the candidate set is
+  // rebuilt as it travels. Against a world that scans every vertex every step: the same contacts,
+  // bitwise the same force (step and haptic), the same final state.
+  Scene s = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json");
+  Scene full_scene = s;
+  full_scene.world.probe_candidates = false;
+  World w = build_world(s), full = build_world(full_scene);
+  const int nv = w.bodies()[0]->num_vertices();
+  int in_contact = 0, narrowed = 0;
+  for (int k = 0; k < 1200; ++k) {
+    const double th = w.time() + 0.5 * s.world.dt;
+    const HapticSample hw = w.probe_feedback(th), hf = full.probe_feedback(th);
+    ASSERT_EQ(hw.n_contacts, hf.n_contacts) << "step " << k;
+    ASSERT_EQ(hw.force, hf.force) << "step " << k;
+    const StepReport a = w.step(), b = full.step();
+    ASSERT_EQ(a.n_colliding, b.n_colliding) << "step " << k;
+    ASSERT_EQ(a.probe_force, b.probe_force) << "step " << k;
+    in_contact += a.n_colliding > 0;
+    const auto& pc = w.bodies()[0]->probe_cand;
+    narrowed += pc.valid && static_cast<int>(pc.verts.size()) < nv / 4;
+  }
+  EXPECT_GT(in_contact, 300);
+  EXPECT_GT(narrowed, 1000);  // the candidates were in use, and far fewer than the body's vertices
+  EXPECT_EQ(w.state_hash(), full.state_hash());
+  // Moving vertices from outside (mutable body()) drops the candidates: a vertex put into the
+  // probe is found in both worlds.
+  const Vec3 c = w.probe_position();
+  int far = 0;
+  for (int i = 0; i < nv; ++i)
+    if ((row3(w.bodies()[0]->state.x, i) - c).norm() > (row3(w.bodies()[0]->state.x, far) - c).norm()) far = i;
+  for (World* x : {&w, &full}) x->body(0).state.x.row(far) = (c + Vec3(0, 0, 0.5 * s.probe->radius)).transpose();
+  EXPECT_FALSE(w.bodies()[0]->probe_cand.valid);
+  const HapticSample hw = w.probe_feedback(w.time()), hf = full.probe_feedback(full.time());
+  EXPECT_EQ(hw.n_contacts, hf.n_contacts);
+  EXPECT_EQ(hw.force, hf.force);
+  const StepReport a = w.step(), b = full.step();
+  EXPECT_EQ(a.n_colliding, b.n_colliding);
+  EXPECT_EQ(a.probe_force, b.probe_force);
+  EXPECT_EQ(w.state_hash(), full.state_hash());
+}
+
 TEST(World, TwoThreadsGiveBitwiseTheSameStateAsOne) {
   // The Hertz block (3072 tets, ~800 vertices: the rotation phase and every CG row loop split in
   // two) pressed by the probe for 400 steps.
