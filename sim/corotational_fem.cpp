@@ -114,7 +114,7 @@ class CorotationalFEM final : public DeformableModel {
         PV_[t] = stress_volume(t, F, R);
         for (int a = 0; a < 4; ++a) G_[t][a] = R * grads_[t][a];
       }
-    }, 64);
+    }, 512);
     // Per row, independent (a gather over the tets at vertex i, in ascending tet order): the
     // elastic force f_i = −Σ V·P·g_a and the stiffness blocks of row i. No row is written by two
     // items, so any thread count sums in the same order.
@@ -138,7 +138,7 @@ class CorotationalFEM final : public DeformableModel {
         }
         fe_.row(i) = f.transpose();
       }
-    }, 128);
+    }, 256);
     const auto& M = rd_.mass;
     rhs_.resize(nv, 3);
     // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
