@@ -408,14 +408,16 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
       B.state.x.row(a.vertex) = target.transpose();
     }
   }
-  if (B.probe_cand.valid) {  // the largest vertex displacement of this step, attachments included
-    double d2 = 0;
-    for (int i = 0; i < B.num_vertices(); ++i) d2 = std::max(d2, (B.state.x.row(i) - B.x_before.row(i)).squaredNorm());
-    B.probe_cand.moved += std::sqrt(d2);
-  }
   ++rep.bodies_integrated;
-  double vmax2 = 0;
-  for (int i = 0; i < B.num_vertices(); ++i) vmax2 = std::max(vmax2, B.state.v.row(i).squaredNorm());
+  // One pass: the largest speed (for sleeping) and, while the probe candidates are in use, the
+  // largest vertex displacement of this step, attachments included.
+  const bool track = B.probe_cand.valid;
+  double vmax2 = 0, d2 = 0;
+  for (int i = 0; i < B.num_vertices(); ++i) {
+    vmax2 = std::max(vmax2, B.state.v.row(i).squaredNorm());
+    if (track) d2 = std::max(d2, (B.state.x.row(i) - B.x_before.row(i)).squaredNorm());
+  }
+  if (track) B.probe_cand.moved += std::sqrt(d2);
   if (!has_force && !moving_attach && vmax2 < cfg_.sleep_velocity * cfg_.sleep_velocity) {
     if (++B.slow_steps >= cfg_.sleep_steps) {
       B.asleep = true;
