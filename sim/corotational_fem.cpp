@@ -58,6 +58,15 @@ class CorotationalFEM final : public DeformableModel {
           while (col_[k] != j) ++k;
           slot_[static_cast<size_t>(t) * 16 + a * 4 + b] = k;
         }
+    // mirror_[k]: the slot of block (j, i) for the block k = (i, j).
+    mirror_.resize(col_.size());
+    for (int i = 0; i < nv; ++i)
+      for (int k = row_[i]; k < row_[i + 1]; ++k) {
+        const int j = col_[k];
+        int m = row_[j];
+        while (col_[m] != i) ++m;
+        mirror_[k] = m;
+      }
     // Incidence: the (tet, corner) pairs at each vertex, tets ascending.
     inc_row_.assign(nv + 1, 0);
     for (int t = 0; t < nt; ++t)
@@ -119,9 +128,12 @@ class CorotationalFEM final : public DeformableModel {
     // elastic force f_i = −Σ V·P·g_a and the stiffness blocks of row i. No row is written by two
     // items, so any thread count sums in the same order.
     fe_.resize(nv, 3);
+    // Only the blocks on and above the diagonal (j ≥ i) are summed; the ones below are copied as
+    // transposes in a second pass (K_ji = K_ijᵀ), so A is exactly symmetric and 6 of each tet's 16
+    // block products are saved.
     par(nv, [&](int i0, int i1) {
       for (int i = i0; i < i1; ++i) {
-        for (int k = row_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
+        for (int k = diag_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
         Vec3 f = Vec3::Zero();
         for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
           const int t = inc_[m] >> 2, a = inc_[m] & 3;
@@ -131,13 +143,20 @@ class CorotationalFEM final : public DeformableModel {
           const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
           const size_t base = static_cast<size_t>(t) * 16 + a * 4;
           for (int b = 0; b < 4; ++b) {
+            if (T_(t, b) < i) continue;
             Mat3& B = A_[slot_[base + b]];
-            B.noalias() += lga * g[b].transpose() + g[b] * mga.transpose();
-            B.diagonal().array() += mga.dot(g[b]);
+            const Vec3& gb = g[b];
+            const double dg = mga.dot(gb);
+            for (int c = 0; c < 3; ++c)
+              for (int r = 0; r < 3; ++r) B(r, c) += lga[r] * gb[c] + gb[r] * mga[c] + (r == c ? dg : 0.0);
           }
         }
         fe_.row(i) = f.transpose();
       }
+    }, 256);
+    par(nv, [&](int i0, int i1) {
+      for (int i = i0; i < i1; ++i)
+        for (int k = row_[i]; k < diag_[i]; ++k) A_[k] = A_[mirror_[k]].transpose();
     }, 256);
     const auto& M = rd_.mass;
     rhs_.resize(nv, 3);
@@ -254,7 +273,7 @@ class CorotationalFEM final : public DeformableModel {
   SolverOptions opt_;
   std::vector<Eigen::Quaterniond> q_;
   std::vector<std::array<Vec3, 4>> grads_;
-  std::vector<int> row_, col_, diag_, slot_, inc_row_, inc_;
+  std::vector<int> row_, col_, diag_, mirror_, slot_, inc_row_, inc_;
   std::vector<Mat3> A_, Pinv_, PV_;
   std::vector<std::array<Vec3, 4>> G_;
   std::unique_ptr<ThreadPool> pool_;

@@ -132,6 +132,48 @@ TEST(Corotational, PatchTestAffineDeformationGivesUniformStress) {
   EXPECT_LT(max_int, 1e-9 * max_bnd);
 }
 
+// One implicit step from a rigidly rotated rest shape solves
+// (M(1 + hα) + (hβ + h²)K) v⁺ = M v with K the warped stiffness. At zero stress K is the exact
+// Jacobian of −f_e, so K·v⁺ is checked by central differences of the elastic forces: this pins
+// the assembled matrix (every block, the mirrored lower ones included) against the force code.
+TEST(Corotational, StepSolvesTheWarpedStiffnessSystem) {
+  Material mat;
+  mat.young_modulus = 2e5;
+  Fixture f("corotational", small_sphere(), mat);
+  f.opt.cg_max_iterations = 5000;
+  f.opt.cg_tolerance = 1e-12;
+  f.opt.rotation_iterations = 100;
+  f.opt.rotation_tolerance = 1e-14;
+  f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+  const int n = static_cast<int>(f.mesh.V.rows());
+  const Mat3 R = Eigen::AngleAxisd(0.8, Vec3(1, -2, 0.5).normalized()).toRotationMatrix();
+  const MatX3 x0 = f.mesh.V * R.transpose();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-1, 1);
+  BodyState s{x0, MatX3::NullaryExpr(n, 3, [&](Eigen::Index, Eigen::Index) { return 0.01 * U(rng); })};
+  const MatX3 v0 = s.v;
+  StepInputs in;
+  in.dt = 1e-2;
+  f.model->step(s, in);
+  const MatX3 v1 = s.v;
+  const double eps = 1e-4 * f.rd.mean_edge / v1.cwiseAbs().maxCoeff();
+  MatX3 fp, fm;
+  f.model->elastic_forces(x0 + eps * v1, fp);
+  f.model->elastic_forces(x0 - eps * v1, fm);
+  const MatX3 Kv = -(fp - fm) / (2 * eps);
+  const double h = in.dt, cK = h * mat.rayleigh_beta + h * h;
+  MatX3 Mv1(n, 3), Mv0(n, 3);
+  for (int i = 0; i < n; ++i) {
+    Mv1.row(i) = f.rd.mass[i] * (1 + h * mat.rayleigh_alpha) * v1.row(i);
+    Mv0.row(i) = f.rd.mass[i] * v0.row(i);
+  }
+  const MatX3 r = Mv1 + cK * Kv - Mv0;
+  std::printf("implicit step: |M v| %.3e, |cK K v+| %.3e, |residual| %.3e\n", Mv0.norm(), (cK * Kv).norm(), r.norm());
+  // The stiffness term must matter for the check to mean anything.
+  EXPECT_GT((cK * Kv).norm(), 0.3 * Mv0.norm());
+  EXPECT_LT(r.norm(), 1e-6 * Mv0.norm()) << "stiffness term " << (cK * Kv).norm() << ", M v " << Mv0.norm();
+}
+
 // Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).
 // Static equilibrium by implicit steps with a very large time step (h²K dominates M).
 static double cantilever_error(int n_thick) {
