@@ -49,7 +49,8 @@ struct Track {
   std::string name;
   sim::World world;
   std::ostringstream csv;
-  std::vector<double> t, fx, fy, fz, fmag;  // per step: time, feedback force, |F|
+  std::vector<double> t, fmag;  // per step: time, |F|
+  std::vector<sim::Vec3> f;     // per step: feedback force (N)
   sim::StageTimes ms;
   double max_depth = 0, last_depth = 0, conservation = 0;
   long long nan_count = 0;
@@ -59,7 +60,7 @@ struct Track {
   std::ostringstream steps_csv;   // haptic mode: the per-step rows (forces_steps.csv)
   long long next_tick = 1;        // haptic mode: index of the next tick (t = k / rate)
   std::vector<double> haptic_ms;  // wall time per haptic evaluation
-  std::vector<double> hx, hy, hz; // haptic force per tick
+  std::vector<sim::Vec3> haptic_f; // haptic force per tick (N)
   std::string failed;         // non-empty: this method diverged and stopped (its message)
 };
 
@@ -238,7 +239,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
               const double th = static_cast<double>(tr->next_tick++) / opt.haptic_rate;
               const sim::HapticSample hs = tr->world.probe_feedback(th);
               tr->haptic_ms.push_back(hs.ms);
-              tr->hx.push_back(hs.force.x()), tr->hy.push_back(hs.force.y()), tr->hz.push_back(hs.force.z());
+              tr->haptic_f.push_back(hs.force);
               char hl[256];
               std::snprintf(hl, sizeof hl, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.6f\n", th, hs.force.x(), hs.force.y(),
                             hs.force.z(), hs.force.norm(), hs.n_contacts, hs.max_depth, tr->world.time());
@@ -262,7 +263,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
           tr->fallbacks += r.depth_fallbacks;
           tr->capped += r.momentum_capped;
           tr->t.push_back(r.t);
-          tr->fx.push_back(F.x()), tr->fy.push_back(F.y()), tr->fz.push_back(F.z());
+          tr->f.push_back(F);
           tr->fmag.push_back(F.norm());
           char line[256];
           std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
@@ -344,7 +345,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   json methods = json::array();
   std::vector<Continuity> cont;
   for (auto& tr : tracks) {
-    cont.push_back(force_continuity(tr->fx, tr->fy, tr->fz));
+    cont.push_back(force_continuity(tr->f));
     const Continuity& c = cont.back();
     const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
     sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
@@ -354,7 +355,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
       sim::write_file_atomic((out / steps_name).string(), tr->steps_csv.str());
       double mx = 0;
       for (double v : tr->haptic_ms) mx = std::max(mx, v);
-      const Continuity hc = force_continuity(tr->hx, tr->hy, tr->hz);
+      const Continuity hc = force_continuity(tr->haptic_f);
       hj = {{"rate_hz", opt.haptic_rate},
             {"samples", tr->haptic_ms.size()},
             {"forces_csv", csv_name},

@@ -102,8 +102,7 @@ class CorotationalFEM final : public DeformableModel {
       Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
       Mat3 F = deformation_gradient(x, t);
       extract_rotation(F, q, 100, 1e-12);
-      Mat3 S = q.matrix().transpose() * F;
-      Mat3 eps = 0.5 * (S + S.transpose()) - Mat3::Identity();
+      const Mat3 eps = strain(F, q.matrix());
       e += rd_.volume[t] * (mu_ * eps.squaredNorm() + 0.5 * lambda_ * eps.trace() * eps.trace());
     }
     return e;
@@ -179,8 +178,15 @@ class CorotationalFEM final : public DeformableModel {
     }
     const double scale = std::sqrt(mv2) + h * (std::sqrt(fe2) + std::sqrt(fx2) + std::sqrt(mg2) * in.gravity.norm());
     StepStats st = solve(s.v, in, scale);
-    s.x += h * s.v;
+    // x⁺ = x + h·v⁺, so the step's largest displacement is h·max|v⁺| (to round-off).
+    double v2 = 0;
+    for (int i = 0; i < nv; ++i) {
+      v2 = std::max(v2, s.v.row(i).squaredNorm());
+      s.x.row(i) += h * s.v.row(i);
+    }
     if (!s.x.allFinite()) throw NumericalError("corotational FEM: non-finite positions after the step");
+    st.max_speed = std::sqrt(v2);
+    st.max_displacement = h * st.max_speed;
     return st;
   }
 
@@ -191,10 +197,14 @@ class CorotationalFEM final : public DeformableModel {
     for (int k = 0; k < 3; ++k) Ds.col(k) = row3(x, T_(t, k + 1)) - x0;
     return Ds * rd_.Dm_inv[t];
   }
-  // V·P with P = R·σ(sym(RᵀF) − I): the tet's first Piola stress times its rest volume.
-  Mat3 stress_volume(int t, const Mat3& F, const Mat3& R) const {
+  // The co-rotated linear strain ε = sym(RᵀF) − I.
+  static Mat3 strain(const Mat3& F, const Mat3& R) {
     const Mat3 S = R.transpose() * F;
-    const Mat3 eps = 0.5 * (S + S.transpose()) - Mat3::Identity();
+    return 0.5 * (S + S.transpose()) - Mat3::Identity();
+  }
+  // V·P with P = R·σ(ε): the tet's first Piola stress times its rest volume.
+  Mat3 stress_volume(int t, const Mat3& F, const Mat3& R) const {
+    const Mat3 eps = strain(F, R);
     return rd_.volume[t] * (R * (2.0 * mu_ * eps + lambda_ * eps.trace() * Mat3::Identity()));
   }
   void add_tet_force(int t, const Mat3& F, const Mat3& R, MatX3& f) const {

@@ -1,7 +1,8 @@
 // Deformable-model interface: the paper's response is independent of the model, so is ours.
 // In: state (x, v), external forces f_ext, per-vertex fixed flags with prescribed velocity,
 // time step. Out: the new state. Invariants: fixed vertices move only with their prescribed
-// velocity; a step never writes NaN/Inf (a failed solve throws NumericalError instead).
+// velocity; a step never writes NaN/Inf (a failed solve throws NumericalError instead); it
+// reports the largest speed and the largest vertex displacement it produced.
 #pragma once
 #include <memory>
 
@@ -31,6 +32,8 @@ struct StepInputs {
 struct StepStats {
   int iterations = 0;
   double residual = 0;
+  double max_speed = 0;         // m/s: max over vertices |v⁺| after the step
+  double max_displacement = 0;  // m: max over vertices |x⁺ − x| of the step (up to round-off)
 };
 
 class DeformableModel {

@@ -134,11 +134,5 @@ Continuity force_continuity(const std::vector<Vec3>& f) {
   return c;
 }
 
-Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz) {
-  const size_t n = std::min({fx.size(), fy.size(), fz.size()});
-  std::vector<Vec3> f(n);
-  for (size_t i = 0; i < n; ++i) f[i] = Vec3(fx[i], fy[i], fz[i]);
-  return force_continuity(f);
-}
 
 }  // namespace sim

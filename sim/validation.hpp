@@ -54,7 +54,6 @@ struct Continuity {
   double max_jump = 0, rms_jump = 0, mean_force = 0, max_force = 0;
   int samples = 0;
 };
-Continuity force_continuity(const std::vector<double>& fx, const std::vector<double>& fy, const std::vector<double>& fz);
 Continuity force_continuity(const std::vector<Vec3>& f);
 
 // Runs the scene to its end. Throws InputError unless it has exactly one body and a probe.

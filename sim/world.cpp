@@ -387,7 +387,6 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
   in.gravity = cfg_.effects.g;
   in.gravity_on = cfg_.effects.gravity;
-  if (B.probe_cand.valid) B.x_before = B.state.x;
   const StepStats ss = B.model->step(B.state, in);
   rep.solver_iterations += ss.iterations;
   rep.max_residual = std::max(rep.max_residual, ss.residual);
@@ -399,26 +398,23 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
       throw NumericalError("body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
                            " s: it grew to more than 10x its rest size (the response is too stiff for this time step)");
   }
+  // The step's largest vertex displacement, for the probe candidates: the model's, plus the
+  // round-off-sized correction that snaps attached vertices onto their targets.
+  double moved = ss.max_displacement, snap2 = 0;
   if (!B.cfg.attachments.empty()) {
     // Attached vertices land exactly on their targets (no drift from h·v round-off).
     const Body& T = *bodies_[B.cfg.attach_to];
     for (auto& a : B.cfg.attachments) {
       Vec3 target = Vec3::Zero();
       for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
+      snap2 = std::max(snap2, (target - row3(B.state.x, a.vertex)).squaredNorm());
       B.state.x.row(a.vertex) = target.transpose();
     }
+    moved += std::sqrt(snap2);
   }
   ++rep.bodies_integrated;
-  // One pass: the largest speed (for sleeping) and, while the probe candidates are in use, the
-  // largest vertex displacement of this step, attachments included.
-  const bool track = B.probe_cand.valid;
-  double vmax2 = 0, d2 = 0;
-  for (int i = 0; i < B.num_vertices(); ++i) {
-    vmax2 = std::max(vmax2, B.state.v.row(i).squaredNorm());
-    if (track) d2 = std::max(d2, (B.state.x.row(i) - B.x_before.row(i)).squaredNorm());
-  }
-  if (track) B.probe_cand.moved += std::sqrt(d2);
-  if (!has_force && !moving_attach && vmax2 < cfg_.sleep_velocity * cfg_.sleep_velocity) {
+  if (B.probe_cand.valid) B.probe_cand.moved += moved;
+  if (!has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity) {
     if (++B.slow_steps >= cfg_.sleep_steps) {
       B.asleep = true;
       B.state.v.setZero();

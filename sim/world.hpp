@@ -116,7 +116,6 @@ struct Body {
     bool valid = false;
     bool covers(const Vec3& c, double R) const { return valid && (c - centre).norm() + moved + R < reach * (1 - 1e-9); }
   } probe_cand;
-  MatX3 x_before;  // positions before the model step (to bound `moved`), kept allocated
   int num_vertices() const { return static_cast<int>(state.x.rows()); }
 };
 

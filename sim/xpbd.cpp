@@ -113,10 +113,17 @@ class XPBD final : public DeformableModel {
       }
     }
     const double damp = std::max(0.0, 1.0 - alpha_damp_ * h);
-    s.v = (s.x - x_prev_) / h * damp;
+    double d2 = 0;
+    for (int i = 0; i < nv; ++i) {
+      const Eigen::RowVector3d dx = s.x.row(i) - x_prev_.row(i);
+      d2 = std::max(d2, dx.squaredNorm());
+      s.v.row(i) = dx / h * damp;
+    }
     if (!s.x.allFinite() || !s.v.allFinite()) throw NumericalError("xpbd: non-finite state after the step");
     StepStats st;
     st.iterations = opt_.xpbd_iterations;
+    st.max_displacement = std::sqrt(d2);
+    st.max_speed = st.max_displacement / h * damp;
     return st;
   }
 

@@ -104,6 +104,33 @@ TEST_P(Models, InvertedConfigurationRecovers) {
   EXPECT_NEAR(vol, f.rd.total_volume, 0.1 * f.rd.total_volume);
 }
 
+// The step reports its largest speed and displacement (the World bounds its probe candidates and
+// puts bodies to sleep by them): checked against the state before and after, with fixed vertices
+// moving at a prescribed velocity and gravity on.
+TEST_P(Models, StepReportsItsLargestSpeedAndDisplacement) {
+  Fixture f(GetParam(), small_sphere());
+  const int n = static_cast<int>(f.mesh.V.rows());
+  BodyState s{f.mesh.V * 1.1, MatX3::Zero(n, 3)};
+  std::vector<uint8_t> fixed(n, 0);
+  MatX3 v_fixed = MatX3::Zero(n, 3);
+  for (int i = 0; i < n; i += 7) fixed[i] = 1, v_fixed(i, 0) = 0.05;
+  StepInputs in;
+  in.dt = 1e-3;
+  in.fixed = &fixed;
+  in.v_fixed = &v_fixed;
+  in.gravity = Vec3(0, 0, -9.81);
+  in.gravity_on = true;
+  for (int k = 0; k < 5; ++k) {
+    const MatX3 x0 = s.x;
+    const StepStats st = f.model->step(s, in);
+    const double dmax = (s.x - x0).rowwise().norm().maxCoeff(), vmax = s.v.rowwise().norm().maxCoeff();
+    ASSERT_GT(dmax, 0);
+    EXPECT_GE(st.max_displacement, dmax * (1 - 1e-12)) << "step " << k;
+    EXPECT_LE(st.max_displacement, dmax * (1 + 1e-12)) << "step " << k;
+    EXPECT_NEAR(st.max_speed, vmax, 1e-12 * vmax) << "step " << k;
+  }
+}
+
 // Bitwise stillness is the World's job (it does not integrate a body at rest touching nothing);
 // the model alone may only drift by round-off.
 TEST_P(Models, GravityOffKeepsRestBodyStillToRoundoff) {

@@ -44,8 +44,6 @@ TEST(Validation, MedianAndForceContinuityByHand) {
   EXPECT_DOUBLE_EQ(c.rms_jump, std::sqrt(50.0 / 3.0));
   EXPECT_DOUBLE_EQ(c.mean_force, 2.5);
   EXPECT_DOUBLE_EQ(c.max_force, 5.0);
-  const Continuity d = force_continuity({0, 3, 3, 0}, {0, 4, 4, 0}, {0, 0, 0, 0});
-  EXPECT_DOUBLE_EQ(d.rms_jump, c.rms_jump);
   EXPECT_EQ(force_continuity(std::vector<Vec3>{Vec3(1, 0, 0)}).rms_jump, 0.0);
 }
 
