@@ -112,6 +112,7 @@ class CorotationalFEM final : public DeformableModel {
     const int nv = static_cast<int>(s.x.rows()), nt = static_cast<int>(T_.rows());
     const double h = in.dt;
     const double cK = h * beta_ + h * h;
+    own_threads_ = in.own_threads;
     // Per tet, independent: deformation gradient, warm-started rotation, the stress times the
     // volume (PV = V·R·σ) and the rotated, scaled shape-function gradients.
     par(nt, [&](int t0, int t1) {
@@ -213,7 +214,7 @@ class CorotationalFEM final : public DeformableModel {
   }
   template <class F>
   void par(int n, F&& f, int min_items = 256) {
-    if (pool_) pool_->run(n, f, min_items);
+    if (pool_ && own_threads_) pool_->run(n, f, min_items);
     else f(0, n);
   }
   void matvec(const MatX3& p, MatX3& out) {
@@ -287,6 +288,7 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<Mat3> A_, Pinv_, PV_;
   std::vector<std::array<Vec3, 4>> G_;
   std::unique_ptr<ThreadPool> pool_;
+  bool own_threads_ = true;  // this step may use pool_
   MatX3 fe_, rhs_, r_, z_, p_, q_v_;
 };
 

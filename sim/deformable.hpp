@@ -27,6 +27,7 @@ struct StepInputs {
   const MatX3* v_fixed = nullptr;         // prescribed velocities of fixed vertices, null = 0
   Vec3 gravity = Vec3::Zero();            // m/s², applied when gravity_on
   bool gravity_on = false;
+  bool own_threads = true;                // the model may use its threads (false: bodies run side by side)
 };
 
 struct StepStats {

@@ -24,7 +24,7 @@ struct SolverOptions {
   int rotation_iterations = 8;     // warm-started rotation-extraction iterations per tet (at most)
   double rotation_tolerance = 1e-7; // rad: a tet's rotation update smaller than this ends its iterations
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
-  int threads = 1;                 // FEM rotation phase and CG matrix-vector products; any count gives bitwise the same result
+  int threads = 1;                 // FEM rotation phase and CG row loops of a body; independent bodies side by side; any count gives bitwise the same result
 };
 
 }  // namespace sim

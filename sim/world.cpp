@@ -21,6 +21,7 @@ StageTimes& StageTimes::operator+=(const StageTimes& o) {
 
 World::World(WorldConfig cfg) : cfg_(std::move(cfg)) {
   if (!(cfg_.dt > 0) || !std::isfinite(cfg_.dt)) throw InputError("dt: expected a positive time step");
+  if (cfg_.solver.threads > 1) body_pool_ = std::make_unique<ThreadPool>(cfg_.solver.threads);
 }
 
 int World::add_body(BodyConfig bc) {
@@ -67,7 +68,13 @@ int World::add_body(BodyConfig bc) {
   // A body starts in its rest shape at rest: with no gravity that is an equilibrium.
   b->asleep = !cfg_.effects.gravity;
   bodies_.push_back(std::move(b));
-  order_.push_back(idx);
+  {
+    const Body& nb = *bodies_.back();
+    const size_t level = nb.cfg.attachments.empty() ? 0 : body_level_[nb.cfg.attach_to] + 1;
+    if (levels_.size() <= level) levels_.resize(level + 1);
+    levels_[level].push_back(idx);
+    body_level_.push_back(level);
+  }
   contacts_.emplace_back();
   own_force_.push_back(MatX3::Zero(nv, 3));
   reaction_.push_back(MatX3::Zero(nv, 3));
@@ -339,17 +346,41 @@ StepReport World::step() {
     rep.n_stage4 += static_cast<int>(A.stage4.size());
   }
 
-  // Integrate (attachment targets come first in order_).
+  // Integrate, level by level (attachment targets first). Each body's step reads only its own
+  // forces and its (already stepped) target, so the bodies of a level may run side by side; an
+  // exception in one is re-thrown here, the first in body order.
   auto t5 = Clock::now();
-  for (int i : order_) {
-    Body& B = *bodies_[i];
-    if (touched[i]) B.response = own_force_[i] + reaction_[i];
-    else if (B.response.size() && B.response.cwiseAbs().maxCoeff() > 0) B.response.setZero();
-    integrate(B, i, rep);
-    if (touched[i]) {
-      own_force_[i].setZero();
-      reaction_[i].setZero();
-    }
+  integrated_.assign(nb, Integrated{});
+  errors_.assign(nb, nullptr);
+  for (const auto& level : levels_) {
+    const bool side_by_side = body_pool_ && level.size() > 1;
+    auto run = [&](int k0, int k1) {
+      for (int k = k0; k < k1; ++k) {
+        const int i = level[k];
+        Body& B = *bodies_[i];
+        try {
+          if (touched[i]) B.response = own_force_[i] + reaction_[i];
+          else if (B.response.size() && B.response.cwiseAbs().maxCoeff() > 0) B.response.setZero();
+          integrated_[i] = integrate(B, !side_by_side);
+          if (touched[i]) {
+            own_force_[i].setZero();
+            reaction_[i].setZero();
+          }
+        } catch (...) {
+          errors_[i] = std::current_exception();
+        }
+      }
+    };
+    if (side_by_side) body_pool_->run(static_cast<int>(level.size()), run, 1);
+    else run(0, static_cast<int>(level.size()));
+    for (int i : level)
+      if (errors_[i]) std::rethrow_exception(errors_[i]);
+  }
+  for (const Integrated& r : integrated_) {
+    if (!r.stepped) continue;
+    ++rep.bodies_integrated;
+    rep.solver_iterations += r.iterations;
+    rep.max_residual = std::max(rep.max_residual, r.residual);
   }
   rep.ms.integrate += ms_since(t5);
   t_ += dt;
@@ -360,9 +391,9 @@ StepReport World::step() {
   return rep;
 }
 
-void World::integrate(Body& B, int idx, StepReport& rep) {
-  (void)idx;
-  if (B.all_fixed) return;
+World::Integrated World::integrate(Body& B, bool own_threads) {
+  Integrated out;
+  if (B.all_fixed) return out;
   const double dt = cfg_.dt;
   const bool has_force = !B.colliding.empty() || B.response.cwiseAbs().maxCoeff() > 0;
   MatX3 v_fixed;
@@ -378,7 +409,7 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
       moving_attach |= v.squaredNorm() > 0;
     }
   }
-  if (B.asleep && !has_force && !moving_attach) return;
+  if (B.asleep && !has_force && !moving_attach) return out;
   B.asleep = false;
   StepInputs in;
   in.dt = dt;
@@ -387,9 +418,9 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
   in.gravity = cfg_.effects.g;
   in.gravity_on = cfg_.effects.gravity;
+  in.own_threads = own_threads;
   const StepStats ss = B.model->step(B.state, in);
-  rep.solver_iterations += ss.iterations;
-  rep.max_residual = std::max(rep.max_residual, ss.residual);
+  out = {true, ss.iterations, ss.residual};
   {
     // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
     // too stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.
@@ -412,7 +443,6 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
     }
     moved += std::sqrt(snap2);
   }
-  ++rep.bodies_integrated;
   if (B.probe_cand.valid) B.probe_cand.moved += moved;
   if (!has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity) {
     if (++B.slow_steps >= cfg_.sleep_steps) {
@@ -422,6 +452,7 @@ void World::integrate(Body& B, int idx, StepReport& rep) {
   } else {
     B.slow_steps = 0;
   }
+  return out;
 }
 
 HapticSample World::probe_feedback(double t) {

@@ -6,9 +6,11 @@
 // a step (a NumericalError is thrown instead); forces over all bodies and the probe sum to zero.
 #pragma once
 #include <array>
+#include <exception>
 #include <memory>
 
 #include "deformable.hpp"
+#include "parallel.hpp"
 #include "penalty.hpp"
 #include "probe.hpp"
 #include "redistribute.hpp"
@@ -157,7 +159,12 @@ class World {
     Vec4 bary;
     DepthResult d;
   };
-  void integrate(Body& b, int index, StepReport& rep);
+  struct Integrated {
+    bool stepped = false;
+    int iterations = 0;
+    double residual = 0;
+  };
+  Integrated integrate(Body& b, bool own_threads);
   double stage2_forces(const Body& A, const std::vector<Contact>& cs, double dt, const Vec3& v_probe,
                        const ResponseParams& params, bool& capped);
 
@@ -169,7 +176,13 @@ class World {
   Vec3 probe_pos_ = Vec3::Zero(), probe_prev_ = Vec3::Zero();
   double t_ = 0;
   int step_ = 0;
-  std::vector<int> order_;  // integration order (attachment targets first)
+  // Integration levels: a body one level after its attachment target; the bodies of one level
+  // are independent and, with solver.threads > 1, step side by side (each single-threaded).
+  std::vector<std::vector<int>> levels_;
+  std::vector<size_t> body_level_;
+  std::unique_ptr<ThreadPool> body_pool_;
+  std::vector<Integrated> integrated_;
+  std::vector<std::exception_ptr> errors_;
   // Scratch reused across steps.
   SpatialHash hash_, tri_hash_;
   std::vector<int> scratch_;

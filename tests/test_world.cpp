@@ -55,24 +55,32 @@ TEST(World, TwoTumoursWithLargeInitialPenetrationSeparate) {
 }
 
 TEST(World, ADivergingBaselineStopsWithAClearErrorNotNaNOrAHang) {
-  WorldConfig cfg;
-  cfg.response.method = Method::Linear;
-  cfg.response.stiffness = 5000;  // far above 4·m/Δt²: the explicit penalty must blow up
-  World w(cfg);
-  int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.005, 0, 0)));
-  int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.005, 0, 0)));
-  w.add_pair(a, b);
-  bool threw = false;
-  try {
-    for (int s = 0; s < 200; ++s) {
-      w.step();
-      ASSERT_TRUE(w.body(a).state.x.allFinite());
+  // With 2 threads the two bodies step side by side: the error thrown on the worker must reach
+  // the caller, and be the same one (the first in body order) as with 1 thread.
+  std::string msg[2];
+  for (int threads : {1, 2}) {
+    WorldConfig cfg;
+    cfg.response.method = Method::Linear;
+    cfg.response.stiffness = 5000;  // far above 4·m/Δt²: the explicit penalty must blow up
+    cfg.solver.threads = threads;
+    World w(cfg);
+    int a = w.add_body(sphere_body("a", 0.01, 0.0035, Vec3(-0.005, 0, 0)));
+    int b = w.add_body(sphere_body("b", 0.01, 0.0035, Vec3(0.005, 0, 0)));
+    w.add_pair(a, b);
+    bool threw = false;
+    try {
+      for (int s = 0; s < 200; ++s) {
+        w.step();
+        ASSERT_TRUE(w.body(a).state.x.allFinite());
+      }
+    } catch (const NumericalError& e) {
+      threw = true;
+      msg[threads - 1] = e.what();
+      EXPECT_NE(msg[threads - 1].find("diverged"), std::string::npos);
     }
-  } catch (const NumericalError& e) {
-    threw = true;
-    EXPECT_NE(std::string(e.what()).find("diverged"), std::string::npos);
+    EXPECT_TRUE(threw) << threads << " threads";
   }
-  EXPECT_TRUE(threw);
+  EXPECT_EQ(msg[1], msg[0]);
 }
 
 TEST(World, ForcesOverAllBodiesAndTheProbeSumToZero) {
@@ -318,6 +326,29 @@ TEST(World, ProbeCandidatesGiveTheSameContactsAsAFullPass) {
   EXPECT_EQ(a.n_colliding, b.n_colliding);
   EXPECT_EQ(a.probe_force, b.probe_force);
   EXPECT_EQ(w.state_hash(), full.state_hash());
+}
+
+// Several bodies: fig4's two tumours step side by side with 2 threads; fig6's kidney (set
+// vibrating, so that it and the tumours it carries are integrated from the first step) steps
+// alone on both threads, then its two attached tumours side by side.
+TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
+  for (auto [scene, steps] : {std::pair{"fig4_two_tumours.json", 200}, std::pair{"fig6_kidney_probe.json", 60}}) {
+    auto run = [&](int threads) {
+      World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/" + scene,
+                                       {"/simulation/solver/threads=" + std::to_string(threads)}));
+      if (w.bodies().size() == 3) {
+        Body& kidney = w.body(0);
+        for (int i = 0; i < kidney.num_vertices(); ++i) kidney.state.v(i, 2) = 0.02 * std::sin(300.0 * kidney.state.x(i, 0));
+        kidney.asleep = false;
+      }
+      int stepped = 0;
+      for (int k = 0; k < steps; ++k) stepped += w.step().bodies_integrated;
+      EXPECT_GE(stepped, static_cast<int>(w.bodies().size()) * steps) << scene << ": the bodies were not all integrated";
+      return w.state_hash();
+    };
+    const uint64_t one = run(1);
+    EXPECT_EQ(run(2), one) << scene;
+  }
 }
 
 TEST(World, TwoThreadsGiveBitwiseTheSameStateAsOne) {
