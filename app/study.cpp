@@ -164,7 +164,16 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                    return std::vector<std::string>{"/simulation/response/mu=" + num(d)};
                  }});
   }
-  // The finest resolution and time step are the smallest factors swept; λ and μ keep the scene's.
+  if ((rp.method == sim::Method::Paper || rp.method == sim::Method::Intersected) && rp.effective_mass) {
+    // θ trades depth for a calmer resting contact (fewer CG iterations): README, speed section.
+    k.push_back({"theta", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},
+                 num(rp.stiffness_share), "", [](const std::string& v) {
+                   const double d = std::stod(v);
+                   if (!(d >= 0 && d <= 1)) throw sim::InputError("--values theta: expected numbers in [0, 1]");
+                   return std::vector<std::string>{"/simulation/response/stiffness_share=" + num(d)};
+                 }});
+  }
+  // The finest resolution and time step are the smallest factors swept; λ, μ and θ keep the scene's.
   for (auto& kn : k)
     if (kn.finest.empty()) kn.finest = kn.name == "resolution" || kn.name == "dt" ? "" : kn.baseline;
   return k;

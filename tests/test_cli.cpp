@@ -340,8 +340,11 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   // --error displacement: the same rows, the front by displacement error.
   const std::string out2 = tmp("study_disp");
   r = cli("study " + kScenes + "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
-          "--knobs lambda --values lambda=0.25,1 --error displacement --no-images -q --out " + out2, out2);
+          "--knobs lambda,theta --values lambda=0.25,1 --values theta=0.5 --error displacement --no-images -q --out " + out2, out2);
   ASSERT_EQ(r.code, 0) << r.err;
+  // lambda {0.25, 1, 0.5} + theta {0.5, 1 (the scene's, appended)} after the reference.
+  EXPECT_EQ(lines(slurp(out2 + "/study.csv")).size(), 1u + 1 + 3 + 2);
+  EXPECT_NE(slurp(out2 + "/study.csv").find("theta,0.5"), std::string::npos);
   EXPECT_NE(slurp(out2 + "/study.md").find("displacement error; `--error` chooses"), std::string::npos);
   for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt",
                           "--error speed"}) {
