@@ -10,6 +10,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -85,14 +86,33 @@ struct Knob {
   std::function<std::vector<std::string>(const std::string&)> sets;
 };
 
-double parse_number(const std::string& knob, const std::string& v) {
+// The whole of v as a finite number, or NaN.
+double to_number(const std::string& v) {
   try {
     size_t used = 0;
     const double d = std::stod(v, &used);
-    if (used == v.size() && std::isfinite(d) && d > 0) return d;
+    if (used == v.size() && std::isfinite(d)) return d;
   } catch (const std::exception&) {
   }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+double parse_number(const std::string& knob, const std::string& v) {
+  const double d = to_number(v);
+  if (d > 0) return d;
   throw sim::InputError("--values " + knob + ": expected positive numbers, found '" + v + "'");
+}
+
+// A response parameter in [0, 1] (λ, μ, θ) swept at the scene pointer given; the reference
+// keeps the scene's value.
+Knob unit_knob(const std::string& name, const std::string& what, std::vector<std::string> values, double baseline,
+               const std::string& pointer) {
+  return {name, what, std::move(values), num(baseline), "", [name, pointer](const std::string& v) {
+            const double d = to_number(v);
+            if (!(d >= 0 && d <= 1))
+              throw sim::InputError("--values " + name + ": expected numbers in [0, 1], found '" + v + "'");
+            return std::vector<std::string>{pointer + "=" + num(d)};
+          }};
 }
 
 std::vector<Knob> make_knobs(const sim::Scene& base) {
@@ -151,27 +171,15 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                  return std::vector<std::string>{"/simulation/response/depth=" + v};
                }});
   if (rp.method == sim::Method::Paper) {
-    k.push_back({"lambda", "λ, attenuation of stages 3–4", {"0.25", "0.5", "0.75", "1"}, num(rp.attenuation), "",
-                 [](const std::string& v) {
-                   const double d = std::stod(v);
-                   if (!(d >= 0 && d <= 1)) throw sim::InputError("--values lambda: expected numbers in [0, 1]");
-                   return std::vector<std::string>{"/simulation/response/attenuation=" + num(d)};
-                 }});
-    k.push_back({"mu", "μ, share of a body's points that respond (stage 4)", {"0.1", "0.3", "0.6"}, num(rp.mu), "",
-                 [](const std::string& v) {
-                   const double d = std::stod(v);
-                   if (!(d >= 0 && d <= 1)) throw sim::InputError("--values mu: expected numbers in [0, 1]");
-                   return std::vector<std::string>{"/simulation/response/mu=" + num(d)};
-                 }});
+    k.push_back(unit_knob("lambda", "λ, attenuation of stages 3–4", {"0.25", "0.5", "0.75", "1"}, rp.attenuation,
+                          "/simulation/response/attenuation"));
+    k.push_back(unit_knob("mu", "μ, share of a body's points that respond (stage 4)", {"0.1", "0.3", "0.6"}, rp.mu,
+                          "/simulation/response/mu"));
   }
   if ((rp.method == sim::Method::Paper || rp.method == sim::Method::Intersected) && rp.effective_mass) {
     // θ trades depth for a calmer resting contact (fewer CG iterations): README, speed section.
-    k.push_back({"theta", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},
-                 num(rp.stiffness_share), "", [](const std::string& v) {
-                   const double d = std::stod(v);
-                   if (!(d >= 0 && d <= 1)) throw sim::InputError("--values theta: expected numbers in [0, 1]");
-                   return std::vector<std::string>{"/simulation/response/stiffness_share=" + num(d)};
-                 }});
+    k.push_back(unit_knob("theta", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},
+                          rp.stiffness_share, "/simulation/response/stiffness_share"));
   }
   // The finest resolution and time step are the smallest factors swept; λ, μ and θ keep the scene's.
   for (auto& kn : k)
