@@ -11,6 +11,12 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+// Where attachment a sits in its target body T now (barycentric in a's tet).
+Vec3 attachment_target(const Body& T, const Attachment& a) {
+  Vec3 target = Vec3::Zero();
+  for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
+  return target;
+}
 }  // namespace
 
 StageTimes& StageTimes::operator+=(const StageTimes& o) {
@@ -402,9 +408,7 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
     const Body& T = *bodies_[B.cfg.attach_to];
     v_fixed = MatX3::Zero(B.num_vertices(), 3);
     for (auto& a : B.cfg.attachments) {
-      Vec3 target = Vec3::Zero();
-      for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
-      Eigen::RowVector3d v = (target - row3(B.state.x, a.vertex)).transpose() / dt;
+      Eigen::RowVector3d v = (attachment_target(T, a) - row3(B.state.x, a.vertex)).transpose() / dt;
       v_fixed.row(a.vertex) = v;
       moving_attach |= v.squaredNorm() > 0;
     }
@@ -436,8 +440,7 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
     // Attached vertices land exactly on their targets (no drift from h·v round-off).
     const Body& T = *bodies_[B.cfg.attach_to];
     for (auto& a : B.cfg.attachments) {
-      Vec3 target = Vec3::Zero();
-      for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
+      const Vec3 target = attachment_target(T, a);
       snap2 = std::max(snap2, (target - row3(B.state.x, a.vertex)).squaredNorm());
       B.state.x.row(a.vertex) = target.transpose();
     }
