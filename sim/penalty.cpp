@@ -24,15 +24,21 @@ const char* method_name(Method m) {
 }
 
 Vec3 momentum_penalty(const PenaltyInputs& in, const ResponseParams& p) {
-  // Reduced mass of the point and the contact point; m_i itself against the kinematic probe.
-  const double m = in.mass_other > 0 ? in.mass * in.mass_other / (in.mass + in.mass_other) : in.mass;
+  // Reduced mass of the point and the contact point; the point's own against the kinematic probe.
+  auto reduced = [&](double a, double b) { return in.mass_other > 0 ? a * b / (a + b) : a; };
+  const double m = reduced(in.mass, in.mass_other);
+  const double mp = reduced(in.momentum_mass > 0 ? in.momentum_mass : in.mass,
+                            in.momentum_mass_other > 0 ? in.momentum_mass_other : in.mass_other);
   const Vec3 vrel = in.v_point - in.v_contact;
   const double vn = vrel.dot(in.dir);
   const Vec3 vt = vrel - vn * in.dir;
   // Eq. (1) with the depth in it: the normal relative velocity is driven to the separation
-  // speed that removes d in n_s steps; a point already separating faster gets no push.
+  // speed that removes d in n_s steps; a point already separating faster gets no push. The
+  // approach momentum to cancel is mp·vn (the bare masses); the push that sets the separation
+  // speed meets the effective mass m. Cancelling the approach with m instead overshoots by M/m
+  // and, with the implicit elastic step, drives a period-2 cycle (sim/METHOD.md).
   const double v_target = in.depth / (std::max(p.depth_steps, 1.0) * in.dt);
-  const double fn = std::max(0.0, m * (v_target - vn) / in.dt);
+  const double fn = std::max(0.0, (m * v_target - mp * vn) / in.dt);
   Vec3 F = fn * in.dir;
   if (p.friction) {
     // Eq. (2): f = −λ_i λ_j (V(p) − V(c)) on the sliding part, capped so that one step does not

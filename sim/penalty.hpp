@@ -14,8 +14,12 @@ struct PenaltyInputs {
   Vec3 dir = Vec3::UnitZ();  // unit
   Vec3 v_point = Vec3::Zero();    // V(p_i), m/s
   Vec3 v_contact = Vec3::Zero();  // V(c): barycentric velocity of the other body, or the probe's
-  double mass = 1;           // m_i, kg
-  double mass_other = 0;     // mass at the contact point (kg); 0 = kinematic (the probe)
+  double mass = 1;           // M_i: the point's effective mass m_i + θΔt²k_ii (kg), the inertia a push meets
+  double mass_other = 0;     // effective mass at the contact point (kg); 0 = kinematic (the probe)
+  // The bare lumped masses (kg) whose momentum the point carries into the step; 0 = the same as
+  // mass / mass_other (no effective mass). The push changes the velocity against M, the
+  // approach velocity to cancel is carried by m (sim/METHOD.md, "Effective mass").
+  double momentum_mass = 0, momentum_mass_other = 0;
   double friction_i = 0, friction_j = 0;  // λ_i, λ_j of eq. (2)
 };
 

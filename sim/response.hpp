@@ -27,7 +27,7 @@ struct ResponseParams {
   // m_i of eq. (1): "point" = the lumped vertex mass (the paper as printed); "effective" = the
   // point's inertia in an implicit step, m_i + Δt²·k_ii (k_ii: its diagonal elastic stiffness).
   bool effective_mass = true;
-  double stiffness_share = 1.0;  // θ: effective mass m_i + θ·s_i·Δt²·k_ii, s_i = share of non-colliding neighbours (sim/METHOD.md)
+  double stiffness_share = 1.0;  // θ: effective mass m_i + θ·Δt²·k_ii of the push, [0, 1] (sim/METHOD.md)
   // Effects a scene may switch off (they only matter for the paper's method).
   bool stage3_on = true;     // redistribution among the colliding points
   bool stage4_on = true;     // diffusion into the non-colliding points

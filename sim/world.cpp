@@ -134,26 +134,17 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
   const bool cap_on = momentum && A.free_body;
   double v_need = 0;
   cf_.clear();
-  // Effective mass m_i + θ·Δt²·k_ii·(share of i's neighbours that are not colliding): a
-  // neighbour pushed along with i does not hold it back (sim/METHOD.md).
-  Marks& coll = rscratch_.colliding;
-  coll.reset(static_cast<size_t>(A.num_vertices()));
-  for (auto& c : cs) coll.set(c.vertex);
+  // Effective mass m_i + θ·Δt²·k_ii against the push, the bare m_i for the approach momentum
+  // (sim/METHOD.md).
+  const double keff = rp.effective_mass ? rp.stiffness_share * dt * dt : 0.0;
   for (auto& c : cs) {
     PenaltyInputs in;
     in.dt = dt;
     in.depth = c.d.depth;
     in.dir = c.d.dir;
     in.v_point = row3(A.state.v, c.vertex);
-    const double dt2 = dt * dt;
-    double held = 0;
-    if (rp.effective_mass) {
-      const auto nb_i = A.rest.adj.of(c.vertex);
-      int free_nb = 0;
-      for (int u : nb_i) free_nb += !coll.get(u);
-      held = nb_i.empty() ? 0.0 : double(free_nb) / double(nb_i.size());
-    }
-    in.mass = A.rest.mass[c.vertex] + rp.stiffness_share * held * dt2 * A.k_diag[c.vertex];
+    in.momentum_mass = A.rest.mass[c.vertex];
+    in.mass = in.momentum_mass + keff * A.k_diag[c.vertex];
     in.friction_i = A.cfg.material.friction;
     if (c.other == kProbe) {
       in.v_contact = v_probe;
@@ -166,13 +157,14 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
       for (int k = 0; k < 4; ++k) {
         const int u = B.cfg.mesh.T(c.tet, k);
         in.v_contact += c.bary[k] * row3(B.state.v, u);
-        in.mass_other += c.bary[k] * (B.rest.mass[u] + (rp.effective_mass ? rp.stiffness_share * dt2 * B.k_diag[u] : 0.0));
+        in.momentum_mass_other += c.bary[k] * B.rest.mass[u];
+        in.mass_other += c.bary[k] * (B.rest.mass[u] + keff * B.k_diag[u]);
       }
       in.friction_j = B.cfg.material.friction;
       // A fixed or attached contact point cannot take momentum: treat it as kinematic.
       bool any_free = false;
       for (int k = 0; k < 4; ++k) any_free |= !B.cfg.fixed[B.cfg.mesh.T(c.tet, k)];
-      if (!any_free) in.mass_other = 0;
+      if (!any_free) in.mass_other = in.momentum_mass_other = 0;
     }
     cf_.push_back(penalty_force(in, params));
     if (momentum) {

@@ -49,6 +49,38 @@ TEST(Penalty, TwoPointReducedMassAndNoAdhesion) {
   EXPECT_EQ(momentum_penalty(in, p).norm(), 0.0);
 }
 
+// With the effective mass M = m + θΔt²k the push that sets the separation speed meets M, but
+// the approach momentum to cancel is the bare m·v_n: F = (M·v_target − m·v_n)/Δt. Galilean
+// invariant (a common velocity changes nothing), and the same as before for m = M.
+TEST(Penalty, ApproachMomentumUsesTheBareMass) {
+  ResponseParams p;
+  p.depth_steps = 2;
+  p.friction = false;
+  PenaltyInputs in;
+  in.dt = 0.01;
+  in.depth = 0.002;  // v_target = 0.002 / (2 · 0.01) = 0.1 m/s
+  in.dir = Vec3(0, 0, 1);
+  in.v_point = Vec3(0, 0, -0.3);
+  in.mass = 5.0;
+  in.momentum_mass = 1.0;
+  // Against the kinematic probe: F = (5 · 0.1 + 1 · 0.3) / 0.01 = 80 N (it was 5 · 0.4 / 0.01 = 200).
+  EXPECT_NEAR(momentum_penalty(in, p).z(), 80.0, 1e-12);
+  in.momentum_mass = 0;  // not given: the approach at M, as with the bare mass alone
+  EXPECT_NEAR(momentum_penalty(in, p).z(), 200.0, 1e-12);
+  // Against a body: reduced masses M = 5·5/10 = 2.5 and m = 1·3/4 = 0.75; F = (2.5·0.1 + 0.75·0.3)/0.01.
+  in.momentum_mass = 1.0;
+  in.mass_other = 5.0;
+  in.momentum_mass_other = 3.0;
+  const double F = momentum_penalty(in, p).z();
+  EXPECT_NEAR(F, 47.5, 1e-12);
+  in.v_point += Vec3(0.2, -0.1, 0.7);
+  in.v_contact += Vec3(0.2, -0.1, 0.7);
+  EXPECT_NEAR(momentum_penalty(in, p).z(), F, 1e-12);
+  // Separating faster than the target: still no pull, whatever the masses.
+  in.v_point.z() = in.v_contact.z() + 1.0;
+  EXPECT_EQ(momentum_penalty(in, p).norm(), 0.0);
+}
+
 TEST(Penalty, Baselines) {
   ResponseParams p;
   p.stiffness = 100;

@@ -59,10 +59,11 @@ TEST(Validation, ParetoFront) {
 }
 
 // The shipped Hertz scene (sphere R = 10 mm pressed 2 mm into a 40×40×20 mm block, E = 20 kPa,
-// ν = 0.3) at two mesh spacings. Measured 2026-12-14: force at the approach −1.9 % (h = 5 mm) and
-// −20.7 % (3.2 mm) from Hertz; force against the body's own largest displacement +305 % and
-// +179 %. The paper's method leaves ~1.2 mm of the 2 mm approach as residual penetration at every
-// resolution and stage 4 spreads the load over μN points, so only the body's response converges.
+// ν = 0.3) at two mesh spacings. Measured 2026-12-14 (after the approach-momentum fix,
+// sim/METHOD.md): force at the approach +13.8 % (h = 5 mm) and +1.1 % (3.2 mm) from Hertz; force
+// against the body's own largest displacement +192 % and +75 % (before the fix: −1.9 / −20.7 %
+// and +305 / +179 %). The paper's method leaves 0.85–0.93 mm of the 2 mm approach as residual
+// penetration and stage 4 spreads the load over μN points, so only the body's response converges.
 TEST(Validation, HertzIndentationTrendAndLooseBound) {
   auto run = [](double h) {
     return run_indentation(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json",

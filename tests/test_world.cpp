@@ -126,12 +126,37 @@ TEST(World, ProbePushesAndFeelsTheReaction) {
   for (int s = 0; s < 300; ++s) r = w.step();
   EXPECT_GT(r.probe_force.z(), 0);  // the tissue pushes the probe back up
   EXPECT_GT(r.n_colliding, 0);
-  // The residual penetration stays well below the 4 mm of indentation. (It was 1.1 mm with the
-  // full effective mass, which chattered in resting contact; with the neighbour share it is
-  // 1.87 mm — the bound was raised from 1.5 to 2 mm for that change, see sim/METHOD.md.)
-  EXPECT_LT(r.max_depth, 0.002);
+  // The residual penetration stays well below the 4 mm of indentation: 1.04 mm (it was 1.1 mm
+  // with the first effective mass, which chattered; 1.87 mm with the neighbour share that
+  // stopped the chatter, for which the bound had been raised to 2 mm; the bare-mass approach
+  // term stops it without the share — sim/METHOD.md).
+  EXPECT_LT(r.max_depth, 0.0015);
   const Body& B = w.body(t);
   EXPECT_FALSE(B.stage4.empty());
+}
+
+// fig4's two tumours come to rest pressed together. With the approach momentum taken at the
+// effective mass (before the fix) this contact never settled: from step ~300 one point per
+// tumour joined and left the colliding set on alternate steps, the fastest vertex stayed at
+// 36 mm/s and CG spent ~30 iterations per tumour per step chasing the cycle (sim/METHOD.md).
+TEST(World, Fig4RestingBodyContactSettles) {
+  const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json", {});
+  World w = build_world(sc);
+  std::vector<int> counts;
+  double vmax = 0;
+  long iterations = 0;
+  for (int s = 1; s <= 600; ++s) {
+    const StepReport r = w.step();
+    if (s > 560) {
+      counts.push_back(r.n_colliding);
+      iterations += r.solver_iterations;
+      for (auto& b : w.bodies()) vmax = std::max(vmax, b->state.v.rowwise().norm().maxCoeff());
+    }
+  }
+  EXPECT_GT(counts.front(), 0);  // still in contact
+  for (int c : counts) EXPECT_EQ(c, counts.front());  // the same colliding points every step
+  EXPECT_LT(vmax, 1e-3);  // at rest: < 1 mm/s (measured 0.07; 36 before the fix)
+  EXPECT_LT(double(iterations) / counts.size(), 10.0);  // CG warm-starts from a settled state (3.3; 64 before)
 }
 
 TEST(World, OnlyDeclaredPairsCollide) {
