@@ -152,6 +152,13 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                                  std::to_string(static_cast<int>(parse_number("solver", v.substr(slash + 1)))));
                    return s;
                  }});
+    k.push_back({"reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
+                 {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2)}, short_num(so.stiffness_reuse), "0",
+                 [](const std::string& v) {
+                   const double a = to_number(v);
+                   if (!(a >= 0 && a <= 0.1)) throw sim::InputError("--values reuse: expected an angle in [0, 0.1] rad, found '" + v + "'");
+                   return std::vector<std::string>{"/simulation/solver/stiffness_reuse=" + num(a)};
+                 }});
   }
   const int nb = static_cast<int>(base.bodies.size());
   k.push_back({"model", "deformable model of every body", {"corotational", "xpbd"}, base.bodies[0].model, "corotational",

@@ -79,6 +79,9 @@ class CorotationalFEM final : public DeformableModel {
         for (int a = 0; a < 4; ++a) inc_[fill[T_(t, a)]++] = t * 4 + a;
     }
     A_.resize(col_.size());
+    q_built_.assign(nt, Eigen::Quaterniond::Identity());
+    stale_.assign(nt, 1);
+    row_stale_.assign(nv, 1);
     PV_.resize(nt);
     G_.resize(nt);
     if (opt_.threads > 1) pool_ = std::make_unique<ThreadPool>(opt_.threads);
@@ -115,12 +118,22 @@ class CorotationalFEM final : public DeformableModel {
     own_threads_ = in.own_threads;
     // Per tet, independent: deformation gradient, warm-started rotation, the stress times the
     // volume (PV = V·R·σ) and the rotated, scaled shape-function gradients.
+    // A tet's stiffness is rebuilt (G_ from the current R) when its rotation has turned more than
+    // stiffness_reuse since the last build, or Δt changed; |vec(q_a⁻¹q)| = sin(angle / 2).
+    const bool rebuild_all = h != h_built_;
+    h_built_ = h;
+    const double half_sin = std::sin(0.5 * opt_.stiffness_reuse);
     par(nt, [&](int t0, int t1) {
       for (int t = t0; t < t1; ++t) {
         const Mat3 F = deformation_gradient(s.x, t);
         extract_rotation(F, q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
         const Mat3 R = q_[t].matrix();
         PV_[t] = stress_volume(t, F, R);
+        const bool turned = rebuild_all || opt_.stiffness_reuse <= 0 ||
+                            (q_built_[t].conjugate() * q_[t]).vec().norm() > half_sin;
+        stale_[t] = turned;
+        if (!turned) continue;
+        q_built_[t] = q_[t];
         for (int a = 0; a < 4; ++a) G_[t][a] = R * grads_[t][a];
       }
     }, 512);
@@ -131,10 +144,20 @@ class CorotationalFEM final : public DeformableModel {
     // Only the blocks on and above the diagonal (j ≥ i) are summed; the ones below are copied as
     // transposes in a second pass (K_ji = K_ijᵀ), so A is exactly symmetric and 6 of each tet's 16
     // block products are saved.
+    // A row whose tets all keep their stiffness keeps its blocks (and its preconditioner block).
+    const auto& M = rd_.mass;
     par(nv, [&](int i0, int i1) {
       for (int i = i0; i < i1; ++i) {
-        for (int k = diag_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
+        bool rebuild = false;
+        for (int m = inc_row_[i]; m < inc_row_[i + 1] && !rebuild; ++m) rebuild = stale_[inc_[m] >> 2];
+        row_stale_[i] = rebuild;
         Vec3 f = Vec3::Zero();
+        if (!rebuild) {
+          for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) f.noalias() -= PV_[inc_[m] >> 2] * grads_[inc_[m] >> 2][inc_[m] & 3];
+          fe_.row(i) = f.transpose();
+          continue;
+        }
+        for (int k = diag_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
         for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
           const int t = inc_[m] >> 2, a = inc_[m] & 3;
           f.noalias() -= PV_[t] * grads_[t][a];
@@ -151,6 +174,7 @@ class CorotationalFEM final : public DeformableModel {
               for (int r = 0; r < 3; ++r) B(r, c) += lga[r] * gb[c] + gb[r] * mga[c] + (r == c ? dg : 0.0);
           }
         }
+        A_[diag_[i]].diagonal().array() += M[i] * (1.0 + h * alpha_);
         fe_.row(i) = f.transpose();
       }
     }, 256);
@@ -158,7 +182,6 @@ class CorotationalFEM final : public DeformableModel {
       for (int i = i0; i < i1; ++i)
         for (int k = row_[i]; k < diag_[i]; ++k) A_[k] = A_[mirror_[k]].transpose();
     }, 256);
-    const auto& M = rd_.mass;
     rhs_.resize(nv, 3);
     // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
     // ‖Mg‖) over the free vertices. Not ‖b‖ itself: at rest or in resting contact the terms cancel,
@@ -166,7 +189,6 @@ class CorotationalFEM final : public DeformableModel {
     // step into the iteration cap that way).
     double mv2 = 0, fe2 = 0, fx2 = 0, mg2 = 0;
     for (int i = 0; i < nv; ++i) {
-      A_[diag_[i]].diagonal().array() += M[i] * (1.0 + h * alpha_);
       Eigen::RowVector3d f = fe_.row(i);
       if (in.f_ext) f += in.f_ext->row(i);
       if (in.gravity_on) f += M[i] * in.gravity.transpose();
@@ -239,7 +261,8 @@ class CorotationalFEM final : public DeformableModel {
       if (is_fixed(i)) v.row(i) = in.v_fixed ? Eigen::RowVector3d(in.v_fixed->row(i)) : Eigen::RowVector3d::Zero();
     Pinv_.resize(nv);
     par(nv, [&](int i0, int i1) {
-      for (int i = i0; i < i1; ++i) Pinv_[i] = A_[diag_[i]].inverse();
+      for (int i = i0; i < i1; ++i)
+        if (row_stale_[i]) Pinv_[i] = A_[diag_[i]].inverse();
     });
     r_.resize(nv, 3); z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
     matvec(v, q_v_);
@@ -282,7 +305,9 @@ class CorotationalFEM final : public DeformableModel {
   const RestData& rd_;
   double mu_, lambda_, alpha_, beta_;
   SolverOptions opt_;
-  std::vector<Eigen::Quaterniond> q_;
+  std::vector<Eigen::Quaterniond> q_, q_built_;  // current rotation; the one its stiffness was built with
+  std::vector<char> stale_, row_stale_;           // this step rebuilds the tet's / row's stiffness
+  double h_built_ = -1;                           // Δt the stiffness blocks were built for
   std::vector<std::array<Vec3, 4>> grads_;
   std::vector<int> row_, col_, diag_, mirror_, slot_, inc_row_, inc_;
   std::vector<Mat3> A_, Pinv_, PV_;

@@ -23,6 +23,10 @@ struct SolverOptions {
   double cg_tolerance = 1e-3;      // ‖r‖ ≤ tol·max(‖Mv‖ + h(‖f_elastic‖ + ‖f_ext‖ + ‖Mg‖), ‖r₀‖)
   int rotation_iterations = 8;     // warm-started rotation-extraction iterations per tet (at most)
   double rotation_tolerance = 1e-7; // rad: a tet's rotation update smaller than this ends its iterations
+  // rad: a tet's stiffness blocks R·K·Rᵀ are rebuilt only once its rotation has turned more than
+  // this since they were last built (the elastic force always uses the current rotation); 0 =
+  // rebuild every step (sim/METHOD.md, "Lagged stiffness", for the measured choice of 1e-3).
+  double stiffness_reuse = 1e-3;
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
   int threads = 1;                 // FEM rotation phase and CG row loops of a body; independent bodies side by side; any count gives bitwise the same result
 };

@@ -201,6 +201,47 @@ TEST(Corotational, StepSolvesTheWarpedStiffnessSystem) {
   EXPECT_LT(r.norm(), 1e-6 * Mv0.norm()) << "stiffness term " << (cK * Kv).norm() << ", M v " << Mv0.norm();
 }
 
+// Lagged stiffness (SolverOptions::stiffness_reuse): a tet's R·K·Rᵀ blocks are rebuilt once its
+// rotation has turned more than the angle since they were built, and all of them when Δt changes.
+TEST(Corotational, LaggedStiffnessRebuildsTurningTetsAndStaysCloseWhenSlow) {
+  Material mat;
+  mat.young_modulus = 2e4;
+  auto run = [&](double reuse, const MatX3& v0, const std::vector<double>& dts) {
+    Fixture f("corotational", small_sphere(), mat);
+    f.opt.stiffness_reuse = reuse;
+    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+    BodyState s{f.mesh.V, v0};
+    StepInputs in;
+    for (double dt : dts) {
+      in.dt = dt;
+      f.model->step(s, in);
+    }
+    return s;
+  };
+  const TetMesh m = small_sphere();
+  const int n = static_cast<int>(m.V.rows());
+  // 1. Spinning at 10 rad/s with Δt = 1 ms: every tet turns 0.01 rad per step, more than the
+  //    1e-3 allowed, so every step rebuilds everything — bitwise the same as rebuilding always.
+  MatX3 spin(n, 3);
+  for (int i = 0; i < n; ++i) spin.row(i) = (10.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
+  const std::vector<double> steps20(20, 1e-3);
+  EXPECT_EQ(run(1e-3, spin, steps20).x, run(0, spin, steps20).x);
+  // 2. A Δt change rebuilds everything, even with a lag far larger than any turn here.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const MatX3 slow = MatX3::NullaryExpr(n, 3, [&](Eigen::Index, Eigen::Index) { return 1e-3 * U(rng); });
+  EXPECT_EQ(run(0.1, slow, {1e-3, 2e-3}).x, run(0, slow, {1e-3, 2e-3}).x);
+  // 3. Slow deformation (1 mm/s): the lag engages (not bitwise the same) and the positions stay
+  //    within a small fraction of the displacement of the run that rebuilds every step.
+  const std::vector<double> steps100(100, 1e-3);
+  const BodyState lag = run(1e-3, slow, steps100), exact = run(0, slow, steps100);
+  const double moved = (exact.x - m.V).rowwise().norm().maxCoeff();
+  const double diff = (lag.x - exact.x).rowwise().norm().maxCoeff();
+  std::printf("lagged stiffness: moved %.3e m, difference %.3e m (%.2e of it)\n", moved, diff, diff / moved);
+  EXPECT_GT(diff, 0.0);
+  EXPECT_LT(diff, 1e-3 * moved);
+}
+
 // Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).
 // Static equilibrium by implicit steps with a very large time step (h²K dominates M).
 static double cantilever_error(int n_thick) {
