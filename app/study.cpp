@@ -68,7 +68,8 @@ std::string today() {
 
 #ifdef SOFTCONTACT_HAVE_RENDER
 const render::Rgb kPalette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f},
-                                {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f}, {0.55f, 0.35f, 0.2f}};
+                                {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f}, {0.55f, 0.35f, 0.2f}, {0.95f, 0.4f, 0.7f},
+                                {0.55f, 0.6f, 0.0f}};  // nine: one per study knob, none repeated
 constexpr size_t kColors = sizeof kPalette / sizeof kPalette[0];
 
 void write_plot(const std::string& backend, const render::Plot& pl, const fs::path& file) {
