@@ -18,7 +18,7 @@ struct PenaltyInputs {
   double mass_other = 0;     // effective mass at the contact point (kg); 0 = kinematic (the probe)
   // The bare lumped masses (kg) whose momentum the point carries into the step; 0 = the same as
   // mass / mass_other (no effective mass). The push changes the velocity against M, the
-  // approach velocity to cancel is carried by m (sim/METHOD.md, "Effective mass").
+  // approach velocity to cancel is carried by m (sim/METHOD.md, "Which mass").
   double momentum_mass = 0, momentum_mass_other = 0;
   double friction_i = 0, friction_j = 0;  // λ_i, λ_j of eq. (2)
 };
