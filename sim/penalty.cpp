@@ -42,11 +42,12 @@ Vec3 momentum_penalty(const PenaltyInputs& in, const ResponseParams& p) {
   Vec3 F = fn * in.dir;
   if (p.friction) {
     // Eq. (2): f = −λ_i λ_j (V(p) − V(c)) on the sliding part, capped so that one step does not
-    // reverse the sliding velocity (|f|·Δt <= m·|v_t|).
+    // reverse the sliding velocity (|f|·Δt <= mp·|v_t|, the bare masses, as for the approach
+    // momentum: a cap at the effective mass is the same explicit over-damping, tangentially).
     const double c = in.friction_i * in.friction_j;
     const double vt_len = vt.norm();
     if (c > 0 && vt_len > 0) {
-      const double mag = std::min(c * vt_len, m * vt_len / in.dt);
+      const double mag = std::min(c * vt_len, mp * vt_len / in.dt);
       F -= mag * (vt / vt_len);
     }
   }

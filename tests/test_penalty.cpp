@@ -79,6 +79,12 @@ TEST(Penalty, ApproachMomentumUsesTheBareMass) {
   // Separating faster than the target: still no pull, whatever the masses.
   in.v_point.z() = in.v_contact.z() + 1.0;
   EXPECT_EQ(momentum_penalty(in, p).norm(), 0.0);
+  // The friction cap too: sliding at 0.2 m/s with λ_iλ_j = 100 binds at m·|v_t|/Δt with the
+  // bare reduced mass 0.75 kg: 15 N (at the effective 2.5 kg it would be 50 N).
+  p.friction = true;
+  in.friction_i = in.friction_j = 10;
+  in.v_point = in.v_contact + Vec3(0.2, 0, 0);
+  EXPECT_NEAR(momentum_penalty(in, p).x(), -15.0, 1e-12);
 }
 
 TEST(Penalty, Baselines) {

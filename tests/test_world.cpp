@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "sim/mesher.hpp"
 #include "sim/scene.hpp"
 #include "sim/world.hpp"
@@ -157,6 +159,24 @@ TEST(World, Fig4RestingBodyContactSettles) {
   for (int c : counts) EXPECT_EQ(c, counts.front());  // the same colliding points every step
   EXPECT_LT(vmax, 1e-3);  // at rest: < 1 mm/s (measured 0.07; 36 before the fix)
   EXPECT_LT(double(iterations) / counts.size(), 10.0);  // CG warm-starts from a settled state (3.3; 64 before)
+}
+
+// fig5 with the eq. 2 friction at λ = 1 (λ_iλ_j = 1 N·s/m: the friction cap binds). With the cap
+// at the effective mass the force chattered (RMS jump / mean 0.42, mean 0.46 N); with the bare
+// mass it is as smooth as at the scene's λ = 0.1 (measured 0.013 both; sim/METHOD.md, eq. 2).
+TEST(World, Fig5ForceSmoothWithFrictionOne) {
+  const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json",
+                              {"/bodies/0/material/friction=1", "/probe/friction=1"});
+  World w = build_world(sc);
+  std::vector<double> f;
+  for (int s = 0; s < sc.steps(); ++s) f.push_back(w.step().probe_force.norm());
+  double jump2 = 0, mean = 0;
+  for (size_t i = 1; i < f.size(); ++i) jump2 += (f[i] - f[i - 1]) * (f[i] - f[i - 1]);
+  for (double x : f) mean += x;
+  mean /= f.size();
+  const double ratio = std::sqrt(jump2 / (f.size() - 1)) / mean;
+  EXPECT_GT(mean, 0.01);  // in contact for most of the run
+  EXPECT_LT(ratio, 0.05) << "RMS jump / mean";
 }
 
 TEST(World, OnlyDeclaredPairsCollide) {
