@@ -120,7 +120,7 @@ class CorotationalFEM final : public DeformableModel {
     // volume (PV = V·R·σ) and the rotated, scaled shape-function gradients.
     // A tet's stiffness is rebuilt (G_ from the current R) when its rotation has turned more than
     // stiffness_reuse since the last build, or Δt changed; |vec(q_a⁻¹q)| = sin(angle / 2).
-    const bool rebuild_all = h != h_built_;
+    const bool rebuild_all = h != h_built_ || opt_.stiffness_reuse <= 0;
     h_built_ = h;
     const double half_sin = std::sin(0.5 * opt_.stiffness_reuse);
     par(nt, [&](int t0, int t1) {
@@ -129,8 +129,7 @@ class CorotationalFEM final : public DeformableModel {
         extract_rotation(F, q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
         const Mat3 R = q_[t].matrix();
         PV_[t] = stress_volume(t, F, R);
-        const bool turned = rebuild_all || opt_.stiffness_reuse <= 0 ||
-                            (q_built_[t].conjugate() * q_[t]).vec().norm() > half_sin;
+        const bool turned = rebuild_all || (q_built_[t].conjugate() * q_[t]).vec().norm() > half_sin;
         stale_[t] = turned;
         if (!turned) continue;
         q_built_[t] = q_[t];
@@ -151,16 +150,13 @@ class CorotationalFEM final : public DeformableModel {
         bool rebuild = false;
         for (int m = inc_row_[i]; m < inc_row_[i + 1] && !rebuild; ++m) rebuild = stale_[inc_[m] >> 2];
         row_stale_[i] = rebuild;
+        if (rebuild)
+          for (int k = diag_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
         Vec3 f = Vec3::Zero();
-        if (!rebuild) {
-          for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) f.noalias() -= PV_[inc_[m] >> 2] * grads_[inc_[m] >> 2][inc_[m] & 3];
-          fe_.row(i) = f.transpose();
-          continue;
-        }
-        for (int k = diag_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
         for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
           const int t = inc_[m] >> 2, a = inc_[m] & 3;
           f.noalias() -= PV_[t] * grads_[t][a];
+          if (!rebuild) continue;
           const auto& g = G_[t];
           const double V = rd_.volume[t] * cK;
           const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
@@ -174,7 +170,7 @@ class CorotationalFEM final : public DeformableModel {
               for (int r = 0; r < 3; ++r) B(r, c) += lga[r] * gb[c] + gb[r] * mga[c] + (r == c ? dg : 0.0);
           }
         }
-        A_[diag_[i]].diagonal().array() += M[i] * (1.0 + h * alpha_);
+        if (rebuild) A_[diag_[i]].diagonal().array() += M[i] * (1.0 + h * alpha_);
         fe_.row(i) = f.transpose();
       }
     }, 256);
