@@ -104,16 +104,25 @@ double parse_number(const std::string& knob, const std::string& v) {
   throw sim::InputError("--values " + knob + ": expected positive numbers, found '" + v + "'");
 }
 
+// A knob whose values are numbers in [lo, hi], written to one scene pointer; `expected` names
+// them in the error line. `finest` empty: the reference keeps the scene's value.
+Knob bounded_knob(const std::string& name, const std::string& what, std::vector<std::string> values,
+                  std::string baseline, std::string finest, const std::string& pointer, double lo, double hi,
+                  const std::string& expected) {
+  return {name, what, std::move(values), std::move(baseline), std::move(finest),
+          [name, pointer, lo, hi, expected](const std::string& v) {
+            const double d = to_number(v);
+            if (!(d >= lo && d <= hi))
+              throw sim::InputError("--values " + name + ": expected " + expected + ", found '" + v + "'");
+            return std::vector<std::string>{pointer + "=" + num(d)};
+          }};
+}
+
 // A response parameter in [0, 1] (λ, μ, θ) swept at the scene pointer given; the reference
 // keeps the scene's value.
 Knob unit_knob(const std::string& name, const std::string& what, std::vector<std::string> values, double baseline,
                const std::string& pointer) {
-  return {name, what, std::move(values), num(baseline), "", [name, pointer](const std::string& v) {
-            const double d = to_number(v);
-            if (!(d >= 0 && d <= 1))
-              throw sim::InputError("--values " + name + ": expected numbers in [0, 1], found '" + v + "'");
-            return std::vector<std::string>{pointer + "=" + num(d)};
-          }};
+  return bounded_knob(name, what, std::move(values), num(baseline), "", pointer, 0, 1, "numbers in [0, 1]");
 }
 
 std::vector<Knob> make_knobs(const sim::Scene& base) {
@@ -153,13 +162,9 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                                  std::to_string(static_cast<int>(parse_number("solver", v.substr(slash + 1)))));
                    return s;
                  }});
-    k.push_back({"reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
-                 {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2)}, short_num(so.stiffness_reuse), "0",
-                 [](const std::string& v) {
-                   const double a = to_number(v);
-                   if (!(a >= 0 && a <= 0.1)) throw sim::InputError("--values reuse: expected an angle in [0, 0.1] rad, found '" + v + "'");
-                   return std::vector<std::string>{"/simulation/solver/stiffness_reuse=" + num(a)};
-                 }});
+    k.push_back(bounded_knob("reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
+                             {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2)}, short_num(so.stiffness_reuse),
+                             "0", "/simulation/solver/stiffness_reuse", 0, 0.1, "an angle in [0, 0.1] rad"));
   }
   const int nb = static_cast<int>(base.bodies.size());
   k.push_back({"model", "deformable model of every body", {"corotational", "xpbd"}, base.bodies[0].model, "corotational",
