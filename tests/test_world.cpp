@@ -4,6 +4,7 @@
 
 #include "sim/mesher.hpp"
 #include "sim/scene.hpp"
+#include "sim/validation.hpp"
 #include "sim/world.hpp"
 
 using namespace sim;
@@ -162,21 +163,18 @@ TEST(World, Fig4RestingBodyContactSettles) {
 }
 
 // fig5 with the eq. 2 friction at λ = 1 (λ_iλ_j = 1 N·s/m: the friction cap binds). With the cap
-// at the effective mass the force chattered (RMS jump / mean 0.42, mean 0.46 N); with the bare
-// mass it is as smooth as at the scene's λ = 0.1 (measured 0.013 both; sim/METHOD.md, eq. 2).
+// at the effective mass the force chattered (RMS jump / mean 3.11, mean 0.46 N); with the bare
+// mass it is as smooth as at the scene's λ = 0.1 (measured 0.016 both; sim/METHOD.md, eq. 2).
 TEST(World, Fig5ForceSmoothWithFrictionOne) {
   const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json",
                               {"/bodies/0/material/friction=1", "/probe/friction=1"});
   World w = build_world(sc);
-  std::vector<double> f;
-  for (int s = 0; s < sc.steps(); ++s) f.push_back(w.step().probe_force.norm());
-  double jump2 = 0, mean = 0;
-  for (size_t i = 1; i < f.size(); ++i) jump2 += (f[i] - f[i - 1]) * (f[i] - f[i - 1]);
-  for (double x : f) mean += x;
-  mean /= f.size();
-  const double ratio = std::sqrt(jump2 / (f.size() - 1)) / mean;
-  EXPECT_GT(mean, 0.01);  // in contact for most of the run
-  EXPECT_LT(ratio, 0.05) << "RMS jump / mean";
+  std::vector<Vec3> f;
+  for (int s = 0; s < sc.steps(); ++s) f.push_back(w.step().probe_force);
+  const Continuity c = force_continuity(f);  // the metric compare writes (vector jumps)
+  std::printf("fig5, friction 1: RMS jump / mean %.4f, mean |F| %.4f N\n", c.rms_jump / c.mean_force, c.mean_force);
+  EXPECT_GT(c.mean_force, 0.01);  // in contact for most of the run
+  EXPECT_LT(c.rms_jump / c.mean_force, 0.05) << "RMS jump / mean";
 }
 
 TEST(World, OnlyDeclaredPairsCollide) {
