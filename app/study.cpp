@@ -118,6 +118,19 @@ Knob bounded_knob(const std::string& name, const std::string& what, std::vector<
           }};
 }
 
+// A knob whose values are names, one of `values`, written to one scene pointer.
+Knob choice_knob(const std::string& name, const std::string& what, std::vector<std::string> values,
+                 std::string baseline, std::string finest, const std::string& pointer) {
+  std::string expected;
+  for (const auto& v : values) expected += (expected.empty() ? "" : " or ") + v;
+  return {name, what, values, std::move(baseline), std::move(finest),
+          [name, pointer, values, expected](const std::string& v) {
+            if (std::find(values.begin(), values.end(), v) == values.end())
+              throw sim::InputError("--values " + name + ": expected " + expected + ", found '" + v + "'");
+            return std::vector<std::string>{pointer + "=" + v};
+          }};
+}
+
 // A response parameter in [0, 1] (λ, μ, θ) swept at the scene pointer given; the reference
 // keeps the scene's value.
 Knob unit_knob(const std::string& name, const std::string& what, std::vector<std::string> values, double baseline,
@@ -162,6 +175,10 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                                  std::to_string(static_cast<int>(parse_number("solver", v.substr(slash + 1)))));
                    return s;
                  }});
+    // The same tolerance either way: a pure time knob (the accuracy columns should agree).
+    k.push_back(choice_knob("precond", "CG preconditioner (same tolerance)", {"block_jacobi", "ssor"},
+                            so.preconditioner == sim::Preconditioner::Ssor ? "ssor" : "block_jacobi", "",
+                            "/simulation/solver/preconditioner"));
     k.push_back(bounded_knob("reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
                              {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2)}, short_num(so.stiffness_reuse),
                              "0", "/simulation/solver/stiffness_reuse", 0, 0.1, "an angle in [0, 0.1] rad"));
@@ -176,13 +193,9 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                  return s;
                }});
   const auto& rp = base.world.response;
-  k.push_back({"depth", "penetration depth approach", {"close_features", "closest_surface"},
-               rp.depth == sim::DepthMethod::CloseFeatures ? "close_features" : "closest_surface", "close_features",
-               [](const std::string& v) {
-                 if (v != "close_features" && v != "closest_surface")
-                   throw sim::InputError("--values depth: expected close_features or closest_surface, found '" + v + "'");
-                 return std::vector<std::string>{"/simulation/response/depth=" + v};
-               }});
+  k.push_back(choice_knob("depth", "penetration depth approach", {"close_features", "closest_surface"},
+                          rp.depth == sim::DepthMethod::CloseFeatures ? "close_features" : "closest_surface",
+                          "close_features", "/simulation/response/depth"));
   if (rp.method == sim::Method::Paper) {
     k.push_back(unit_knob("lambda", "λ, attenuation of stages 3–4", {"0.25", "0.5", "0.75", "1"}, rp.attenuation,
                           "/simulation/response/attenuation"));

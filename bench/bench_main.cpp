@@ -44,9 +44,11 @@ BENCHMARK(BM_ModelStep)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kM
 
 // Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
 // the time the paper's accuracy costs over the baselines, the model integration excluded.
-void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm, const char* set = nullptr) {
+void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm, const char* set = nullptr,
+                  const char* set2 = nullptr) {
   std::vector<std::string> overrides;
-  if (set) overrides.push_back(set);
+  for (const char* o : {set, set2})
+    if (o) overrides.push_back(o);
   const Scene s = load_scene(kScenes + scene, overrides);
   World w = build_world(s, m);
   for (int i = 0; i < warm; ++i) w.step();
@@ -76,6 +78,14 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_2threads, "fig6_kidney_probe.json", M
                   "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper_2threads, "fig4_two_tumours.json", Method::Paper, 50,
                   "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->UseRealTime();
+// The CG preconditioner, side by side: block Jacobi (its matrix-vector products on the pool)
+// against the default SSOR (serial sweeps, fewer iterations); the same tolerance.
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_jacobi, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/solver/preconditioner=block_jacobi")->Unit(benchmark::kMillisecond)->Iterations(50);
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper_jacobi, "fig4_two_tumours.json", Method::Paper, 50,
+                  "/simulation/solver/preconditioner=block_jacobi")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_jacobi_2threads, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/solver/preconditioner=block_jacobi", "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
 // Self-collision is an effect the scene pays for only when it asks: fig6 with it on.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_self, "fig6_kidney_probe.json", Method::Paper, 1450,
                   "/simulation/effects/self_collision=true")->Unit(benchmark::kMillisecond)->Iterations(50);

@@ -3,11 +3,13 @@
 // Müller et al. 2016's robust step as its fallback (sim/rotation.hpp; survives inverted tets);
 // force f_a = −V·R·σ(sym(RᵀF) − I)·g_a; stiffness blocks
 // K_ab = V(λ ĝ_a ĝ_bᵀ + μ(ĝ_a·ĝ_b)I + μ ĝ_b ĝ_aᵀ), ĝ = R g (rest shape-function gradients).
-// Step: (M(1 + hα) + (hβ + h²)K) v⁺ = M v + h (f_e(x) + f_ext + M g), x⁺ = x + h v⁺.
+// Step: (M(1 + hα) + (hβ + h²)K) v⁺ = M v + h (f_e(x) + f_ext + M g), x⁺ = x + h v⁺, by CG
+// preconditioned with SSOR (Eisenstat's trick) or block Jacobi (solver.preconditioner). The linear
+// system is held in the sweep order: vertices by colour, so no two rows of a colour couple.
 // Threads (solver.threads): the per-tet rotations and stresses, the per-row gathers of forces and
-// stiffness blocks, and the per-row matrix-vector products and preconditioner run in parallel, each
-// item writing only its own output; reductions stay serial in a fixed order, so any thread count
-// is bitwise identical.
+// stiffness blocks, and block Jacobi's matrix-vector products and preconditioner run in parallel,
+// each item writing only its own output; reductions and the SSOR sweeps stay serial in a fixed
+// order, so any thread count is bitwise identical.
 #include <algorithm>
 #include <cmath>
 
@@ -32,39 +34,56 @@ class CorotationalFEM final : public DeformableModel {
       for (int a = 1; a < 4; ++a) grads_[t][a] = Di.row(a - 1).transpose();
       grads_[t][0] = -(grads_[t][1] + grads_[t][2] + grads_[t][3]);
     }
-    // Block-CSR pattern: row i holds i and its edge neighbours, ascending.
-    row_.assign(nv + 1, 0);
-    for (int i = 0; i < nv; ++i) row_[i + 1] = row_[i] + 1 + static_cast<int>(rd_.adj.of(i).size());
-    col_.resize(row_[nv]);
-    for (int i = 0; i < nv; ++i) {
-      int k = row_[i];
-      bool placed = false;
-      for (int j : rd_.adj.of(i)) {
-        if (!placed && j > i) { col_[k++] = i; placed = true; }
-        col_[k++] = j;
+    // The sweep order: a greedy colouring of the edge graph (the lowest colour no earlier
+    // neighbour has, in index order), vertices by colour, index ascending within a colour. order_[r]
+    // is the vertex at position r, rank_[i] the position of vertex i.
+    {
+      std::vector<int> colour(nv, -1);
+      std::vector<char> used;
+      for (int i = 0; i < nv; ++i) {
+        const auto& nb = rd_.adj.of(i);
+        used.assign(nb.size() + 1, 0);
+        for (int j : nb)
+          if (colour[j] >= 0 && colour[j] < static_cast<int>(used.size())) used[colour[j]] = 1;
+        int c = 0;
+        while (used[c]) ++c;
+        colour[i] = c;
       }
-      if (!placed) col_[k++] = i;
+      order_.resize(nv);
+      for (int i = 0; i < nv; ++i) order_[i] = i;
+      std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) { return colour[a] < colour[b]; });
+      rank_.resize(nv);
+      for (int r = 0; r < nv; ++r) rank_[order_[r]] = r;
     }
+    // Block-CSR pattern over positions: row r holds r and its edge neighbours' positions, ascending
+    // (those before diag_[r] are L, after it U, for the sweeps).
+    row_.assign(nv + 1, 0);
+    for (int r = 0; r < nv; ++r) row_[r + 1] = row_[r] + 1 + static_cast<int>(rd_.adj.of(order_[r]).size());
+    col_.resize(row_[nv]);
     diag_.resize(nv);
-    for (int i = 0; i < nv; ++i)
-      for (int k = row_[i]; k < row_[i + 1]; ++k)
-        if (col_[k] == i) diag_[i] = k;
+    for (int r = 0; r < nv; ++r) {
+      int k = row_[r];
+      col_[k++] = r;
+      for (int j : rd_.adj.of(order_[r])) col_[k++] = rank_[j];
+      std::sort(col_.begin() + row_[r], col_.begin() + row_[r + 1]);
+      diag_[r] = static_cast<int>(std::find(col_.begin() + row_[r], col_.begin() + row_[r + 1], r) - col_.begin());
+    }
     slot_.resize(static_cast<size_t>(nt) * 16);
     for (int t = 0; t < nt; ++t)
       for (int a = 0; a < 4; ++a)
         for (int b = 0; b < 4; ++b) {
-          int i = T_(t, a), j = T_(t, b);
-          int k = row_[i];
-          while (col_[k] != j) ++k;
+          const int r = rank_[T_(t, a)], c = rank_[T_(t, b)];
+          int k = row_[r];
+          while (col_[k] != c) ++k;
           slot_[static_cast<size_t>(t) * 16 + a * 4 + b] = k;
         }
-    // mirror_[k]: the slot of block (j, i) for the block k = (i, j).
+    // mirror_[k]: the slot of block (c, r) for the block k = (r, c).
     mirror_.resize(col_.size());
-    for (int i = 0; i < nv; ++i)
-      for (int k = row_[i]; k < row_[i + 1]; ++k) {
-        const int j = col_[k];
-        int m = row_[j];
-        while (col_[m] != i) ++m;
+    for (int r = 0; r < nv; ++r)
+      for (int k = row_[r]; k < row_[r + 1]; ++k) {
+        const int c = col_[k];
+        int m = row_[c];
+        while (col_[m] != r) ++m;
         mirror_[k] = m;
       }
     // Incidence: the (tet, corner) pairs at each vertex, tets ascending.
@@ -136,22 +155,24 @@ class CorotationalFEM final : public DeformableModel {
         for (int a = 0; a < 4; ++a) G_[t][a] = R * grads_[t][a];
       }
     }, 512);
-    // Per row, independent (a gather over the tets at vertex i, in ascending tet order): the
-    // elastic force f_i = −Σ V·P·g_a and the stiffness blocks of row i. No row is written by two
-    // items, so any thread count sums in the same order.
+    // Per vertex, independent (a gather over the tets at vertex i, in ascending tet order, in
+    // vertex order for the tets' locality): the elastic force f_i = −Σ V·P·g_a and the stiffness
+    // blocks of i's row, r = rank_[i]. No row is written by two items, so any thread count sums in
+    // the same order.
     fe_.resize(nv, 3);
-    // Only the blocks on and above the diagonal (j ≥ i) are summed; the ones below are copied as
-    // transposes in a second pass (K_ji = K_ijᵀ), so A is exactly symmetric and 6 of each tet's 16
-    // block products are saved.
+    // Only the blocks on and above the diagonal (positions c ≥ r) are summed; the ones below are
+    // copied as transposes in a second pass (K_cr = K_rcᵀ), so A is exactly symmetric and 6 of each
+    // tet's 16 block products are saved.
     // A row whose tets all keep their stiffness keeps its blocks (and its preconditioner block).
     const auto& M = rd_.mass;
     par(nv, [&](int i0, int i1) {
       for (int i = i0; i < i1; ++i) {
+        const int r = rank_[i];
         bool rebuild = false;
         for (int m = inc_row_[i]; m < inc_row_[i + 1] && !rebuild; ++m) rebuild = stale_[inc_[m] >> 2];
-        row_stale_[i] = rebuild;
+        row_stale_[r] = rebuild;
         if (rebuild)
-          for (int k = diag_[i]; k < row_[i + 1]; ++k) A_[k].setZero();
+          for (int k = diag_[r]; k < row_[r + 1]; ++k) A_[k].setZero();
         Vec3 f = Vec3::Zero();
         for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
           const int t = inc_[m] >> 2, a = inc_[m] & 3;
@@ -162,21 +183,23 @@ class CorotationalFEM final : public DeformableModel {
           const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
           const size_t base = static_cast<size_t>(t) * 16 + a * 4;
           for (int b = 0; b < 4; ++b) {
-            if (T_(t, b) < i) continue;
+            if (rank_[T_(t, b)] < r) continue;
             Mat3& B = A_[slot_[base + b]];
             const Vec3& gb = g[b];
             const double dg = mga.dot(gb);
             for (int c = 0; c < 3; ++c)
-              for (int r = 0; r < 3; ++r) B(r, c) += lga[r] * gb[c] + gb[r] * mga[c] + (r == c ? dg : 0.0);
+              for (int q = 0; q < 3; ++q) B(q, c) += lga[q] * gb[c] + gb[q] * mga[c] + (q == c ? dg : 0.0);
           }
         }
-        if (rebuild) A_[diag_[i]].diagonal().array() += M[i] * (1.0 + h * alpha_);
+        if (rebuild) A_[diag_[r]].diagonal().array() += M[i] * (1.0 + h * alpha_);
         fe_.row(i) = f.transpose();
       }
     }, 256);
-    par(nv, [&](int i0, int i1) {
-      for (int i = i0; i < i1; ++i)
-        for (int k = row_[i]; k < diag_[i]; ++k) A_[k] = A_[mirror_[k]].transpose();
+    // The blocks below the diagonal, as transposes, from the rows that rebuilt theirs.
+    par(nv, [&](int r0, int r1) {
+      for (int r = r0; r < r1; ++r)
+        for (int k = row_[r]; k < diag_[r]; ++k)
+          if (row_stale_[col_[k]]) A_[k] = A_[mirror_[k]].transpose();
     }, 256);
     rhs_.resize(nv, 3);
     // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
@@ -188,7 +211,7 @@ class CorotationalFEM final : public DeformableModel {
       Eigen::RowVector3d f = fe_.row(i);
       if (in.f_ext) f += in.f_ext->row(i);
       if (in.gravity_on) f += M[i] * in.gravity.transpose();
-      rhs_.row(i) = M[i] * s.v.row(i) + h * f;
+      rhs_.row(rank_[i]) = M[i] * s.v.row(i) + h * f;
       if (in.fixed && (*in.fixed)[i]) continue;
       mv2 += M[i] * M[i] * s.v.row(i).squaredNorm();
       fe2 += fe_.row(i).squaredNorm();
@@ -249,27 +272,45 @@ class CorotationalFEM final : public DeformableModel {
       for (int i = i0; i < i1; ++i) z.row(i) = (Pinv_[i] * row3(r, i)).transpose();
     });
   }
+  // The stopping test is ‖r‖ ≤ tol·scale', scale'² = max(scale², ‖r₀‖²): or the initial residual,
+  // when it is larger — prescribed velocities of fixed (attached) vertices put a residual into a
+  // body whose own terms are all zero (a resting tumour carried by its kidney); a warm start is then
+  // asked for a 1/tol reduction, not for 1e-300.
+  static double residual_scale2(double scale, double rr0) { return std::max({scale * scale, rr0, 1e-300}); }
+  // v⁺ from the assembled A_ and rhs_ (by position), warm-started from v; fixed vertices take
+  // their prescribed velocities.
   StepStats solve(MatX3& v, const StepInputs& in, double scale) {
     const int nv = static_cast<int>(v.rows());
-    const auto* fixed = in.fixed;
-    auto is_fixed = [&](int i) { return fixed && (*fixed)[i]; };
-    for (int i = 0; i < nv; ++i)
-      if (is_fixed(i)) v.row(i) = in.v_fixed ? Eigen::RowVector3d(in.v_fixed->row(i)) : Eigen::RowVector3d::Zero();
+    vp_.resize(nv, 3);
+    fixed_p_.resize(nv);
+    for (int r = 0; r < nv; ++r) {
+      const int i = order_[r];
+      fixed_p_[r] = in.fixed && (*in.fixed)[i];
+      if (fixed_p_[r]) vp_.row(r) = in.v_fixed ? Eigen::RowVector3d(in.v_fixed->row(i)) : Eigen::RowVector3d::Zero();
+      else vp_.row(r) = v.row(i);
+    }
     Pinv_.resize(nv);
-    par(nv, [&](int i0, int i1) {
-      for (int i = i0; i < i1; ++i)
-        if (row_stale_[i]) Pinv_[i] = A_[diag_[i]].inverse();
+    par(nv, [&](int r0, int r1) {
+      for (int r = r0; r < r1; ++r)
+        if (row_stale_[r]) Pinv_[r] = A_[diag_[r]].inverse();
     });
-    r_.resize(nv, 3); z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
-    matvec(v, q_v_);
-    r_ = rhs_ - q_v_;
-    for (int i = 0; i < nv; ++i)
-      if (is_fixed(i)) r_.row(i).setZero();
-    // Or the initial residual, when it is larger: prescribed velocities of fixed (attached)
-    // vertices put a residual into a body whose own terms are all zero (a resting tumour carried
-    // by its kidney); a warm start is then asked for a 1/tol reduction, not for 1e-300.
-    double rr = r_.squaredNorm();
-    const double scale2 = std::max({scale * scale, rr, 1e-300});
+    r_.resize(nv, 3);
+    matvec(vp_, r_);
+    r_ = rhs_ - r_;
+    for (int r = 0; r < nv; ++r)
+      if (fixed_p_[r]) r_.row(r).setZero();
+    const double rr = r_.squaredNorm();
+    const double scale2 = residual_scale2(scale, rr);
+    StepStats st = opt_.preconditioner == Preconditioner::Ssor ? cg_ssor(rr, scale2) : cg_jacobi(rr, scale2);
+    st.residual = std::sqrt(st.residual / scale2);
+    for (int r = 0; r < nv; ++r) v.row(order_[r]) = vp_.row(r);
+    if (!v.allFinite()) throw NumericalError("corotational FEM: the linear solve produced non-finite velocities");
+    return st;
+  }
+  // Block-Jacobi PCG on vp_ from the residual r_ (‖r_‖² = rr); returns the iterations and ‖r‖².
+  StepStats cg_jacobi(double rr, double scale2) {
+    const int nv = static_cast<int>(vp_.rows());
+    z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
     precondition(r_, z_);
     p_ = z_;
     double rz = (r_.array() * z_.array()).sum();
@@ -277,12 +318,12 @@ class CorotationalFEM final : public DeformableModel {
     StepStats st;
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
       matvec(p_, q_v_);
-      for (int i = 0; i < nv; ++i)
-        if (is_fixed(i)) q_v_.row(i).setZero();
+      for (int r = 0; r < nv; ++r)
+        if (fixed_p_[r]) q_v_.row(r).setZero();
       double pq = (p_.array() * q_v_.array()).sum();
       if (!(pq > 0)) break;  // not positive definite along p (cannot happen for SPD A): stop
       double a = rz / pq;
-      v += a * p_;
+      vp_ += a * p_;
       r_ -= a * q_v_;
       precondition(r_, z_);
       double rz2 = (r_.array() * z_.array()).sum();
@@ -291,8 +332,86 @@ class CorotationalFEM final : public DeformableModel {
       rr = r_.squaredNorm();
       ++st.iterations;
     }
-    st.residual = std::sqrt(rr / scale2);
-    if (!v.allFinite()) throw NumericalError("corotational FEM: the linear solve produced non-finite velocities");
+    st.residual = rr;
+    return st;
+  }
+  // SSOR-preconditioned CG with Eisenstat's trick, on vp_ from the residual r_ (‖r_‖² = rr).
+  // A = L + D + U by 3×3 blocks in the sweep order (U = Lᵀ), M = (D + L) D⁻¹ (D + U). CG on the
+  // split system Â = E⁻¹ A E⁻ᵀ, E = (D + L) D^(-1/2), written in s = D^(1/2) p̂ and ρ = (D + L)⁻¹ r so
+  // that no square root is formed: the search direction in v-space is p̃ = (D + U)⁻¹ s, and
+  // Â p̂ ↔ w = p̃ + (D + L)⁻¹ (U p̃), since A p̃ = (D + L) p̃ + (D + U) p̃ − D p̃. Per iteration one
+  // backward sweep (the blocks after the diagonal) and one forward sweep (before it, each block
+  // used twice: for (D + L)⁻¹ and for L p̃, which keeps the true residual's recurrence r −= α A p̃,
+  // A p̃ = L p̃ + s): one pass over A, as a matrix-vector product. Fixed rows are zero in every
+  // vector, so their columns add nothing. Serial, so the same result for any thread count.
+  StepStats cg_ssor(double rr, double scale2) {
+    const int nv = static_cast<int>(vp_.rows());
+    using CMap = Eigen::Map<const Vec3>;
+    using VMap = Eigen::Map<Vec3>;
+    for (MatX3* w : {&rho_, &drho_, &s_, &p_, &t_, &y_, &q_v_}) w->setZero(nv, 3);
+    const Mat3* A = A_.data();
+    const int* col = col_.data();
+    double *V = vp_.data(), *R = r_.data(), *RHO = rho_.data(), *DRHO = drho_.data(), *S = s_.data(),
+           *PT = p_.data(), *T = t_.data(), *Y = y_.data(), *AP = q_v_.data();
+    // ρ = (D + L)⁻¹ r, Dρ, γ = ρᵀDρ (= rᵀ M⁻¹ r).
+    double gamma = 0;
+    for (int r = 0; r < nv; ++r) {
+      if (fixed_p_[r]) continue;
+      Vec3 acc = CMap(R + 3 * r);
+      for (int k = row_[r]; k < diag_[r]; ++k) acc.noalias() -= A[k] * CMap(RHO + 3 * col[k]);
+      const Vec3 x = Pinv_[r] * acc, dx = A[diag_[r]] * x;
+      VMap(RHO + 3 * r) = x;
+      VMap(DRHO + 3 * r) = dx;
+      gamma += x.dot(dx);
+    }
+    double beta = 0;
+    const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
+    StepStats st;
+    while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
+      // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending.
+      for (int r = nv - 1; r >= 0; --r) {
+        if (fixed_p_[r]) continue;
+        const Vec3 si = CMap(DRHO + 3 * r) + beta * CMap(S + 3 * r);
+        Vec3 acc = Vec3::Zero();
+        for (int k = diag_[r] + 1; k < row_[r + 1]; ++k) acc.noalias() += A[k] * CMap(PT + 3 * col[k]);
+        VMap(S + 3 * r) = si;
+        VMap(T + 3 * r) = acc;
+        VMap(PT + 3 * r) = Pinv_[r] * (si - acc);
+      }
+      // Forward: y = (D + L)⁻¹ t, A p̃ = L p̃ + s, δ = sᵀ(p̃ + y) = p̃ᵀ A p̃, positions ascending.
+      double delta = 0;
+      for (int r = 0; r < nv; ++r) {
+        if (fixed_p_[r]) continue;
+        Vec3 acc = CMap(T + 3 * r), lp = CMap(S + 3 * r);
+        for (int k = row_[r]; k < diag_[r]; ++k) {
+          acc.noalias() -= A[k] * CMap(Y + 3 * col[k]);
+          lp.noalias() += A[k] * CMap(PT + 3 * col[k]);
+        }
+        const Vec3 yi = Pinv_[r] * acc;
+        VMap(Y + 3 * r) = yi;
+        VMap(AP + 3 * r) = lp;
+        delta += CMap(S + 3 * r).dot(CMap(PT + 3 * r) + yi);
+      }
+      if (!(delta > 0)) break;  // not positive definite along p̃ (cannot happen for SPD A): stop
+      const double alpha = gamma / delta;
+      double gamma2 = 0;
+      rr = 0;
+      for (int r = 0; r < nv; ++r) {
+        if (fixed_p_[r]) continue;
+        VMap(V + 3 * r) += alpha * CMap(PT + 3 * r);
+        const Vec3 x = CMap(RHO + 3 * r) - alpha * (CMap(PT + 3 * r) + CMap(Y + 3 * r)), dx = A[diag_[r]] * x;
+        VMap(RHO + 3 * r) = x;
+        VMap(DRHO + 3 * r) = dx;
+        gamma2 += x.dot(dx);
+        const Vec3 ri = CMap(R + 3 * r) - alpha * CMap(AP + 3 * r);
+        VMap(R + 3 * r) = ri;
+        rr += ri.squaredNorm();
+      }
+      beta = gamma2 / gamma;
+      gamma = gamma2;
+      ++st.iterations;
+    }
+    st.residual = rr;
     return st;
   }
 
@@ -302,15 +421,19 @@ class CorotationalFEM final : public DeformableModel {
   double mu_, lambda_, alpha_, beta_;
   SolverOptions opt_;
   std::vector<Eigen::Quaterniond> q_, q_built_;  // current rotation; the one its stiffness was built with
-  std::vector<char> stale_, row_stale_;           // this step rebuilds the tet's / row's stiffness
+  std::vector<char> stale_, row_stale_;           // this step rebuilds the tet's / row's (by position) stiffness
   double h_built_ = -1;                           // Δt the stiffness blocks were built for
   std::vector<std::array<Vec3, 4>> grads_;
-  std::vector<int> row_, col_, diag_, mirror_, slot_, inc_row_, inc_;
+  std::vector<int> order_, rank_;  // the sweep order: the vertex at each position, each vertex's position
+  std::vector<int> row_, col_, diag_, mirror_, slot_;  // block-CSR over positions
+  std::vector<int> inc_row_, inc_;                       // (tet, corner) pairs at each vertex
+  std::vector<char> fixed_p_;                            // fixed flags, by position
   std::vector<Mat3> A_, Pinv_, PV_;
   std::vector<std::array<Vec3, 4>> G_;
   std::unique_ptr<ThreadPool> pool_;
   bool own_threads_ = true;  // this step may use pool_
-  MatX3 fe_, rhs_, r_, z_, p_, q_v_;
+  MatX3 fe_;                                                  // elastic forces, by vertex
+  MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
 };
 
 }  // namespace

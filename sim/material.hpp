@@ -18,7 +18,15 @@ struct Material {
   }
 };
 
+// The conjugate-gradient preconditioner (sim/METHOD.md, "The linear solve").
+enum class Preconditioner {
+  Ssor,         // symmetric block Gauss–Seidel, applied with Eisenstat's trick (one pass over A per
+                // iteration, as a matrix-vector product); its sweeps run on one thread
+  BlockJacobi,  // the 3×3 diagonal blocks' inverses; matrix-vector products on the pool
+};
+
 struct SolverOptions {
+  Preconditioner preconditioner = Preconditioner::Ssor;
   int cg_max_iterations = 60;      // conjugate-gradient cap per step
   double cg_tolerance = 1e-3;      // ‖r‖ ≤ tol·max(‖Mv‖ + h(‖f_elastic‖ + ‖f_ext‖ + ‖Mg‖), ‖r₀‖)
   int rotation_iterations = 8;     // warm-started rotation-extraction iterations per tet (at most)

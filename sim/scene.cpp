@@ -451,6 +451,9 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
   }
   {
     Obj so = sim.child("solver");
+    wc.solver.preconditioner = so.string("preconditioner", "ssor", {"ssor", "block_jacobi"}) == "ssor"
+                                   ? Preconditioner::Ssor
+                                   : Preconditioner::BlockJacobi;
     wc.solver.cg_max_iterations = so.integer("cg_max_iterations", wc.solver.cg_max_iterations, 1, 10000);
     wc.solver.cg_tolerance = so.number("cg_tolerance", wc.solver.cg_tolerance, 0, 1, "relative residual", true);
     wc.solver.rotation_iterations = so.integer("rotation_iterations", wc.solver.rotation_iterations, 1, 100);

@@ -347,7 +347,8 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   EXPECT_NE(slurp(out2 + "/study.csv").find("theta,0.5"), std::string::npos);
   EXPECT_NE(slurp(out2 + "/study.md").find("displacement error; `--error` chooses"), std::string::npos);
   for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt",
-                          "--error speed", "--values lambda=abc", "--values mu=0.5x", "--values theta=1.5", "--values reuse=-1"}) {
+                          "--error speed", "--values lambda=abc", "--values mu=0.5x", "--values theta=1.5", "--values reuse=-1",
+                          "--values precond=cholesky"}) {
     const std::string o = tmp("study_bad");
     r = cli("study " + kScenes + "hertz_indentation.json " + bad + " -q --out " + o, o);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.err;

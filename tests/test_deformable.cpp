@@ -163,10 +163,14 @@ TEST(Corotational, PatchTestAffineDeformationGivesUniformStress) {
 // (M(1 + hα) + (hβ + h²)K) v⁺ = M v with K the warped stiffness. At zero stress K is the exact
 // Jacobian of −f_e, so K·v⁺ is checked by central differences of the elastic forces: this pins
 // the assembled matrix (every block, the mirrored lower ones included) against the force code.
-TEST(Corotational, StepSolvesTheWarpedStiffnessSystem) {
+class Solves : public ::testing::TestWithParam<Preconditioner> {};
+INSTANTIATE_TEST_SUITE_P(Corotational, Solves, ::testing::Values(Preconditioner::Ssor, Preconditioner::BlockJacobi),
+                         [](const auto& p) { return p.param == Preconditioner::Ssor ? "ssor" : "block_jacobi"; });
+TEST_P(Solves, StepSolvesTheWarpedStiffnessSystem) {
   Material mat;
   mat.young_modulus = 2e5;
   Fixture f("corotational", small_sphere(), mat);
+  f.opt.preconditioner = GetParam();
   f.opt.cg_max_iterations = 5000;
   f.opt.cg_tolerance = 1e-12;
   f.opt.rotation_iterations = 100;
@@ -240,6 +244,55 @@ TEST(Corotational, LaggedStiffnessRebuildsTurningTetsAndStaysCloseWhenSlow) {
   std::printf("lagged stiffness: moved %.3e m, difference %.3e m (%.2e of it)\n", moved, diff, diff / moved);
   EXPECT_GT(diff, 0.0);
   EXPECT_LT(diff, 1e-3 * moved);
+}
+
+// The two CG preconditioners solve the same system: a turned, stretched ball with its bottom
+// fixed at prescribed velocities (as an attachment gives), an external force and random
+// velocities. To a 1e-12 tolerance the velocities agree, the fixed rows keep their prescribed
+// velocities exactly, and at the default tolerance SSOR needs fewer iterations than block Jacobi.
+TEST(Corotational, SsorAndBlockJacobiSolveTheSameSystem) {
+  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.004});
+  const int n = static_cast<int>(m.V.rows());
+  const Mat3 R = Eigen::AngleAxisd(0.6, Vec3(1, 2, -1).normalized()).toRotationMatrix();
+  const MatX3 x0 = (m.V * Vec3(1.1, 1.0, 0.95).asDiagonal()) * R.transpose();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-1, 1);
+  auto rnd = [&](double a) { return MatX3(MatX3::NullaryExpr(n, 3, [&](Eigen::Index, Eigen::Index) { return a * U(rng); })); };
+  const MatX3 v0 = rnd(0.02), vfix = rnd(0.01), fext = rnd(1e-3);
+  std::vector<uint8_t> fixed(n, 0);
+  int nfixed = 0;
+  for (int i = 0; i < n; ++i) nfixed += fixed[i] = m.V(i, 2) < -0.012;
+  ASSERT_GT(nfixed, 10);
+  auto solve = [&](Preconditioner pc, double tol) {
+    Fixture f("corotational", m);
+    f.opt.preconditioner = pc;
+    f.opt.cg_tolerance = tol;
+    f.opt.cg_max_iterations = 5000;
+    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+    BodyState s{x0, v0};
+    StepInputs in;
+    in.dt = 1e-3;
+    in.fixed = &fixed;
+    in.v_fixed = &vfix;
+    in.f_ext = &fext;
+    const StepStats st = f.model->step(s, in);
+    EXPECT_LE(st.residual, tol);
+    return std::make_pair(s.v, st.iterations);
+  };
+  const auto [vs, its] = solve(Preconditioner::Ssor, 1e-12);
+  const auto [vj, itj] = solve(Preconditioner::BlockJacobi, 1e-12);
+  const double diff = (vs - vj).cwiseAbs().maxCoeff(), size = vj.cwiseAbs().maxCoeff();
+  std::printf("SSOR vs block Jacobi at 1e-12: %d / %d iterations, max |Δv| %.3e of max |v| %.3e\n", its, itj, diff, size);
+  EXPECT_LT(diff, 1e-9 * size);
+  for (int i = 0; i < n; ++i)
+    if (fixed[i]) {
+      EXPECT_EQ(vs.row(i), vfix.row(i));
+      EXPECT_EQ(vj.row(i), vfix.row(i));
+    }
+  const int ssor_default = solve(Preconditioner::Ssor, 1e-3).second, jacobi_default = solve(Preconditioner::BlockJacobi, 1e-3).second;
+  std::printf("at 1e-3: SSOR %d, block Jacobi %d iterations\n", ssor_default, jacobi_default);
+  EXPECT_GT(ssor_default, 0);
+  EXPECT_LT(ssor_default, jacobi_default);
 }
 
 // Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).

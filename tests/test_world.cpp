@@ -397,15 +397,19 @@ TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
 TEST(World, TwoThreadsGiveBitwiseTheSameStateAsOne) {
   // The Hertz block (3072 tets, ~800 vertices: the rotation phase and every CG row loop split in
   // two) pressed by the probe for 400 steps.
-  auto run = [](int threads) {
-    World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json",
-                                     {"/bodies/0/mesh/h=0.005", "/simulation/solver/threads=" + std::to_string(threads)}));
-    double f = 0;
-    for (int k = 0; k < 400; ++k) f = std::max(f, w.step().probe_force.norm());
-    EXPECT_GT(f, 0.0);
-    return w.state_hash();
-  };
-  const uint64_t one = run(1);
-  EXPECT_EQ(run(2), one);
-  EXPECT_EQ(run(3), one);
+  // Both preconditioners: block Jacobi's matrix-vector products split across the threads too.
+  for (const char* pc : {"ssor", "block_jacobi"}) {
+    auto run = [pc](int threads) {
+      World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json",
+                                       {"/bodies/0/mesh/h=0.005", "/simulation/solver/threads=" + std::to_string(threads),
+                                        std::string("/simulation/solver/preconditioner=") + pc}));
+      double f = 0;
+      for (int k = 0; k < 400; ++k) f = std::max(f, w.step().probe_force.norm());
+      EXPECT_GT(f, 0.0);
+      return w.state_hash();
+    };
+    const uint64_t one = run(1);
+    EXPECT_EQ(run(2), one) << pc;
+    EXPECT_EQ(run(3), one) << pc;
+  }
 }
