@@ -103,6 +103,7 @@ class CorotationalFEM final : public DeformableModel {
     row_stale_.assign(nv, 1);
     PV_.resize(nt);
     G_.resize(nt);
+    G_old_.resize(nt);
     if (opt_.threads > 1) pool_ = std::make_unique<ThreadPool>(opt_.threads);
   }
 
@@ -152,6 +153,7 @@ class CorotationalFEM final : public DeformableModel {
         stale_[t] = turned;
         if (!turned) continue;
         q_built_[t] = q_[t];
+        if (!rebuild_all) G_old_[t] = G_[t];
         for (int a = 0; a < 4; ++a) G_[t][a] = R * grads_[t][a];
       }
     }, 512);
@@ -163,35 +165,47 @@ class CorotationalFEM final : public DeformableModel {
     // Only the blocks on and above the diagonal (positions c ≥ r) are summed; the ones below are
     // copied as transposes in a second pass (K_cr = K_rcᵀ), so A is exactly symmetric and 6 of each
     // tet's 16 block products are saved.
-    // A row whose tets all keep their stiffness keeps its blocks (and its preconditioner block).
+    // A row is summed afresh when everything is rebuilt or at least half its tets turned;
+    // otherwise it changes by its turned tets only, each adding its blocks at the new rotation and
+    // taking off those at the rotation they were built with (G_old_). A row with no turned tet
+    // keeps its blocks (and its preconditioner block).
     const auto& M = rd_.mass;
+    // Tet t's blocks (i, ·) of corner a, positions ≥ r, with gradients g, times sign, added to A_.
+    auto add_corner = [&](int t, int a, int r, const std::array<Vec3, 4>& g, double sign) {
+      const double V = sign * rd_.volume[t] * cK;
+      const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
+      const size_t base = static_cast<size_t>(t) * 16 + a * 4;
+      for (int b = 0; b < 4; ++b) {
+        if (rank_[T_(t, b)] < r) continue;
+        Mat3& B = A_[slot_[base + b]];
+        const Vec3& gb = g[b];
+        const double dg = mga.dot(gb);
+        for (int c = 0; c < 3; ++c)
+          for (int q = 0; q < 3; ++q) B(q, c) += lga[q] * gb[c] + gb[q] * mga[c] + (q == c ? dg : 0.0);
+      }
+    };
     par(nv, [&](int i0, int i1) {
       for (int i = i0; i < i1; ++i) {
         const int r = rank_[i];
-        bool rebuild = false;
-        for (int m = inc_row_[i]; m < inc_row_[i + 1] && !rebuild; ++m) rebuild = stale_[inc_[m] >> 2];
-        row_stale_[r] = rebuild;
-        if (rebuild)
+        int turned = 0;
+        for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) turned += stale_[inc_[m] >> 2];
+        row_stale_[r] = turned > 0;
+        // Afresh when at least half the row's tets turned (the update would cost as much).
+        const bool afresh = rebuild_all || (turned > 0 && !opt_.stiffness_incremental) ||
+                            2 * turned >= inc_row_[i + 1] - inc_row_[i];
+        if (afresh)
           for (int k = diag_[r]; k < row_[r + 1]; ++k) A_[k].setZero();
         Vec3 f = Vec3::Zero();
         for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
           const int t = inc_[m] >> 2, a = inc_[m] & 3;
           f.noalias() -= PV_[t] * grads_[t][a];
-          if (!rebuild) continue;
-          const auto& g = G_[t];
-          const double V = rd_.volume[t] * cK;
-          const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
-          const size_t base = static_cast<size_t>(t) * 16 + a * 4;
-          for (int b = 0; b < 4; ++b) {
-            if (rank_[T_(t, b)] < r) continue;
-            Mat3& B = A_[slot_[base + b]];
-            const Vec3& gb = g[b];
-            const double dg = mga.dot(gb);
-            for (int c = 0; c < 3; ++c)
-              for (int q = 0; q < 3; ++q) B(q, c) += lga[q] * gb[c] + gb[q] * mga[c] + (q == c ? dg : 0.0);
+          if (afresh) add_corner(t, a, r, G_[t], 1.0);
+          else if (stale_[t]) {
+            add_corner(t, a, r, G_[t], 1.0);
+            add_corner(t, a, r, G_old_[t], -1.0);
           }
         }
-        if (rebuild) A_[diag_[r]].diagonal().array() += M[i] * (1.0 + h * alpha_);
+        if (afresh) A_[diag_[r]].diagonal().array() += M[i] * (1.0 + h * alpha_);
         fe_.row(i) = f.transpose();
       }
     }, 256);
@@ -429,7 +443,7 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<int> inc_row_, inc_;                       // (tet, corner) pairs at each vertex
   std::vector<char> fixed_p_;                            // fixed flags, by position
   std::vector<Mat3> A_, Pinv_, PV_;
-  std::vector<std::array<Vec3, 4>> G_;
+  std::vector<std::array<Vec3, 4>> G_, G_old_;  // rotated gradients the blocks hold; the ones they held before
   std::unique_ptr<ThreadPool> pool_;
   bool own_threads_ = true;  // this step may use pool_
   MatX3 fe_;                                                  // elastic forces, by vertex

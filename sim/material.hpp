@@ -35,6 +35,10 @@ struct SolverOptions {
   // this since they were last built (the elastic force always uses the current rotation); 0 =
   // rebuild every step (sim/METHOD.md, "Lagged stiffness", for the measured choice of 1e-3).
   double stiffness_reuse = 1e-3;
+  // A row where fewer than half its tets turned is updated by those tets' changes only; false
+  // sums every such row afresh (the same matrix up to round-off; the reference it is tested
+  // against — not a scene key).
+  bool stiffness_incremental = true;
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
   int threads = 1;                 // FEM rotation phase and CG row loops of a body; independent bodies side by side; any count gives bitwise the same result
 };

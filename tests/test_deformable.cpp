@@ -295,6 +295,43 @@ TEST(Corotational, SsorAndBlockJacobiSolveTheSameSystem) {
   EXPECT_LT(ssor_default, jacobi_default);
 }
 
+// The incremental stiffness update (a row with a few turned tets adds their blocks at the new
+// rotation and takes off the old ones) against summing those rows afresh: a ball fixed at its
+// base, its top cap turned at 2 rad/s (prescribed velocities), so the tets between turn at
+// different rates and many rows hold both kinds. To a 1e-12 CG tolerance the two runs agree to
+// round-off — and are not bitwise equal, so the incremental path did run.
+TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
+  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
+  const int n = static_cast<int>(m.V.rows());
+  std::vector<uint8_t> fixed(n, 0);
+  MatX3 vfix = MatX3::Zero(n, 3);
+  for (int i = 0; i < n; ++i) {
+    fixed[i] = m.V(i, 2) < -0.012 || m.V(i, 2) > 0.012;
+    if (m.V(i, 2) > 0.012) vfix.row(i) = (2.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
+  }
+  auto run = [&](bool incremental) {
+    Fixture f("corotational", m);
+    f.opt.stiffness_incremental = incremental;
+    f.opt.cg_tolerance = 1e-12;
+    f.opt.cg_max_iterations = 5000;
+    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+    BodyState s{m.V, MatX3::Zero(n, 3)};
+    StepInputs in;
+    in.dt = 1e-3;
+    in.fixed = &fixed;
+    in.v_fixed = &vfix;
+    for (int k = 0; k < 40; ++k) f.model->step(s, in);
+    return s.x;
+  };
+  const MatX3 inc = run(true), afresh = run(false);
+  const double moved = (afresh - m.V).rowwise().norm().maxCoeff();
+  const double diff = (inc - afresh).rowwise().norm().maxCoeff();
+  std::printf("incremental stiffness: moved %.3e m, difference from afresh %.3e m\n", moved, diff);
+  EXPECT_GT(moved, 1e-3);
+  EXPECT_NE(inc, afresh);
+  EXPECT_LT(diff, 1e-9 * moved);
+}
+
 // Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).
 // Static equilibrium by implicit steps with a very large time step (h²K dominates M).
 static double cantilever_error(int n_thick) {
