@@ -387,9 +387,12 @@ struct Renderer::Impl {
       ImGui::Begin(id, nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings |
                                     ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
       if (!p.label.empty()) ImGui::TextColored(ImVec4(1.0f, 0.85f, 0.3f, 1.0f), "%s", p.label.c_str());
+      // A small panel (a compare grid's) gets a compact HUD that leaves the scene's centre free:
+      // no scene line, no method line under a label that names it, a shorter force plot.
+      const bool compact = ph < 480;
       if (o.hud) {
-        if (!p.hud.scene.empty()) ImGui::Text("scene   %s", p.hud.scene.c_str());
-        if (!p.hud.method.empty()) ImGui::Text("method  %s", p.hud.method.c_str());
+        if (!compact && !p.hud.scene.empty()) ImGui::Text("scene   %s", p.hud.scene.c_str());
+        if (!p.hud.method.empty() && !(compact && p.label == p.hud.method)) ImGui::Text("method  %s", p.hud.method.c_str());
         ImGui::Text("t = %.3f s   step %d", f.t, f.step);
         ImGui::TextColored(ImVec4(1.0f, 0.35f, 0.35f, 1.0f), "colliding %d", f.n_colliding);
         ImGui::SameLine();
@@ -403,7 +406,9 @@ struct Renderer::Impl {
             char ov[48];
             std::snprintf(ov, sizeof ov, "|F| last %.1f s, max %.3f N", p.hud.history_seconds, mx);
             ImGui::PlotLines("##force", p.hud.force_history.data(), static_cast<int>(p.hud.force_history.size()), 0, ov,
-                             0.0f, std::max(mx * 1.1f, 1e-6f), ImVec2(std::min(300.0f, float(pw) - 40.0f), 70.0f));
+                             0.0f, std::max(mx * 1.1f, 1e-6f),
+                             compact ? ImVec2(std::min(230.0f, float(pw) - 40.0f), 36.0f)
+                                     : ImVec2(std::min(300.0f, float(pw) - 40.0f), 70.0f));
           }
         }
       }
