@@ -69,7 +69,7 @@ std::string today() {
 #ifdef SOFTCONTACT_HAVE_RENDER
 const render::Rgb kPalette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f},
                                 {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f}, {0.55f, 0.35f, 0.2f}, {0.95f, 0.4f, 0.7f},
-                                {0.55f, 0.6f, 0.0f}};  // nine: one per study knob, none repeated
+                                {0.55f, 0.6f, 0.0f}, {0.45f, 0.45f, 0.45f}};  // ten: one per study knob, none repeated
 constexpr size_t kColors = sizeof kPalette / sizeof kPalette[0];
 
 void write_plot(const std::string& backend, const render::Plot& pl, const fs::path& file) {
@@ -514,6 +514,20 @@ int run_study(const StudyOptions& opt) {
     rows.push_back(std::move(row));
     write_csv();
   }
+  // The scene's own settings once more, last: how far apart two runs of the same work are on this
+  // machine in this study — cost differences below that are noise (on a shared machine 20–40 %).
+  double first_cost = NAN, repeat_cost = NAN;
+  if (auto it = done.find(""); it != done.end()) {
+    Row again;
+    if (!run_config(base, sample_t, nullptr, again.d)) {
+      write_csv();
+      std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the "
+                << rows.size() << " finished rows\n";
+      return 1;
+    }
+    if (again.d.failed.empty()) first_cost = rows[it->second].cost(), repeat_cost = again.cost();
+    say("the scene's settings again: " + num(repeat_cost) + " ms per simulated ms (first run " + num(first_cost) + ")");
+  }
   // Pareto front over distinct configurations: cost against the chosen error.
   {
     std::vector<double> c, e;
@@ -554,6 +568,14 @@ int run_study(const StudyOptions& opt) {
                   r.force_err, r.disp_err, r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
     md << b;
     if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |\n";
+  }
+  if (std::isfinite(repeat_cost) && first_cost > 0) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "\nThe scene's own settings, run again after every row: %.3f ms/sim ms against %.3f the first time "
+                  "(%+.0f %%) — cost differences between rows smaller than that are this machine's noise, not the knob.\n",
+                  repeat_cost, first_cost, 100.0 * (repeat_cost / first_cost - 1.0));
+    md << b;
   }
   md << "\nKnobs: ";
   for (size_t i = 0; i < knobs.size(); ++i) md << (i ? "; " : "") << "`" << knobs[i].name << "` " << knobs[i].what;

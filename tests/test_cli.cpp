@@ -333,6 +333,10 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   const std::string md = slurp(out + "/study.md");
   EXPECT_NE(md.find("| knob | value |"), std::string::npos);
   EXPECT_NE(md.find("◆"), std::string::npos);
+  // The noise line: the scene's settings re-run last, both costs positive.
+  const size_t again = md.find("run again after every row: ");
+  ASSERT_NE(again, std::string::npos);
+  EXPECT_GT(std::stod(md.substr(again + 27)), 0.0);
 #ifdef SOFTCONTACT_HAVE_RENDER
   EXPECT_GT(fs::file_size(out + "/accuracy_vs_time.png"), 1000u);
 #endif
