@@ -515,7 +515,7 @@ int run_study(const StudyOptions& opt) {
     write_csv();
   }
   // The scene's own settings once more, last: how far apart two runs of the same work are on this
-  // machine in this study — cost differences below that are noise (on a shared machine 20–40 %).
+  // machine in this study — cost differences below that are noise.
   double first_cost = NAN, repeat_cost = NAN;
   if (auto it = done.find(""); it != done.end()) {
     Row again;

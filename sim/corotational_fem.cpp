@@ -12,6 +12,7 @@
 // order, so any thread count is bitwise identical.
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "deformable.hpp"
 #include "parallel.hpp"
@@ -50,7 +51,7 @@ class CorotationalFEM final : public DeformableModel {
         colour[i] = c;
       }
       order_.resize(nv);
-      for (int i = 0; i < nv; ++i) order_[i] = i;
+      std::iota(order_.begin(), order_.end(), 0);
       std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) { return colour[a] < colour[b]; });
       rank_.resize(nv);
       for (int r = 0; r < nv; ++r) rank_[order_[r]] = r;
@@ -315,13 +316,12 @@ class CorotationalFEM final : public DeformableModel {
       if (fixed_p_[r]) r_.row(r).setZero();
     const double rr = r_.squaredNorm();
     const double scale2 = residual_scale2(scale, rr);
-    StepStats st = opt_.preconditioner == Preconditioner::Ssor ? cg_ssor(rr, scale2) : cg_jacobi(rr, scale2);
-    st.residual = std::sqrt(st.residual / scale2);
+    const StepStats st = opt_.preconditioner == Preconditioner::Ssor ? cg_ssor(rr, scale2) : cg_jacobi(rr, scale2);
     for (int r = 0; r < nv; ++r) v.row(order_[r]) = vp_.row(r);
     if (!v.allFinite()) throw NumericalError("corotational FEM: the linear solve produced non-finite velocities");
     return st;
   }
-  // Block-Jacobi PCG on vp_ from the residual r_ (‖r_‖² = rr); returns the iterations and ‖r‖².
+  // Block-Jacobi PCG on vp_ from the residual r_ (‖r_‖² = rr); returns the iterations and ‖r‖ / scale'.
   StepStats cg_jacobi(double rr, double scale2) {
     const int nv = static_cast<int>(vp_.rows());
     z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
@@ -346,7 +346,7 @@ class CorotationalFEM final : public DeformableModel {
       rr = r_.squaredNorm();
       ++st.iterations;
     }
-    st.residual = rr;
+    st.residual = std::sqrt(rr / scale2);
     return st;
   }
   // SSOR-preconditioned CG with Eisenstat's trick, on vp_ from the residual r_ (‖r_‖² = rr).
@@ -425,7 +425,7 @@ class CorotationalFEM final : public DeformableModel {
       gamma = gamma2;
       ++st.iterations;
     }
-    st.residual = rr;
+    st.residual = std::sqrt(rr / scale2);
     return st;
   }
 
