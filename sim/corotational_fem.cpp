@@ -1,6 +1,7 @@
 // Co-rotational linear FEM (Müller & Gross 2004 warped stiffness), implicit Euler, PCG.
 // Per tet: R from F = Ds·Dm⁻¹ by a warm-started Newton iteration on the polar rotation with
-// Müller et al. 2016's robust step as its fallback (sim/rotation.hpp; survives inverted tets);
+// Müller et al. 2016's robust step as its fallback (sim/rotation.hpp; survives inverted tets; four
+// tets at a time where the CPU has AVX2, bitwise the scalar result);
 // force f_a = −V·R·σ(sym(RᵀF) − I)·g_a; stiffness blocks
 // K_ab = V(λ ĝ_a ĝ_bᵀ + μ(ĝ_a·ĝ_b)I + μ ĝ_b ĝ_aᵀ), ĝ = R g (rest shape-function gradients).
 // Step: (M(1 + hα) + (hβ + h²)K) v⁺ = M v + h (f_e(x) + f_ext + M g), x⁺ = x + h v⁺, by CG
@@ -111,22 +112,23 @@ class CorotationalFEM final : public DeformableModel {
   const char* name() const override { return "corotational"; }
 
   void elastic_forces(const MatX3& x, MatX3& f) const override {
+    const int nt = static_cast<int>(T_.rows());
+    std::vector<Eigen::Quaterniond> q(nt, Eigen::Quaterniond::Identity());
+    std::vector<Mat3> R(nt), PV(nt);
+    corotate_tets(kernel(x, 100, 1e-12), 0, nt, q.data(), R.data(), PV.data());
     f.setZero(x.rows(), 3);
-    for (int t = 0; t < T_.rows(); ++t) {
-      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-      Mat3 F = deformation_gradient(x, t);
-      extract_rotation(F, q, 100, 1e-12);
-      add_tet_force(t, F, q.matrix(), f);
-    }
+    for (int t = 0; t < nt; ++t)
+      for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (PV[t] * grads_[t][a]).transpose();
   }
 
   double elastic_energy(const MatX3& x) const override {
+    const int nt = static_cast<int>(T_.rows());
+    std::vector<Eigen::Quaterniond> q(nt, Eigen::Quaterniond::Identity());
+    std::vector<Mat3> R(nt), PV(nt);
+    corotate_tets(kernel(x, 100, 1e-12), 0, nt, q.data(), R.data(), PV.data());
     double e = 0;
-    for (int t = 0; t < T_.rows(); ++t) {
-      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-      Mat3 F = deformation_gradient(x, t);
-      extract_rotation(F, q, 100, 1e-12);
-      const Mat3 eps = strain(F, q.matrix());
+    for (int t = 0; t < nt; ++t) {
+      const Mat3 eps = strain(deformation_gradient(x, t), R[t]);
       e += rd_.volume[t] * (mu_ * eps.squaredNorm() + 0.5 * lambda_ * eps.trace() * eps.trace());
     }
     return e;
@@ -144,12 +146,12 @@ class CorotationalFEM final : public DeformableModel {
     const bool rebuild_all = h != h_built_ || opt_.stiffness_reuse <= 0;
     h_built_ = h;
     const double half_sin = std::sin(0.5 * opt_.stiffness_reuse);
+    R_.resize(nt);
+    const TetKernel tk = kernel(s.x, opt_.rotation_iterations, opt_.rotation_tolerance);
     par(nt, [&](int t0, int t1) {
+      corotate_tets(tk, t0, t1, q_.data(), R_.data(), PV_.data(), opt_.simd);
       for (int t = t0; t < t1; ++t) {
-        const Mat3 F = deformation_gradient(s.x, t);
-        extract_rotation(F, q_[t], opt_.rotation_iterations, opt_.rotation_tolerance);
-        const Mat3 R = q_[t].matrix();
-        PV_[t] = stress_volume(t, F, R);
+        const Mat3& R = R_[t];
         const bool turned = rebuild_all || (q_built_[t].conjugate() * q_[t]).vec().norm() > half_sin;
         stale_[t] = turned;
         if (!turned) continue;
@@ -248,6 +250,9 @@ class CorotationalFEM final : public DeformableModel {
   }
 
  private:
+  TetKernel kernel(const MatX3& x, int max_iter, double tol) const {
+    return TetKernel{x, T_, rd_.Dm_inv, rd_.volume, mu_, lambda_, max_iter, tol};
+  }
   Mat3 deformation_gradient(const MatX3& x, int t) const {
     Vec3 x0 = row3(x, T_(t, 0));
     Mat3 Ds;
@@ -258,15 +263,6 @@ class CorotationalFEM final : public DeformableModel {
   static Mat3 strain(const Mat3& F, const Mat3& R) {
     const Mat3 S = R.transpose() * F;
     return 0.5 * (S + S.transpose()) - Mat3::Identity();
-  }
-  // V·P with P = R·σ(ε): the tet's first Piola stress times its rest volume.
-  Mat3 stress_volume(int t, const Mat3& F, const Mat3& R) const {
-    const Mat3 eps = strain(F, R);
-    return rd_.volume[t] * (R * (2.0 * mu_ * eps + lambda_ * eps.trace() * Mat3::Identity()));
-  }
-  void add_tet_force(int t, const Mat3& F, const Mat3& R, MatX3& f) const {
-    const Mat3 PV = stress_volume(t, F, R);
-    for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (PV * grads_[t][a]).transpose();
   }
   template <class F>
   void par(int n, F&& f, int min_items = 256) {
@@ -442,7 +438,7 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<int> row_, col_, diag_, mirror_, slot_;  // block-CSR over positions
   std::vector<int> inc_row_, inc_;                       // (tet, corner) pairs at each vertex
   std::vector<char> fixed_p_;                            // fixed flags, by position
-  std::vector<Mat3> A_, Pinv_, PV_;
+  std::vector<Mat3> A_, Pinv_, PV_, R_;  // blocks; inverse diagonal blocks; per tet V·P and R
   std::vector<std::array<Vec3, 4>> G_, G_old_;  // rotated gradients the blocks hold; the ones they held before
   std::unique_ptr<ThreadPool> pool_;
   bool own_threads_ = true;  // this step may use pool_

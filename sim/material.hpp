@@ -39,6 +39,10 @@ struct SolverOptions {
   // sums every such row afresh (the same matrix up to round-off; the reference it is tested
   // against — not a scene key).
   bool stiffness_incremental = true;
+  // The per-tet rotations and stresses four tets at a time where the CPU has AVX2 (bitwise the
+  // same as the scalar code; false is the scalar code everywhere, the reference it is tested
+  // against — not a scene key).
+  bool simd = true;
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
   int threads = 1;                 // FEM rotation phase and CG row loops of a body; independent bodies side by side; any count gives bitwise the same result
 };

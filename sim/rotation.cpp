@@ -1,68 +1,217 @@
 #include "rotation.hpp"
 
+#include <cfloat>
 #include <cmath>
+
+// The four-lane type is GCC's vector extension; its functions are always inlined into the AVX2
+// driver, so the ABI note about passing 32-byte vectors without AVX does not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace sim {
 namespace {
 
-// exp([δ]×) as a quaternion; Taylor series to w⁴ below 1e-2 rad: the first term left out is
-// w⁶/46080 < 2.2e-17 in cos(w/2) and w⁶/645120 < 1.6e-18 in sin(w/2)/w, under round-off. A warm-
-// started step's update is almost always that small, and sin/cos were a third of its cost.
-Eigen::Quaterniond quat_exp(const Vec3& d) {
-  const double w2 = d.squaredNorm();
-  double c, s;  // cos(w/2), sin(w/2)/w
-  if (w2 < 1e-4) {
-    c = 1.0 + w2 * (-1.0 / 8.0 + w2 * (1.0 / 384.0));
-    s = 0.5 + w2 * (-1.0 / 48.0 + w2 * (1.0 / 3840.0));
+// One template for one tet (T = double, M = bool) and four (T = d4, M = m4). Only +, −, ×, ÷, √
+// and selects, each lane the same operations in the same order as the scalar code: IEEE
+// arithmetic without FMA contraction (x86-64's baseline has none, AVX2 alone does not add it, and
+// this file is built with -ffp-contract=off), so a lane's result is bitwise the scalar one.
+typedef double d4 __attribute__((vector_size(32)));
+typedef decltype(d4{} < d4{}) m4;
+
+#define SIM_INLINE __attribute__((always_inline)) inline
+SIM_INLINE bool any(bool m) { return m; }
+SIM_INLINE bool any(m4 m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+SIM_INLINE double vsqrt(double x) { return std::sqrt(x); }
+SIM_INLINE d4 vsqrt(d4 x) { return d4{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])}; }
+SIM_INLINE double sel(bool m, double a, double b) { return m ? a : b; }
+SIM_INLINE d4 sel(m4 m, d4 a, d4 b) { return m ? a : b; }
+SIM_INLINE double vabs(double x) { return x < 0 ? -x : x; }
+SIM_INLINE d4 vabs(d4 x) { return x < 0 ? -x : x; }
+
+// cos(w/2) and sin(w/2)/w for w² = dd: Taylor to w⁴ below w² = 1e-4 (the first term left out is
+// w⁶/46080 < 2.2e-17 in cos(w/2), w⁶/645120 < 1.6e-18 in sin(w/2)/w: under round-off; a warm-
+// started update is almost always that small, and sin/cos were a third of its cost), else libm,
+// lane by lane.
+SIM_INLINE void half_angle(double dd, double& c, double& s) {
+  if (dd < 1e-4) {
+    c = 1.0 + dd * (-1.0 / 8.0 + dd * (1.0 / 384.0));
+    s = 0.5 + dd * (-1.0 / 48.0 + dd * (1.0 / 3840.0));
   } else {
-    const double w = std::sqrt(w2);
+    const double w = std::sqrt(dd);
     c = std::cos(0.5 * w);
     s = std::sin(0.5 * w) / w;
   }
-  return Eigen::Quaterniond(c, s * d.x(), s * d.y(), s * d.z());
+}
+SIM_INLINE void half_angle(d4 dd, d4& c, d4& s) {
+  c = 1.0 + dd * (-1.0 / 8.0 + dd * (1.0 / 384.0));
+  s = 0.5 + dd * (-1.0 / 48.0 + dd * (1.0 / 3840.0));
+  const m4 big = dd >= 1e-4;
+  if (any(big))
+    for (int l = 0; l < 4; ++l)
+      if (big[l]) half_angle(dd[l], c[l], s[l]);
+}
+
+// R (row-major r[3i+j]) of the unit quaternion (w, x, y, z).
+template <class T>
+SIM_INLINE void quat_matrix(const T* q, T* r) {
+  const T w = q[0], x = q[1], y = q[2], z = q[3];
+  const T tx = 2 * x, ty = 2 * y, tz = 2 * z;
+  const T twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x, tyy = ty * y,
+          tyz = tz * y, tzz = tz * z;
+  r[0] = 1 - (tyy + tzz), r[1] = txy - twz, r[2] = txz + twy;
+  r[3] = txy + twz, r[4] = 1 - (txx + tzz), r[5] = tyz - twx;
+  r[6] = txz - twy, r[7] = tyz + twx, r[8] = 1 - (txx + tyy);
+}
+
+// S = RᵀA (row-major).
+template <class T>
+SIM_INLINE void rt_times(const T* r, const T* a, T* s) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) s[3 * i + j] = r[i] * a[j] + r[3 + i] * a[3 + j] + r[6 + i] * a[6 + j];
+}
+
+// The warm-started iteration on q = (w, x, y, z) for A = a (row-major), lanes in `active`.
+// Returns the iterations run (the most of any lane).
+template <class T, class M>
+SIM_INLINE int rotation_iterate(const T* a, T* q, M active, int max_iter, double tol) {
+  T n2 = a[0] * a[0];
+  for (int k = 1; k < 9; ++k) n2 += a[k] * a[k];
+  const T scale = vsqrt(n2);
+  active = active & (scale > 0) & (scale <= DBL_MAX);  // nothing to rotate towards: keep q
+  // Lanes that start inactive iterate on the identity (no division by a zero scale).
+  T A[9];
+  for (int k = 0; k < 9; ++k) A[k] = sel(active, a[k], T{} + (k % 4 == 0 ? 1.0 : 0.0));
+  const T sc = sel(active, scale, T{} + 1.0);
+  const double tol2 = tol * tol;
+  int it = 0;
+  while (it < max_iter && any(active)) {
+    ++it;
+    T R[9], S[9];
+    quat_matrix(q, R);
+    rt_times(R, A, S);
+    const T t0 = S[7] - S[5], t1 = S[2] - S[6], t2 = S[3] - S[1];
+    const T tr = S[0] + S[4] + S[8];
+    // G = tr S·I − sym S. Positive definite by Sylvester's criterion, with margins relative to
+    // the matrix's own scale, or the scalar step is taken. G is symmetric: [g00 g01 g02; g01 g11
+    // g12; g02 g12 g22]; its adjugate gives both the leading minors and the Newton step G⁻¹τ =
+    // adj(G)·τ / det G.
+    const T g00 = tr - S[0], g11 = tr - S[4], g22 = tr - S[8];
+    const T g01 = -0.5 * (S[1] + S[3]), g02 = -0.5 * (S[2] + S[6]), g12 = -0.5 * (S[5] + S[7]);
+    const T c00 = g11 * g22 - g12 * g12, c01 = g02 * g12 - g01 * g22, c02 = g01 * g12 - g02 * g11;
+    const T m2 = g00 * g11 - g01 * g01, m3 = g00 * c00 + g01 * c01 + g02 * c02;
+    const T c11 = g00 * g22 - g02 * g02, c12 = g01 * g02 - g00 * g12;
+    const M pd = (g00 > 1e-3 * sc) & (m2 > 1e-6 * sc * sc) & (m3 > 1e-9 * sc * sc * sc);
+    const T im3 = 1.0 / sel(pd, m3, T{} + 1.0);
+    T d0 = (c00 * t0 + c01 * t1 + c02 * t2) * im3, d1 = (c01 * t0 + c11 * t1 + c12 * t2) * im3,
+      d2 = (c02 * t0 + c12 * t1 + m2 * t2) * im3;
+    const M newton = pd & (d0 * d0 + d1 * d1 + d2 * d2 <= 0.25);
+    const T is = 1.0 / (vabs(tr) + 1e-9 * sc);
+    d0 = sel(newton, d0, t0 * is), d1 = sel(newton, d1, t1 * is), d2 = sel(newton, d2, t2 * is);
+    const T dd = d0 * d0 + d1 * d1 + d2 * d2;
+    active = active & (dd >= tol2);
+    if (!any(active)) break;
+    // q ← q·exp([d]×), normalised.
+    T c, s;
+    half_angle(dd, c, s);
+    const T ex = s * d0, ey = s * d1, ez = s * d2;
+    const T w = q[0], x = q[1], y = q[2], z = q[3];
+    T nw = w * c - x * ex - y * ey - z * ez, nx = w * ex + x * c + y * ez - z * ey,
+      ny = w * ey + y * c + z * ex - x * ez, nz = w * ez + z * c + x * ey - y * ex;
+    const T inv = 1.0 / vsqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+    q[0] = sel(active, nw * inv, w), q[1] = sel(active, nx * inv, x), q[2] = sel(active, ny * inv, y),
+    q[3] = sel(active, nz * inv, z);
+    // After a Newton step of |d| the error left is ≈ 0.6·|d|³ (measured: third order near a
+    // symmetric stretch, constant ≤ 0.62 up to 40 % strain; tests/test_rotation.cpp): with
+    // |d|³ < tol it is below the tolerance already, so no iteration is spent to confirm it.
+    active = active & !(newton & (dd * vsqrt(dd) < tol));
+  }
+  return it;
+}
+
+// One tet per lane: x_k (k = 0..3, each 3 coordinates), Dm⁻¹ (row-major), volume → F, q, R, PV.
+template <class T, class M>
+SIM_INLINE void tet_kernel(const T (*xv)[3], const T* dmi, T vol, double mu, double lambda, int max_iter,
+                           double tol, M active, T* q, T* R, T* PV) {
+  T ds[9], F[9];  // Ds (row-major: ds[3i+k] = (x_{k+1} − x_0)_i), F = Ds·Dm⁻¹
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) ds[3 * i + k] = xv[k + 1][i] - xv[0][i];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) F[3 * i + j] = ds[3 * i] * dmi[j] + ds[3 * i + 1] * dmi[3 + j] + ds[3 * i + 2] * dmi[6 + j];
+  rotation_iterate(F, q, active, max_iter, tol);
+  quat_matrix(q, R);
+  T S[9];
+  rt_times(R, F, S);
+  // σ(ε) with ε = sym(S) − I, then V·R·σ.
+  const T tr = (S[0] - 1) + (S[4] - 1) + (S[8] - 1);
+  T sig[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const T e = 0.5 * (S[3 * i + j] + S[3 * j + i]) - (i == j ? 1.0 : 0.0);
+      sig[3 * i + j] = 2.0 * mu * e + (i == j ? lambda * tr : T{});
+    }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      PV[3 * i + j] = vol * (R[3 * i] * sig[j] + R[3 * i + 1] * sig[3 + j] + R[3 * i + 2] * sig[6 + j]);
+}
+
+// Row-major 3×3 to and from Eigen's column-major Mat3.
+SIM_INLINE void store(const double* r, Mat3& m) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = r[3 * i + j];
+}
+
+void corotate_one(const TetKernel& k, int t, Eigen::Quaterniond& q, Mat3& R, Mat3& PV) {
+  double xv[4][3], dmi[9], qq[4] = {q.w(), q.x(), q.y(), q.z()}, r[9], pv[9];
+  for (int c = 0; c < 4; ++c)
+    for (int i = 0; i < 3; ++i) xv[c][i] = k.x(k.T(t, c), i);
+  for (int i = 0; i < 9; ++i) dmi[i] = k.Dm_inv[t](i / 3, i % 3);
+  tet_kernel<double, bool>(xv, dmi, k.volume[t], k.mu, k.lambda, k.max_iter, k.tol, true, qq, r, pv);
+  q = Eigen::Quaterniond(qq[0], qq[1], qq[2], qq[3]);
+  store(r, R);
+  store(pv, PV);
+}
+
+// Tets t .. t+3.
+__attribute__((target("avx2"))) void corotate_four(const TetKernel& k, int t, Eigen::Quaterniond* q, Mat3* R,
+                                                   Mat3* PV) {
+  d4 xv[4][3], dmi[9], vol, qq[4], r[9], pv[9];
+  for (int l = 0; l < 4; ++l) {
+    const int tl = t + l;
+    for (int c = 0; c < 4; ++c)
+      for (int i = 0; i < 3; ++i) xv[c][i][l] = k.x(k.T(tl, c), i);
+    for (int i = 0; i < 9; ++i) dmi[i][l] = k.Dm_inv[tl](i / 3, i % 3);
+    vol[l] = k.volume[tl];
+    qq[0][l] = q[tl].w(), qq[1][l] = q[tl].x(), qq[2][l] = q[tl].y(), qq[3][l] = q[tl].z();
+  }
+  const m4 all = d4{} == d4{};
+  tet_kernel<d4, m4>(xv, dmi, vol, k.mu, k.lambda, k.max_iter, k.tol, all, qq, r, pv);
+  for (int l = 0; l < 4; ++l) {
+    const int tl = t + l;
+    q[tl] = Eigen::Quaterniond(qq[0][l], qq[1][l], qq[2][l], qq[3][l]);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) R[tl](i, j) = r[3 * i + j][l], PV[tl](i, j) = pv[3 * i + j][l];
+  }
 }
 
 }  // namespace
 
 int extract_rotation(const Mat3& A, Eigen::Quaterniond& q, int max_iter, double tol) {
-  const double scale = A.norm();
-  if (!(scale > 0) || !std::isfinite(scale)) return 0;  // nothing to rotate towards: keep q
-  const double tol2 = tol * tol;
-  int it = 0;
-  while (it < max_iter) {
-    ++it;
-    const Mat3 S = q.toRotationMatrix().transpose() * A;
-    const Vec3 tau(S(2, 1) - S(1, 2), S(0, 2) - S(2, 0), S(1, 0) - S(0, 1));
-    const double tr = S.trace();
-    // G = tr S·I − sym S. Positive definite by Sylvester's criterion, with margins relative to
-    // the matrix's own scale, or the scalar step is taken.
-    // G is symmetric: [g00 g01 g02; g01 g11 g12; g02 g12 g22]; its adjugate gives both the
-    // leading minors and the Newton step G⁻¹τ = adj(G)·τ / det G.
-    const double g00 = tr - S(0, 0), g11 = tr - S(1, 1), g22 = tr - S(2, 2);
-    const double g01 = -0.5 * (S(0, 1) + S(1, 0)), g02 = -0.5 * (S(0, 2) + S(2, 0)),
-                 g12 = -0.5 * (S(1, 2) + S(2, 1));
-    const double c00 = g11 * g22 - g12 * g12, c01 = g02 * g12 - g01 * g22, c02 = g01 * g12 - g02 * g11;
-    const double m1 = g00, m2 = g00 * g11 - g01 * g01, m3 = g00 * c00 + g01 * c01 + g02 * c02;
-    Vec3 d;
-    bool newton = false;
-    if (m1 > 1e-3 * scale && m2 > 1e-6 * scale * scale && m3 > 1e-9 * scale * scale * scale) {
-      const double c11 = g00 * g22 - g02 * g02, c12 = g01 * g02 - g00 * g12;
-      d = Vec3(c00 * tau.x() + c01 * tau.y() + c02 * tau.z(),
-               c01 * tau.x() + c11 * tau.y() + c12 * tau.z(),
-               c02 * tau.x() + c12 * tau.y() + m2 * tau.z()) / m3;
-      newton = d.squaredNorm() <= 0.25;
-    }
-    if (!newton) d = tau / (std::abs(tr) + 1e-9 * scale);
-    const double d2 = d.squaredNorm();
-    if (d2 < tol2) break;
-    q = q * quat_exp(d);
-    q.normalize();
-    // After a Newton step of |d| the error left is ≈ 0.6·|d|³ (measured: third order near a
-    // symmetric stretch, constant ≤ 0.62 up to 40 % strain; tests/test_rotation.cpp): with
-    // |d|³ < tol it is below the tolerance already, so no iteration is spent to confirm it.
-    if (newton && d2 * std::sqrt(d2) < tol) break;
-  }
+  double a[9], qq[4] = {q.w(), q.x(), q.y(), q.z()};
+  for (int i = 0; i < 9; ++i) a[i] = A(i / 3, i % 3);
+  const int it = rotation_iterate<double, bool>(a, qq, true, max_iter, tol);
+  q = Eigen::Quaterniond(qq[0], qq[1], qq[2], qq[3]);
   return it;
+}
+
+bool simd_available() {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2;
+}
+
+void corotate_tets(const TetKernel& k, int t0, int t1, Eigen::Quaterniond* q, Mat3* R, Mat3* PV, bool simd) {
+  int t = t0;
+  if (simd && simd_available())
+    for (; t + 4 <= t1; t += 4) corotate_four(k, t, q, R, PV);
+  for (; t < t1; ++t) corotate_one(k, t, q[t], R[t], PV[t]);
 }
 
 }  // namespace sim

@@ -4,6 +4,7 @@
 
 #include "sim/deformable.hpp"
 #include "sim/parallel.hpp"
+#include "sim/rotation.hpp"
 #include "sim/mesher.hpp"
 
 using namespace sim;
@@ -330,6 +331,37 @@ TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
   EXPECT_GT(moved, 1e-3);
   EXPECT_NE(inc, afresh);
   EXPECT_LT(diff, 1e-9 * moved);
+}
+
+// The per-tet phase four tets at a time (AVX2) against the scalar code, through a whole step:
+// a ball twisted at one end and held at the other for 60 steps (rotations up to ~0.1 rad a step,
+// lanes converging after different numbers of iterations), the same state to the bit.
+TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
+  if (!simd_available()) GTEST_SKIP() << "no AVX2 on this CPU: the four-lane path does not run here";
+  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
+  const int n = static_cast<int>(m.V.rows());
+  std::vector<uint8_t> fixed(n, 0);
+  MatX3 vfix = MatX3::Zero(n, 3);
+  for (int i = 0; i < n; ++i) {
+    fixed[i] = m.V(i, 2) < -0.012 || m.V(i, 2) > 0.012;
+    if (m.V(i, 2) > 0.012) vfix.row(i) = (40.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
+  }
+  auto run = [&](bool simd) {
+    Fixture f("corotational", m);
+    f.opt.simd = simd;
+    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+    BodyState s{m.V, MatX3::Zero(n, 3)};
+    StepInputs in;
+    in.dt = 1e-3;
+    in.fixed = &fixed;
+    in.v_fixed = &vfix;
+    for (int k = 0; k < 60; ++k) f.model->step(s, in);
+    return s;
+  };
+  const BodyState lanes = run(true), scalar = run(false);
+  EXPECT_GT((scalar.x - m.V).rowwise().norm().maxCoeff(), 1e-3);
+  EXPECT_EQ(lanes.x, scalar.x);
+  EXPECT_EQ(lanes.v, scalar.v);
 }
 
 // Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).
