@@ -310,8 +310,34 @@ class CorotationalFEM final : public DeformableModel {
     r_ = rhs_ - r_;
     for (int r = 0; r < nv; ++r)
       if (fixed_p_[r]) r_.row(r).setZero();
-    const double rr = r_.squaredNorm();
+    double rr = r_.squaredNorm();
     const double scale2 = residual_scale2(scale, rr);
+    // The warm start v moved along d = v − v_last (v_last: the last step's warm start, i.e. the
+    // velocity before it): v + ω d with ω = dᵀr / dᵀAd, the point of least energy error on that line
+    // (never a worse start than v in the A-norm). One matrix-vector product; the stopping test
+    // keeps the scale' of v's own residual.
+    const bool extrapolate = opt_.warm_start_extrapolation && v_last_.rows() == nv &&
+                             rr > opt_.cg_tolerance * opt_.cg_tolerance * scale2;
+    if (extrapolate) {
+      d_.resize(nv, 3);
+      for (int r = 0; r < nv; ++r)
+        if (fixed_p_[r]) d_.row(r).setZero();
+        else d_.row(r) = vp_.row(r) - v_last_.row(r);
+    }
+    v_last_ = vp_;
+    if (extrapolate) {
+      q_v_.resize(nv, 3);
+      matvec(d_, q_v_);
+      for (int r = 0; r < nv; ++r)
+        if (fixed_p_[r]) q_v_.row(r).setZero();
+      const double dq = (d_.array() * q_v_.array()).sum();
+      if (dq > 0) {
+        const double w = (d_.array() * r_.array()).sum() / dq;
+        vp_ += w * d_;
+        r_ -= w * q_v_;
+        rr = r_.squaredNorm();
+      }
+    }
     const StepStats st = opt_.preconditioner == Preconditioner::Ssor ? cg_ssor(rr, scale2) : cg_jacobi(rr, scale2);
     for (int r = 0; r < nv; ++r) v.row(order_[r]) = vp_.row(r);
     if (!v.allFinite()) throw NumericalError("corotational FEM: the linear solve produced non-finite velocities");
@@ -442,6 +468,7 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<std::array<Vec3, 4>> G_, G_old_;  // rotated gradients the blocks hold; the ones they held before
   std::unique_ptr<ThreadPool> pool_;
   bool own_threads_ = true;  // this step may use pool_
+  MatX3 v_last_, d_;  // the last step's warm start and the extrapolation's direction, by position
   MatX3 fe_;                                                  // elastic forces, by vertex
   MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
 };

@@ -43,6 +43,9 @@ struct SolverOptions {
   // same as the scalar code; false is the scalar code everywhere, the reference it is tested
   // against — not a scene key).
   bool simd = true;
+  // The CG's warm start moved along the velocity's last change, by the step of least energy
+  // error on that line (one matrix-vector product a step; sim/METHOD.md); false starts from v.
+  bool warm_start_extrapolation = true;
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
   int threads = 1;                 // FEM rotation phase and CG row loops of a body; independent bodies side by side; any count gives bitwise the same result
 };

@@ -364,6 +364,45 @@ TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
   EXPECT_EQ(lanes.v, scalar.v);
 }
 
+// The extrapolated warm start changes where CG starts, not what it converges to: the twisted
+// ball of the incremental-stiffness test, 40 steps, solved to 1e-12 with and without it (the same
+// velocities to ~1e-12 of the largest), and at the default tolerance in fewer iterations.
+TEST(Corotational, ExtrapolatedWarmStartSolvesTheSameSystemInFewerIterations) {
+  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
+  const int n = static_cast<int>(m.V.rows());
+  std::vector<uint8_t> fixed(n, 0);
+  MatX3 vfix = MatX3::Zero(n, 3);
+  for (int i = 0; i < n; ++i) {
+    fixed[i] = m.V(i, 2) < -0.012 || m.V(i, 2) > 0.012;
+    if (m.V(i, 2) > 0.012) vfix.row(i) = (2.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
+  }
+  auto run = [&](bool extrapolate, double tol, long& iterations) {
+    Fixture f("corotational", m);
+    f.opt.warm_start_extrapolation = extrapolate;
+    f.opt.cg_tolerance = tol;
+    f.opt.cg_max_iterations = 5000;
+    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+    BodyState s{m.V, MatX3::Zero(n, 3)};
+    StepInputs in;
+    in.dt = 1e-3;
+    in.gravity_on = true;
+    in.fixed = &fixed;
+    in.v_fixed = &vfix;
+    iterations = 0;
+    for (int k = 0; k < 40; ++k) iterations += f.model->step(s, in).iterations;
+    return s.v;
+  };
+  long it_on = 0, it_off = 0;
+  const MatX3 on = run(true, 1e-12, it_on), off = run(false, 1e-12, it_off);
+  const double vmax = off.rowwise().norm().maxCoeff();
+  EXPECT_GT(vmax, 0.01);
+  EXPECT_LT((on - off).rowwise().norm().maxCoeff(), 1e-10 * vmax);
+  run(true, 1e-3, it_on);
+  run(false, 1e-3, it_off);
+  std::printf("extrapolated warm start: %ld against %ld CG iterations over 40 steps at 1e-3\n", it_on, it_off);
+  EXPECT_LT(it_on, it_off);
+}
+
 // Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).
 // Static equilibrium by implicit steps with a very large time step (h²K dominates M).
 static double cantilever_error(int n_thick) {
