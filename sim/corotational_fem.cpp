@@ -316,27 +316,54 @@ class CorotationalFEM final : public DeformableModel {
     // velocity before it): v + ω d with ω = dᵀr / dᵀAd, the point of least energy error on that line
     // (never a worse start than v in the A-norm). One matrix-vector product; the stopping test
     // keeps the scale' of v's own residual.
-    const bool extrapolate = opt_.warm_start_extrapolation && v_last_.rows() == nv &&
-                             rr > opt_.cg_tolerance * opt_.cg_tolerance * scale2;
-    if (extrapolate) {
-      d_.resize(nv, 3);
-      for (int r = 0; r < nv; ++r)
-        if (fixed_p_[r]) d_.row(r).setZero();
-        else d_.row(r) = vp_.row(r) - v_last_.row(r);
-    }
-    v_last_ = vp_;
-    if (extrapolate) {
-      q_v_.resize(nv, 3);
-      matvec(d_, q_v_);
-      for (int r = 0; r < nv; ++r)
-        if (fixed_p_[r]) q_v_.row(r).setZero();
-      const double dq = (d_.array() * q_v_.array()).sum();
-      if (dq > 0) {
-        const double w = (d_.array() * r_.array()).sum() / dq;
-        vp_ += w * d_;
-        r_ -= w * q_v_;
-        rr = r_.squaredNorm();
+    // The warm start v moved within the span of the velocity's last K changes (d_0 = v − v_1,
+    // d_j = v_j − v_(j+1), v_j the warm start j steps ago) to the point of least energy error
+    // ½eᵀAe there — never a worse start than v in the A-norm: each d_j A-orthogonalised against
+    // the ones before, then one exact line search along it. K matrix-vector products a step,
+    // none when v already meets the tolerance; the stopping test keeps v's own scale'.
+    const int K = opt_.warm_start_history;
+    int k = 0;  // directions available (a history of the same size)
+    while (k < static_cast<int>(hist_.size()) && hist_[k].rows() == nv) ++k;
+    const bool extrapolate = k > 0 && rr > opt_.cg_tolerance * opt_.cg_tolerance * scale2;
+    dir_.resize(k);
+    adir_.resize(k);
+    if (extrapolate)
+      for (int j = 0; j < k; ++j) {
+        const MatX3& newer = j == 0 ? vp_ : hist_[j - 1];
+        dir_[j].resize(nv, 3);
+        for (int r = 0; r < nv; ++r)
+          if (fixed_p_[r]) dir_[j].row(r).setZero();
+          else dir_[j].row(r) = newer.row(r) - hist_[j].row(r);
       }
+    if (K > 0) {  // this step's warm start joins the history
+      hist_.resize(K);
+      std::rotate(hist_.rbegin(), hist_.rbegin() + 1, hist_.rend());
+      hist_[0] = vp_;
+    }
+    if (extrapolate) {
+      int kept = 0;
+      std::vector<double> eAe(k);
+      for (int j = 0; j < k; ++j) {
+        MatX3 &e = dir_[j], &ae = adir_[j];
+        ae.resize(nv, 3);
+        matvec(e, ae);
+        for (int r = 0; r < nv; ++r)
+          if (fixed_p_[r]) ae.row(r).setZero();
+        const double n0 = (e.array() * ae.array()).sum();
+        for (int i = 0; i < kept; ++i) {
+          const double c = (e.array() * adir_[i].array()).sum() / eAe[i];
+          e -= c * dir_[i];
+          ae -= c * adir_[i];
+        }
+        const double n1 = (e.array() * ae.array()).sum();
+        if (!(n1 > 1e-10 * n0)) continue;  // (nearly) in the span already, or no change at all
+        const double w = (e.array() * r_.array()).sum() / n1;
+        vp_ += w * e;
+        r_ -= w * ae;
+        if (kept != j) std::swap(dir_[kept], e), std::swap(adir_[kept], ae);
+        eAe[kept++] = n1;
+      }
+      rr = r_.squaredNorm();
     }
     const StepStats st = opt_.preconditioner == Preconditioner::Ssor ? cg_ssor(rr, scale2) : cg_jacobi(rr, scale2);
     for (int r = 0; r < nv; ++r) v.row(order_[r]) = vp_.row(r);
@@ -468,7 +495,7 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<std::array<Vec3, 4>> G_, G_old_;  // rotated gradients the blocks hold; the ones they held before
   std::unique_ptr<ThreadPool> pool_;
   bool own_threads_ = true;  // this step may use pool_
-  MatX3 v_last_, d_;  // the last step's warm start and the extrapolation's direction, by position
+  std::vector<MatX3> hist_, dir_, adir_;  // warm starts of the last steps; extrapolation directions, A times them (by position)  // the last step's warm start and the extrapolation's direction, by position
   MatX3 fe_;                                                  // elastic forces, by vertex
   MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
 };

@@ -43,9 +43,10 @@ struct SolverOptions {
   // same as the scalar code; false is the scalar code everywhere, the reference it is tested
   // against — not a scene key).
   bool simd = true;
-  // The CG's warm start moved along the velocity's last change, by the step of least energy
-  // error on that line (one matrix-vector product a step; sim/METHOD.md); false starts from v.
-  bool warm_start_extrapolation = true;
+  // CG starts from the best point, in the energy norm, of v plus the span of the velocity's last
+  // warm_start_history changes (that many matrix-vector products a step; sim/METHOD.md); 0
+  // starts from v (scene key solver.warm_start_history, 0–8).
+  int warm_start_history = 2;
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
   int threads = 1;                 // FEM rotation phase and CG row loops of a body; independent bodies side by side; any count gives bitwise the same result
 };

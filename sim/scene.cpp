@@ -459,6 +459,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     wc.solver.rotation_iterations = so.integer("rotation_iterations", wc.solver.rotation_iterations, 1, 100);
     wc.solver.rotation_tolerance = so.number("rotation_tolerance", wc.solver.rotation_tolerance, 0, 1, "rad");
     wc.solver.stiffness_reuse = so.number("stiffness_reuse", wc.solver.stiffness_reuse, 0, 0.1, "rad");
+    wc.solver.warm_start_history = so.integer("warm_start_history", wc.solver.warm_start_history, 0, 8);
     wc.solver.xpbd_iterations = so.integer("xpbd_iterations", wc.solver.xpbd_iterations, 1, 1000);
     wc.solver.threads = so.integer("threads", wc.solver.threads, 1, 64);
     wc.sleep_velocity = so.number("sleep_velocity", wc.sleep_velocity, 0, 1e3, "m/s");

@@ -214,6 +214,7 @@ TEST(Corotational, LaggedStiffnessRebuildsTurningTetsAndStaysCloseWhenSlow) {
   auto run = [&](double reuse, const MatX3& v0, const std::vector<double>& dts) {
     Fixture f("corotational", small_sphere(), mat);
     f.opt.stiffness_reuse = reuse;
+    f.opt.cg_tolerance = 1e-8;
     f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
     BodyState s{f.mesh.V, v0};
     StepInputs in;
@@ -237,7 +238,10 @@ TEST(Corotational, LaggedStiffnessRebuildsTurningTetsAndStaysCloseWhenSlow) {
   const MatX3 slow = MatX3::NullaryExpr(n, 3, [&](Eigen::Index, Eigen::Index) { return 1e-3 * U(rng); });
   EXPECT_EQ(run(0.1, slow, {1e-3, 2e-3}).x, run(0, slow, {1e-3, 2e-3}).x);
   // 3. Slow deformation (1 mm/s): the lag engages (not bitwise the same) and the positions stay
-  //    within a small fraction of the displacement of the run that rebuilds every step.
+  //    within a small fraction of the displacement of the run that rebuilds every step. CG to
+  //    1e-8, so the solver's own error does not mask the lag's: at the default 1e-3 this slow ball
+  //    moves 9.77 µm against 9.00 µm converged, and two runs' solver errors differ by up to 1e-3
+  //    of that once the warm start is extrapolated (measured).
   const std::vector<double> steps100(100, 1e-3);
   const BodyState lag = run(1e-3, slow, steps100), exact = run(0, slow, steps100);
   const double moved = (exact.x - m.V).rowwise().norm().maxCoeff();
@@ -364,9 +368,11 @@ TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
   EXPECT_EQ(lanes.v, scalar.v);
 }
 
-// The extrapolated warm start changes where CG starts, not what it converges to: the twisted
-// ball of the incremental-stiffness test, 40 steps, solved to 1e-12 with and without it (the same
-// velocities to ~1e-12 of the largest), and at the default tolerance in fewer iterations.
+// The extrapolated warm start (the default history of two velocity changes) changes where CG
+// starts, not what it converges to: the twisted ball of the incremental-stiffness test under
+// gravity, 40 steps, solved to 1e-12 with and without it (the same velocities to ~1e-12 of the
+// largest), and at the default tolerance in fewer iterations. (Fails with the A-orthogonalisation
+// of the second direction at 0.99×: 1.8e-6 m/s apart; checked.)
 TEST(Corotational, ExtrapolatedWarmStartSolvesTheSameSystemInFewerIterations) {
   const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
   const int n = static_cast<int>(m.V.rows());
@@ -378,7 +384,7 @@ TEST(Corotational, ExtrapolatedWarmStartSolvesTheSameSystemInFewerIterations) {
   }
   auto run = [&](bool extrapolate, double tol, long& iterations) {
     Fixture f("corotational", m);
-    f.opt.warm_start_extrapolation = extrapolate;
+    f.opt.warm_start_history = extrapolate ? SolverOptions{}.warm_start_history : 0;
     f.opt.cg_tolerance = tol;
     f.opt.cg_max_iterations = 5000;
     f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);

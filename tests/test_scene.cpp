@@ -45,6 +45,7 @@ json full_scene() {
       "effects": {"gravity": true, "gravity_vector": [0, 0, -9.8], "damping": false, "friction": false,
                   "stage3": false, "stage4": true, "self_collision": true},
       "solver": {"cg_max_iterations": 40, "cg_tolerance": 1e-6, "rotation_iterations": 4, "rotation_tolerance": 1e-6, "xpbd_iterations": 8,
+                 "warm_start_history": 3,
                  "sleep_velocity": 1e-6, "sleep_steps": 10},
       "pairs": [["base", "probe"], ["bump", "probe"], ["base", "bump"]]},
     "render": {"width": 320, "height": 240, "fps": 100, "frames": 2, "hud": false, "point_size": 5,
@@ -97,6 +98,7 @@ TEST(Scene, EveryKeyIsReadAndRoundTrips) {
   EXPECT_FALSE(s2.world.effects.damping);
   EXPECT_TRUE(s2.world.effects.gravity);
   EXPECT_EQ(s2.world.solver.cg_max_iterations, 40);
+  EXPECT_EQ(s2.world.solver.warm_start_history, 3);
   EXPECT_EQ(s2.bodies[1].model, "xpbd");
   EXPECT_EQ(s2.bodies[1].attach_to, 0);
   EXPECT_GT(s2.bodies[1].attachments.size(), 0u);
@@ -137,6 +139,7 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
       {"/simulation/pairs/0/1", "\"kidnee\"", "/simulation/pairs/0/1: expected the name of a body or \"probe\""},
       {"/simulation/pairs/2", "[\"probe\", \"probe\"]", "/simulation/pairs/2: expected at least one body"},
       {"/simulation/effects/self_collision", "1", "/simulation/effects/self_collision: expected true or false"},
+      {"/simulation/solver/warm_start_history", "9", "/simulation/solver/warm_start_history: expected an integer in [0, 8]"},
       {"/bodies/0/mesh/file", "\"missing.msh\"", "/bodies/0/mesh: expected exactly one of \"file\" or \"shape\", found both"},
       {"/bodies/1/attach/to", "\"nobody\"", "/bodies/1/attach/to: expected the name of a body listed before"},
       {"/bodies/0/fixed/0/max", "[-2, -2, -2]", "/bodies/0/fixed/0/max: expected max >= min"},
