@@ -3,29 +3,15 @@
 #include <cfloat>
 #include <cmath>
 
-// The four-lane type is GCC's vector extension; its functions are always inlined into the AVX2
-// driver, so the ABI note about passing 32-byte vectors without AVX does not apply.
-#pragma GCC diagnostic ignored "-Wpsabi"
+#include "simd.hpp"
 
 namespace sim {
 namespace {
 
-// One template for one tet (T = double, M = bool) and four (T = d4, M = m4). Only +, −, ×, ÷, √
-// and selects, each lane the same operations in the same order as the scalar code: IEEE
-// arithmetic without FMA contraction (x86-64's baseline has none, AVX2 alone does not add it, and
-// this file is built with -ffp-contract=off), so a lane's result is bitwise the scalar one.
-typedef double d4 __attribute__((vector_size(32)));
-typedef decltype(d4{} < d4{}) m4;
+using namespace simd;
 
-#define SIM_INLINE __attribute__((always_inline)) inline
-SIM_INLINE bool any(bool m) { return m; }
-SIM_INLINE bool any(m4 m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
-SIM_INLINE double vsqrt(double x) { return std::sqrt(x); }
-SIM_INLINE d4 vsqrt(d4 x) { return d4{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])}; }
-SIM_INLINE double sel(bool m, double a, double b) { return m ? a : b; }
-SIM_INLINE d4 sel(m4 m, d4 a, d4 b) { return m ? a : b; }
-SIM_INLINE double vabs(double x) { return x < 0 ? -x : x; }
-SIM_INLINE d4 vabs(d4 x) { return x < 0 ? -x : x; }
+// One template for one tet (T = double, M = bool) and four (T = d4, M = m4), per sim/simd.hpp's
+// contract, so a lane's result is bitwise the scalar one.
 
 // cos(w/2) and sin(w/2)/w for w² = dd: Taylor to w⁴ below w² = 1e-4 (the first term left out is
 // w⁶/46080 < 2.2e-17 in cos(w/2), w⁶/645120 < 1.6e-18 in sin(w/2)/w: under round-off; a warm-
