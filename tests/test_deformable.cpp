@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 
 #include "sim/deformable.hpp"
@@ -23,6 +24,35 @@ struct Fixture {
   }
 };
 TetMesh small_sphere() { return mesh_shape(ShapeSpec{"sphere", Vec3(0.01, 0, 0), 0.004}); }
+
+// A 2 cm ball held at its base (z < −12 mm, at rest) with its top cap (z > 12 mm) turned about z
+// at `rate` rad/s by prescribed velocities, so the tets between turn at different rates; stepped
+// `steps` times at Δt = 1 ms by a co-rotational model with the options `set` leaves (gravity on
+// if asked). Returns the state; `iterations`, if given, the CG iterations summed over the steps.
+BodyState twisted_ball(double rate, int steps, const std::function<void(SolverOptions&)>& set,
+                       bool gravity = false, long* iterations = nullptr) {
+  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
+  const int n = static_cast<int>(m.V.rows());
+  std::vector<uint8_t> fixed(n, 0);
+  MatX3 vfix = MatX3::Zero(n, 3);
+  for (int i = 0; i < n; ++i) {
+    fixed[i] = m.V(i, 2) < -0.012 || m.V(i, 2) > 0.012;
+    if (m.V(i, 2) > 0.012) vfix.row(i) = (rate * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
+  }
+  Fixture f("corotational", m);
+  set(f.opt);
+  f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+  BodyState s{m.V, MatX3::Zero(n, 3)};
+  StepInputs in;
+  in.dt = 1e-3;
+  in.gravity_on = gravity;
+  in.fixed = &fixed;
+  in.v_fixed = &vfix;
+  long it = 0;
+  for (int k = 0; k < steps; ++k) it += f.model->step(s, in).iterations;
+  if (iterations) *iterations = it;
+  return s;
+}
 double kinetic(const BodyState& s, const RestData& rd) {
   double e = 0;
   for (int i = 0; i < s.v.rows(); ++i) e += 0.5 * rd.mass[i] * s.v.row(i).squaredNorm();
@@ -306,30 +336,16 @@ TEST(Corotational, SsorAndBlockJacobiSolveTheSameSystem) {
 // different rates and many rows hold both kinds. To a 1e-12 CG tolerance the two runs agree to
 // round-off — and are not bitwise equal, so the incremental path did run.
 TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
-  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
-  const int n = static_cast<int>(m.V.rows());
-  std::vector<uint8_t> fixed(n, 0);
-  MatX3 vfix = MatX3::Zero(n, 3);
-  for (int i = 0; i < n; ++i) {
-    fixed[i] = m.V(i, 2) < -0.012 || m.V(i, 2) > 0.012;
-    if (m.V(i, 2) > 0.012) vfix.row(i) = (2.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
-  }
+  const MatX3 V0 = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005}).V;
   auto run = [&](bool incremental) {
-    Fixture f("corotational", m);
-    f.opt.stiffness_incremental = incremental;
-    f.opt.cg_tolerance = 1e-12;
-    f.opt.cg_max_iterations = 5000;
-    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
-    BodyState s{m.V, MatX3::Zero(n, 3)};
-    StepInputs in;
-    in.dt = 1e-3;
-    in.fixed = &fixed;
-    in.v_fixed = &vfix;
-    for (int k = 0; k < 40; ++k) f.model->step(s, in);
-    return s.x;
+    return twisted_ball(2.0, 40, [&](SolverOptions& o) {
+      o.stiffness_incremental = incremental;
+      o.cg_tolerance = 1e-12;
+      o.cg_max_iterations = 5000;
+    }).x;
   };
   const MatX3 inc = run(true), afresh = run(false);
-  const double moved = (afresh - m.V).rowwise().norm().maxCoeff();
+  const double moved = (afresh - V0).rowwise().norm().maxCoeff();
   const double diff = (inc - afresh).rowwise().norm().maxCoeff();
   std::printf("incremental stiffness: moved %.3e m, difference from afresh %.3e m\n", moved, diff);
   EXPECT_GT(moved, 1e-3);
@@ -342,28 +358,10 @@ TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
 // lanes converging after different numbers of iterations), the same state to the bit.
 TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
   if (!simd_available()) GTEST_SKIP() << "no AVX2 on this CPU: the four-lane path does not run here";
-  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
-  const int n = static_cast<int>(m.V.rows());
-  std::vector<uint8_t> fixed(n, 0);
-  MatX3 vfix = MatX3::Zero(n, 3);
-  for (int i = 0; i < n; ++i) {
-    fixed[i] = m.V(i, 2) < -0.012 || m.V(i, 2) > 0.012;
-    if (m.V(i, 2) > 0.012) vfix.row(i) = (40.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
-  }
-  auto run = [&](bool simd) {
-    Fixture f("corotational", m);
-    f.opt.simd = simd;
-    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
-    BodyState s{m.V, MatX3::Zero(n, 3)};
-    StepInputs in;
-    in.dt = 1e-3;
-    in.fixed = &fixed;
-    in.v_fixed = &vfix;
-    for (int k = 0; k < 60; ++k) f.model->step(s, in);
-    return s;
-  };
+  const MatX3 V0 = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005}).V;
+  auto run = [](bool simd) { return twisted_ball(40.0, 60, [&](SolverOptions& o) { o.simd = simd; }); };
   const BodyState lanes = run(true), scalar = run(false);
-  EXPECT_GT((scalar.x - m.V).rowwise().norm().maxCoeff(), 1e-3);
+  EXPECT_GT((scalar.x - V0).rowwise().norm().maxCoeff(), 1e-3);
   EXPECT_EQ(lanes.x, scalar.x);
   EXPECT_EQ(lanes.v, scalar.v);
 }
@@ -374,29 +372,12 @@ TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
 // largest), and at the default tolerance in fewer iterations. (Fails with the A-orthogonalisation
 // of the second direction at 0.99×: 1.8e-6 m/s apart; checked.)
 TEST(Corotational, ExtrapolatedWarmStartSolvesTheSameSystemInFewerIterations) {
-  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
-  const int n = static_cast<int>(m.V.rows());
-  std::vector<uint8_t> fixed(n, 0);
-  MatX3 vfix = MatX3::Zero(n, 3);
-  for (int i = 0; i < n; ++i) {
-    fixed[i] = m.V(i, 2) < -0.012 || m.V(i, 2) > 0.012;
-    if (m.V(i, 2) > 0.012) vfix.row(i) = (2.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
-  }
-  auto run = [&](bool extrapolate, double tol, long& iterations) {
-    Fixture f("corotational", m);
-    f.opt.warm_start_history = extrapolate ? SolverOptions{}.warm_start_history : 0;
-    f.opt.cg_tolerance = tol;
-    f.opt.cg_max_iterations = 5000;
-    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
-    BodyState s{m.V, MatX3::Zero(n, 3)};
-    StepInputs in;
-    in.dt = 1e-3;
-    in.gravity_on = true;
-    in.fixed = &fixed;
-    in.v_fixed = &vfix;
-    iterations = 0;
-    for (int k = 0; k < 40; ++k) iterations += f.model->step(s, in).iterations;
-    return s.v;
+  auto run = [](bool extrapolate, double tol, long& iterations) {
+    return twisted_ball(2.0, 40, [&](SolverOptions& o) {
+      o.warm_start_history = extrapolate ? SolverOptions{}.warm_start_history : 0;
+      o.cg_tolerance = tol;
+      o.cg_max_iterations = 5000;
+    }, true, &iterations).v;
   };
   long it_on = 0, it_off = 0;
   const MatX3 on = run(true, 1e-12, it_on), off = run(false, 1e-12, it_off);
