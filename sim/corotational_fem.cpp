@@ -312,10 +312,6 @@ class CorotationalFEM final : public DeformableModel {
       if (fixed_p_[r]) r_.row(r).setZero();
     double rr = r_.squaredNorm();
     const double scale2 = residual_scale2(scale, rr);
-    // The warm start v moved along d = v − v_last (v_last: the last step's warm start, i.e. the
-    // velocity before it): v + ω d with ω = dᵀr / dᵀAd, the point of least energy error on that line
-    // (never a worse start than v in the A-norm). One matrix-vector product; the stopping test
-    // keeps the scale' of v's own residual.
     // The warm start v moved within the span of the velocity's last K changes (d_0 = v − v_1,
     // d_j = v_j − v_(j+1), v_j the warm start j steps ago) to the point of least energy error
     // ½eᵀAe there — never a worse start than v in the A-norm: each d_j A-orthogonalised against

@@ -189,7 +189,10 @@ int extract_rotation(const Mat3& A, Eigen::Quaterniond& q, int max_iter, double 
 }
 
 bool simd_available() {
-  static const bool avx2 = __builtin_cpu_supports("avx2");
+  static const bool avx2 = [] {
+    __builtin_cpu_init();  // harmless after libgcc's own initialisation; needed before it
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
   return avx2;
 }
 
