@@ -33,7 +33,11 @@ SIM_INLINE void half_angle(d4 dd, d4& c, d4& s) {
   const m4 big = dd >= 1e-4;
   if (any(big))
     for (int l = 0; l < 4; ++l)
-      if (big[l]) half_angle(dd[l], c[l], s[l]);
+      if (big[l]) {
+        double cl, sl;
+        half_angle(dd[l], cl, sl);
+        c[l] = cl, s[l] = sl;
+      }
 }
 
 // R (row-major r[3i+j]) of the unit quaternion (w, x, y, z).
@@ -115,8 +119,8 @@ SIM_INLINE int rotation_iterate(const T* a, T* q, M active, int max_iter, double
 
 // One tet per lane: x_k (k = 0..3, each 3 coordinates), Dm⁻¹ (row-major), volume → F, q, R, PV.
 template <class T, class M>
-SIM_INLINE void tet_kernel(const T (*xv)[3], const T* dmi, T vol, double mu, double lambda, int max_iter,
-                           double tol, M active, T* q, T* R, T* PV) {
+SIM_INLINE void tet_kernel(const T (*xv)[3], const T* dmi, const T& vol, double mu, double lambda, int max_iter,
+                           double tol, const M& active, T* q, T* R, T* PV) {
   T ds[9], F[9];  // Ds (row-major: ds[3i+k] = (x_{k+1} − x_0)_i), F = Ds·Dm⁻¹
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) ds[3 * i + k] = xv[k + 1][i] - xv[0][i];
