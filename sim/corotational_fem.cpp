@@ -113,9 +113,8 @@ class CorotationalFEM final : public DeformableModel {
 
   void elastic_forces(const MatX3& x, MatX3& f) const override {
     const int nt = static_cast<int>(T_.rows());
-    std::vector<Eigen::Quaterniond> q(nt, Eigen::Quaterniond::Identity());
-    std::vector<Mat3> R(nt), PV(nt);
-    corotate_tets(kernel(x, 100, 1e-12), 0, nt, q.data(), R.data(), PV.data());
+    std::vector<Mat3> R, PV;
+    converged_rotations(x, R, PV);
     f.setZero(x.rows(), 3);
     for (int t = 0; t < nt; ++t)
       for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (PV[t] * grads_[t][a]).transpose();
@@ -123,9 +122,8 @@ class CorotationalFEM final : public DeformableModel {
 
   double elastic_energy(const MatX3& x) const override {
     const int nt = static_cast<int>(T_.rows());
-    std::vector<Eigen::Quaterniond> q(nt, Eigen::Quaterniond::Identity());
-    std::vector<Mat3> R(nt), PV(nt);
-    corotate_tets(kernel(x, 100, 1e-12), 0, nt, q.data(), R.data(), PV.data());
+    std::vector<Mat3> R, PV;
+    converged_rotations(x, R, PV);
     double e = 0;
     for (int t = 0; t < nt; ++t) {
       const Mat3 eps = strain(deformation_gradient(x, t), R[t]);
@@ -253,6 +251,18 @@ class CorotationalFEM final : public DeformableModel {
   TetKernel kernel(const MatX3& x, int max_iter, double tol) const {
     return TetKernel{x, T_, rd_.Dm_inv, rd_.volume, mu_, lambda_, max_iter, tol};
   }
+  // Every tet's R and V·P at x from a cold start, converged to 1e-12 rad (forces and energy).
+  void converged_rotations(const MatX3& x, std::vector<Mat3>& R, std::vector<Mat3>& PV) const {
+    const int nt = static_cast<int>(T_.rows());
+    std::vector<Eigen::Quaterniond> q(nt, Eigen::Quaterniond::Identity());
+    R.resize(nt), PV.resize(nt);
+    corotate_tets(kernel(x, 100, 1e-12), 0, nt, q.data(), R.data(), PV.data());
+  }
+  // Fixed rows (by position) of a solve vector to zero.
+  void zero_fixed_rows(MatX3& w) const {
+    for (int r = 0; r < static_cast<int>(w.rows()); ++r)
+      if (fixed_p_[r]) w.row(r).setZero();
+  }
   Mat3 deformation_gradient(const MatX3& x, int t) const {
     Vec3 x0 = row3(x, T_(t, 0));
     Mat3 Ds;
@@ -308,8 +318,7 @@ class CorotationalFEM final : public DeformableModel {
     r_.resize(nv, 3);
     matvec(vp_, r_);
     r_ = rhs_ - r_;
-    for (int r = 0; r < nv; ++r)
-      if (fixed_p_[r]) r_.row(r).setZero();
+    zero_fixed_rows(r_);
     double rr = r_.squaredNorm();
     const double scale2 = residual_scale2(scale, rr);
     // The warm start v moved within the span of the velocity's last K changes (d_0 = v − v_1,
@@ -343,8 +352,7 @@ class CorotationalFEM final : public DeformableModel {
         MatX3 &e = dir_[j], &ae = adir_[j];
         ae.resize(nv, 3);
         matvec(e, ae);
-        for (int r = 0; r < nv; ++r)
-          if (fixed_p_[r]) ae.row(r).setZero();
+        zero_fixed_rows(ae);
         const double n0 = (e.array() * ae.array()).sum();
         for (int i = 0; i < kept; ++i) {
           const double c = (e.array() * adir_[i].array()).sum() / eAe[i];
@@ -377,8 +385,7 @@ class CorotationalFEM final : public DeformableModel {
     StepStats st;
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
       matvec(p_, q_v_);
-      for (int r = 0; r < nv; ++r)
-        if (fixed_p_[r]) q_v_.row(r).setZero();
+      zero_fixed_rows(q_v_);
       double pq = (p_.array() * q_v_.array()).sum();
       if (!(pq > 0)) break;  // not positive definite along p (cannot happen for SPD A): stop
       double a = rz / pq;
@@ -491,7 +498,7 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<std::array<Vec3, 4>> G_, G_old_;  // rotated gradients the blocks hold; the ones they held before
   std::unique_ptr<ThreadPool> pool_;
   bool own_threads_ = true;  // this step may use pool_
-  std::vector<MatX3> hist_, dir_, adir_;  // warm starts of the last steps; extrapolation directions, A times them (by position)  // the last step's warm start and the extrapolation's direction, by position
+  std::vector<MatX3> hist_, dir_, adir_;  // warm starts of the last steps; extrapolation directions, A times them (by position)
   MatX3 fe_;                                                  // elastic forces, by vertex
   MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
 };
