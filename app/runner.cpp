@@ -179,7 +179,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   for (auto m : opt.methods) tracks.push_back(std::make_unique<Track>(scene, m));
   const double dt = scene.world.dt;
   const int frames = scene.frames();
-  const int spf = std::max(1, static_cast<int>(std::llround(1.0 / (scene.render.fps * dt))));
+  const int spf = scene.steps_per_frame();
   const int steps = frames * spf;
   const size_t hist_len = static_cast<size_t>(std::max(1.0, std::round(2.0 / dt)));  // HUD plot: last 2 s
   const bool haptic = opt.haptic_rate > 0;

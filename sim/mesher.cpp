@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <sstream>
+#include <string>
 #include <unordered_map>
 
 namespace sim {
@@ -179,10 +182,27 @@ TetMesh mesh_shape(const ShapeSpec& s, long long max_tets) {
     throw InputError("shape: expected one of sphere, ellipsoid, kidney, box; found '" + s.shape + "'");
   }
   if (!(s.h > 0) || !(half.minCoeff() > 0)) throw InputError("shape: expected positive size and spacing h");
-  double est = 12.0 * 8.0 * half.prod() / (s.h * s.h * s.h);
-  if (est > static_cast<double>(max_tets))
-    throw InputError("shape: spacing h=" + std::to_string(s.h) + " would give about " +
-                     std::to_string(static_cast<long long>(est)) + " tets; expected at most " + std::to_string(max_tets));
+  if (!std::isfinite(s.h) || !half.allFinite()) throw InputError("shape: expected finite size and spacing h");
+  // The bound is on the whole lattice before it is cut to the shape: 12 tets per cell, mesh_sdf's
+  // ceil(2·half/h) + 2 cells an axis (a thin axis must not hide a huge one). It is formed in log
+  // space, since for absurd sizes or spacings the product would overflow (inf, or inf / inf = NaN)
+  // and a cast of a count beyond int's range is undefined behaviour (the scene fuzzer found that).
+  double log10_est = std::log10(12.0);
+  for (int k = 0; k < 3; ++k) {
+    const double l = std::log10(half[k]) - std::log10(s.h);  // log10(half / h), finite
+    log10_est += l > 15 ? l + std::log10(2.0) : std::log10(std::ceil(2.0 * std::pow(10.0, l)) + 2.0);
+  }
+  if (!(log10_est <= std::log10(static_cast<double>(max_tets)))) {
+    char count[40];
+    if (log10_est < 300)
+      std::snprintf(count, sizeof count, "about %.3g", std::pow(10.0, log10_est));
+    else
+      std::snprintf(count, sizeof count, "more than 1e300");
+    std::ostringstream hs;
+    hs << s.h;
+    throw InputError("shape: spacing h=" + hs.str() + " gives a lattice of " + count + " tets before cutting; expected at most " +
+                     std::to_string(max_tets));
+  }
   MesherOptions o;
   o.h = s.h;
   return mesh_sdf(f, -half, half, o);

@@ -358,6 +358,8 @@ int Scene::frames() const {
   return std::max(1, static_cast<int>(std::floor(duration * render.fps + 1e-9)));
 }
 
+int Scene::steps_per_frame() const { return std::max(1, static_cast<int>(std::llround(1.0 / (render.fps * world.dt)))); }
+
 void apply_override(json& doc, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
@@ -558,6 +560,16 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rs.fps = r.number("fps", rs.fps, 0, 10000, "frames per simulated second", true);
     if (rs.fps * wc.dt > 1.0 + 1e-9) r.fail("fps", "expected at most one frame per time step (fps <= 1/dt)");
     rs.frames = r.integer("frames", 0, 0, 10000000);
+    // A rendered run is frames() · steps_per_frame() steps: bounded like duration / dt, so a tiny
+    // fps or a large frame count cannot ask for an endless run (or overflow the step count).
+    // fps · dt may underflow to 0 here, which the first test catches before any division.
+    if (!(rs.fps * wc.dt >= 2e-8)) r.fail("fps", "expected at least one frame per 5e7 time steps (fps >= 2e-8 / dt)");
+    {
+      const double spf = std::max(1.0, std::round(1.0 / (rs.fps * wc.dt)));
+      const double nframes = rs.frames > 0 ? rs.frames : std::max(1.0, std::floor(s.duration * rs.fps + 1e-9));
+      if (spf * nframes > 5e7)
+        r.fail(rs.frames > 0 ? "frames" : "fps", "expected at most 5e7 time steps in all (frames · steps per frame)");
+    }
     rs.hud = r.boolean("hud", rs.hud);
     rs.point_size = r.number("point_size", rs.point_size, 0, 64, "px", true);
     rs.show_colliding = r.boolean("show_colliding", rs.show_colliding);

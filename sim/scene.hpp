@@ -49,6 +49,9 @@ struct Scene {
   RenderSpec render;
   int steps() const { return std::max(1, static_cast<int>(std::llround(duration / world.dt))); }
   int frames() const;     // render.frames or duration · fps (at least 1)
+  // Simulation steps between two frames: round(1 / (fps · dt)), at least 1. The parser bounds
+  // frames() · steps_per_frame() at 5e7, so the product fits an int.
+  int steps_per_frame() const;
 };
 
 // Applies one override "POINTER=VALUE" (or "a.b.0.c=VALUE") to a scene document. VALUE is JSON

@@ -49,4 +49,19 @@ TEST(Mesher, RejectsUnknownShapesAndHugeCounts) {
   EXPECT_THROW(mesh_shape(ShapeSpec{"torus", Vec3(1, 1, 1), 0.01}), InputError);
   EXPECT_THROW(mesh_shape(ShapeSpec{"sphere", Vec3(1, 1, 1), 1e-5}), InputError);
   EXPECT_THROW(mesh_shape(ShapeSpec{"sphere", Vec3(1, 1, 1), -1}), InputError);
+  // Counts beyond any integer type (a huge box; a spacing whose cube underflows; huge over huge; a
+  // thin axis that would hide a huge one from a volume estimate): each the same one-line error, and
+  // no floating-point exception on the way (the test main traps overflow and invalid).
+  for (const ShapeSpec& s : {ShapeSpec{"box", Vec3(1e300, 1e300, 1e300), 0.01}, ShapeSpec{"sphere", Vec3(1, 1, 1), 1e-300},
+                             ShapeSpec{"box", Vec3(1e300, 1e300, 1e300), 1e-300},
+                             ShapeSpec{"box", Vec3(1e12, 1e-12, 1e-12), 0.01}}) {
+    try {
+      mesh_shape(s);
+      ADD_FAILURE() << "no error for h = " << s.h;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("tets before cutting; expected at most 2000000"), std::string::npos) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  }
 }

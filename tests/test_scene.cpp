@@ -148,6 +148,8 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
       {"/probe/radius", "[1]", "/probe/radius: expected a number"},
       {"/render/width", "1.5", "/render/width: expected an integer"},
       {"/render/fps", "5000", "/render/fps: expected at most one frame per time step"},
+      {"/render/fps", "1e-12", "/render/fps: expected at least one frame per 5e7 time steps"},
+      {"/render/frames", "10000000", "/render/frames: expected at most 5e7 time steps in all"},  // 20 steps a frame
       {"/render/camera/up", "[0, -2, 1]", "/render/camera/up: expected an up vector not parallel"},
       {"/nodes/0/scale", "[0, 1, 1]", "/nodes/0/scale: expected non-zero scale factors"},
       {"/bodies/1/name", "\"base\"", "/bodies/1/name: expected a unique body name"},
