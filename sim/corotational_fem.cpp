@@ -70,14 +70,18 @@ class CorotationalFEM final : public DeformableModel {
       std::sort(col_.begin() + row_[r], col_.begin() + row_[r + 1]);
       diag_[r] = static_cast<int>(std::find(col_.begin() + row_[r], col_.begin() + row_[r + 1], r) - col_.begin());
     }
-    slot_.resize(static_cast<size_t>(nt) * 16);
+    // Per (tet, corner a), by tet: the slots of blocks (a, b), and which b sit on or above a's row
+    // position (reordered by incidence below).
+    std::vector<int> slot_t(static_cast<size_t>(nt) * 16);
+    std::vector<unsigned char> upper_t(static_cast<size_t>(nt) * 4, 0);
     for (int t = 0; t < nt; ++t)
       for (int a = 0; a < 4; ++a)
         for (int b = 0; b < 4; ++b) {
           const int r = rank_[T_(t, a)], c = rank_[T_(t, b)];
           int k = row_[r];
           while (col_[k] != c) ++k;
-          slot_[static_cast<size_t>(t) * 16 + a * 4 + b] = k;
+          slot_t[static_cast<size_t>(t) * 16 + a * 4 + b] = k;
+          if (c >= r) upper_t[static_cast<size_t>(t) * 4 + a] |= static_cast<unsigned char>(1u << b);
         }
     // mirror_[k]: the slot of block (c, r) for the block k = (r, c).
     mirror_.resize(col_.size());
@@ -98,6 +102,15 @@ class CorotationalFEM final : public DeformableModel {
       std::vector<int> fill(inc_row_.begin(), inc_row_.end() - 1);
       for (int t = 0; t < nt; ++t)
         for (int a = 0; a < 4; ++a) inc_[fill[T_(t, a)]++] = t * 4 + a;
+    }
+    // The slots and upper masks in incidence order, so the per-vertex assembly streams through
+    // them (by tet, each row's ~17 tets meant ~17 scattered cache lines: the profile's hottest loads).
+    slot_.resize(static_cast<size_t>(nt) * 16);
+    upper_.resize(static_cast<size_t>(nt) * 4);
+    for (size_t m = 0; m < inc_.size(); ++m) {
+      const size_t ta = static_cast<size_t>(inc_[m]);  // t * 4 + a
+      upper_[m] = upper_t[ta];
+      for (int b = 0; b < 4; ++b) slot_[m * 4 + b] = slot_t[ta * 4 + b];
     }
     A_.resize(col_.size());
     q_built_.assign(nt, Eigen::Quaterniond::Identity());
@@ -171,18 +184,38 @@ class CorotationalFEM final : public DeformableModel {
     // taking off those at the rotation they were built with (G_old_). A row with no turned tet
     // keeps its blocks (and its preconditioner block).
     const auto& M = rd_.mass;
-    // Tet t's blocks (i, ·) of corner a, positions ≥ r, with gradients g, times sign, added to A_.
-    auto add_corner = [&](int t, int a, int r, const std::array<Vec3, 4>& g, double sign) {
-      const double V = sign * rd_.volume[t] * cK;
+    // Tet t's blocks (i, ·) of corner a (incidence m), positions ≥ r (the corners in upper_), with
+    // gradients g, added to A_.
+    auto add_corner = [&](int t, int a, int m, const std::array<Vec3, 4>& g) {
+      const double V = rd_.volume[t] * cK;
       const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
-      const size_t base = static_cast<size_t>(t) * 16 + a * 4;
+      const size_t base = static_cast<size_t>(m) * 4;
+      const unsigned up = upper_[m];
       for (int b = 0; b < 4; ++b) {
-        if (rank_[T_(t, b)] < r) continue;
+        if (!(up >> b & 1u)) continue;
         Mat3& B = A_[slot_[base + b]];
         const Vec3& gb = g[b];
         const double dg = mga.dot(gb);
         for (int c = 0; c < 3; ++c)
           for (int q = 0; q < 3; ++q) B(q, c) += lga[q] * gb[c] + gb[q] * mga[c] + (q == c ? dg : 0.0);
+      }
+    };
+    // The same blocks' change from the gradients o they were built with to g, in one pass (one
+    // read-modify-write of each block instead of an add and a subtract).
+    auto update_corner = [&](int t, int a, int m, const std::array<Vec3, 4>& g, const std::array<Vec3, 4>& o) {
+      const double V = rd_.volume[t] * cK;
+      const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
+      const Vec3 loa = (V * lambda_) * o[a], moa = (V * mu_) * o[a];
+      const size_t base = static_cast<size_t>(m) * 4;
+      const unsigned up = upper_[m];
+      for (int b = 0; b < 4; ++b) {
+        if (!(up >> b & 1u)) continue;
+        Mat3& B = A_[slot_[base + b]];
+        const Vec3 &gb = g[b], &ob = o[b];
+        const double dg = mga.dot(gb) - moa.dot(ob);
+        for (int c = 0; c < 3; ++c)
+          for (int q = 0; q < 3; ++q)
+            B(q, c) += (lga[q] * gb[c] - loa[q] * ob[c]) + (gb[q] * mga[c] - ob[q] * moa[c]) + (q == c ? dg : 0.0);
       }
     };
     par(nv, [&](int i0, int i1) {
@@ -200,11 +233,8 @@ class CorotationalFEM final : public DeformableModel {
         for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
           const int t = inc_[m] >> 2, a = inc_[m] & 3;
           f.noalias() -= PV_[t] * grads_[t][a];
-          if (afresh) add_corner(t, a, r, G_[t], 1.0);
-          else if (stale_[t]) {
-            add_corner(t, a, r, G_[t], 1.0);
-            add_corner(t, a, r, G_old_[t], -1.0);
-          }
+          if (afresh) add_corner(t, a, m, G_[t]);
+          else if (stale_[t]) update_corner(t, a, m, G_[t], G_old_[t]);
         }
         if (afresh) A_[diag_[r]].diagonal().array() += M[i] * (1.0 + h * alpha_);
         fe_.row(i) = f.transpose();
@@ -491,7 +521,9 @@ class CorotationalFEM final : public DeformableModel {
   double h_built_ = -1;                           // Δt the stiffness blocks were built for
   std::vector<std::array<Vec3, 4>> grads_;
   std::vector<int> order_, rank_;  // the sweep order: the vertex at each position, each vertex's position
-  std::vector<int> row_, col_, diag_, mirror_, slot_;  // block-CSR over positions
+  std::vector<int> row_, col_, diag_, mirror_;  // block-CSR over positions
+  std::vector<int> slot_;             // per incidence m (tet t, corner a), 4 each: the slot of block (a, b) in A_
+  std::vector<unsigned char> upper_;  // per incidence: bit b set when b's position ≥ a's (the blocks a row sums)
   std::vector<int> inc_row_, inc_;                       // (tet, corner) pairs at each vertex
   std::vector<char> fixed_p_;                            // fixed flags, by position
   std::vector<Mat3> A_, Pinv_, PV_, R_;  // blocks; inverse diagonal blocks; per tet V·P and R
