@@ -196,8 +196,11 @@ class CorotationalFEM final : public DeformableModel {
         Mat3& B = A_[slot_[base + b]];
         const Vec3& gb = g[b];
         const double dg = mga.dot(gb);
-        for (int c = 0; c < 3; ++c)
-          for (int q = 0; q < 3; ++q) B(q, c) += lga[q] * gb[c] + gb[q] * mga[c] + (q == c ? dg : 0.0);
+        for (int c = 0; c < 3; ++c) {
+          Vec3 col = lga * gb[c] + gb * mga[c];
+          col[c] += dg;
+          B.col(c) += col;
+        }
       }
     };
     // The same blocks' change from the gradients o they were built with to g, in one pass (one
@@ -213,9 +216,11 @@ class CorotationalFEM final : public DeformableModel {
         Mat3& B = A_[slot_[base + b]];
         const Vec3 &gb = g[b], &ob = o[b];
         const double dg = mga.dot(gb) - moa.dot(ob);
-        for (int c = 0; c < 3; ++c)
-          for (int q = 0; q < 3; ++q)
-            B(q, c) += (lga[q] * gb[c] - loa[q] * ob[c]) + (gb[q] * mga[c] - ob[q] * moa[c]) + (q == c ? dg : 0.0);
+        for (int c = 0; c < 3; ++c) {
+          Vec3 col = (lga * gb[c] - loa * ob[c]) + (gb * mga[c] - ob * moa[c]);
+          col[c] += dg;
+          B.col(c) += col;
+        }
       }
     };
     par(nv, [&](int i0, int i1) {
