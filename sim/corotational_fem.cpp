@@ -157,17 +157,17 @@ class CorotationalFEM final : public DeformableModel {
     const bool rebuild_all = h != h_built_ || opt_.stiffness_reuse <= 0;
     h_built_ = h;
     const double half_sin = std::sin(0.5 * opt_.stiffness_reuse);
-    R_.resize(nt);
+    // R is formed for the turned tets only (rotation_matrix: bitwise the kernel's R).
     const TetKernel tk = kernel(s.x, opt_.rotation_iterations, opt_.rotation_tolerance);
     par(nt, [&](int t0, int t1) {
-      corotate_tets(tk, t0, t1, q_.data(), R_.data(), PV_.data(), opt_.simd);
+      corotate_tets(tk, t0, t1, q_.data(), nullptr, PV_.data(), opt_.simd);
       for (int t = t0; t < t1; ++t) {
-        const Mat3& R = R_[t];
         const bool turned = rebuild_all || (q_built_[t].conjugate() * q_[t]).vec().norm() > half_sin;
         stale_[t] = turned;
         if (!turned) continue;
         q_built_[t] = q_[t];
         if (!rebuild_all) G_old_[t] = G_[t];
+        const Mat3 R = rotation_matrix(q_[t]);
         for (int a = 0; a < 4; ++a) G_[t][a] = R * grads_[t][a];
       }
     }, 512);
@@ -531,7 +531,7 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<unsigned char> upper_;  // per incidence: bit b set when b's position ≥ a's (the blocks a row sums)
   std::vector<int> inc_row_, inc_;                       // (tet, corner) pairs at each vertex
   std::vector<char> fixed_p_;                            // fixed flags, by position
-  std::vector<Mat3> A_, Pinv_, PV_, R_;  // blocks; inverse diagonal blocks; per tet V·P and R
+  std::vector<Mat3> A_, Pinv_, PV_;  // blocks; inverse diagonal blocks; per tet V·P
   std::vector<std::array<Vec3, 4>> G_, G_old_;  // rotated gradients the blocks hold; the ones they held before
   std::unique_ptr<ThreadPool> pool_;
   bool own_threads_ = true;  // this step may use pool_

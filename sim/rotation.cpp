@@ -149,14 +149,14 @@ SIM_INLINE void store(const double* r, Mat3& m) {
     for (int j = 0; j < 3; ++j) m(i, j) = r[3 * i + j];
 }
 
-void corotate_one(const TetKernel& k, int t, Eigen::Quaterniond& q, Mat3& R, Mat3& PV) {
+void corotate_one(const TetKernel& k, int t, Eigen::Quaterniond& q, Mat3* R, Mat3& PV) {
   double xv[4][3], dmi[9], qq[4] = {q.w(), q.x(), q.y(), q.z()}, r[9], pv[9];
   for (int c = 0; c < 4; ++c)
     for (int i = 0; i < 3; ++i) xv[c][i] = k.x(k.T(t, c), i);
   for (int i = 0; i < 9; ++i) dmi[i] = k.Dm_inv[t](i / 3, i % 3);
   tet_kernel<double, bool>(xv, dmi, k.volume[t], k.mu, k.lambda, k.max_iter, k.tol, true, qq, r, pv);
   q = Eigen::Quaterniond(qq[0], qq[1], qq[2], qq[3]);
-  store(r, R);
+  if (R) store(r, *R);
   store(pv, PV);
 }
 
@@ -178,7 +178,10 @@ __attribute__((target("avx2"))) void corotate_four(const TetKernel& k, int t, Ei
     const int tl = t + l;
     q[tl] = Eigen::Quaterniond(qq[0][l], qq[1][l], qq[2][l], qq[3][l]);
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) R[tl](i, j) = r[3 * i + j][l], PV[tl](i, j) = pv[3 * i + j][l];
+      for (int j = 0; j < 3; ++j) PV[tl](i, j) = pv[3 * i + j][l];
+    if (R)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) R[tl](i, j) = r[3 * i + j][l];
   }
 }
 
@@ -204,7 +207,16 @@ void corotate_tets(const TetKernel& k, int t0, int t1, Eigen::Quaterniond* q, Ma
   int t = t0;
   if (simd && simd_available())
     for (; t + 4 <= t1; t += 4) corotate_four(k, t, q, R, PV);
-  for (; t < t1; ++t) corotate_one(k, t, q[t], R[t], PV[t]);
+  for (; t < t1; ++t) corotate_one(k, t, q[t], R ? R + t : nullptr, PV[t]);
+}
+
+Mat3 rotation_matrix(const Eigen::Quaterniond& q) {
+  const double qq[4] = {q.w(), q.x(), q.y(), q.z()};
+  double r[9];
+  quat_matrix(qq, r);
+  Mat3 R;
+  store(r, R);
+  return R;
 }
 
 }  // namespace sim

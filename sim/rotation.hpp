@@ -32,8 +32,13 @@ struct TetKernel {
   int max_iter;
   double tol;         // rad
 };
+// R may be null: then no R is stored (a caller that needs R for a few tets only gets it from
+// rotation_matrix, bitwise the one the kernel used).
 void corotate_tets(const TetKernel& k, int t0, int t1, Eigen::Quaterniond* q, Mat3* R, Mat3* PV,
                    bool simd = true);
+
+// The rotation matrix of a unit quaternion, exactly as corotate_tets computes its R.
+Mat3 rotation_matrix(const Eigen::Quaterniond& q);
 
 // Whether corotate_tets runs four tets at a time here (the CPU has AVX2).
 bool simd_available();
