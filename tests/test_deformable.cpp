@@ -388,6 +388,16 @@ TEST(Corotational, ExtrapolatedWarmStartSolvesTheSameSystemInFewerIterations) {
   run(false, 1e-3, it_off);
   std::printf("extrapolated warm start: %ld against %ld CG iterations over 40 steps at 1e-3\n", it_on, it_off);
   EXPECT_LT(it_on, it_off);
+  // Other history lengths (up to the scene maximum, 8) run and solve the same system too.
+  for (int K : {1, 3, 8}) {
+    long it = 0;
+    const MatX3 v = twisted_ball(2.0, 40, [&](SolverOptions& o) {
+      o.warm_start_history = K;
+      o.cg_tolerance = 1e-12;
+      o.cg_max_iterations = 5000;
+    }, true, &it).v;
+    EXPECT_LT((v - off).rowwise().norm().maxCoeff(), 1e-10 * vmax) << "history " << K;
+  }
 }
 
 // Euler–Bernoulli cantilever under its own weight: tip deflection q L^4 / (8 E I).
