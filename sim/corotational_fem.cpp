@@ -184,16 +184,18 @@ class CorotationalFEM final : public DeformableModel {
     // taking off those at the rotation they were built with (G_old_). A row with no turned tet
     // keeps its blocks (and its preconditioner block).
     const auto& M = rd_.mass;
-    // Tet t's blocks (i, ·) of corner a (incidence m), positions ≥ r (the corners in upper_), with
-    // gradients g, added to A_.
+    // f(B, b) for each block B = (i, b) of incidence m's corner whose position is ≥ i's (upper_).
+    auto for_upper = [&](int m, auto&& f) {
+      const size_t base = static_cast<size_t>(m) * 4;
+      const unsigned up = upper_[m];
+      for (int b = 0; b < 4; ++b)
+        if (up >> b & 1u) f(A_[slot_[base + b]], b);
+    };
+    // Tet t's blocks of corner a (incidence m) with gradients g, added to A_, a column at a time.
     auto add_corner = [&](int t, int a, int m, const std::array<Vec3, 4>& g) {
       const double V = rd_.volume[t] * cK;
       const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
-      const size_t base = static_cast<size_t>(m) * 4;
-      const unsigned up = upper_[m];
-      for (int b = 0; b < 4; ++b) {
-        if (!(up >> b & 1u)) continue;
-        Mat3& B = A_[slot_[base + b]];
+      for_upper(m, [&](Mat3& B, int b) {
         const Vec3& gb = g[b];
         const double dg = mga.dot(gb);
         for (int c = 0; c < 3; ++c) {
@@ -201,7 +203,7 @@ class CorotationalFEM final : public DeformableModel {
           col[c] += dg;
           B.col(c) += col;
         }
-      }
+      });
     };
     // The same blocks' change from the gradients o they were built with to g, in one pass (one
     // read-modify-write of each block instead of an add and a subtract).
@@ -209,11 +211,7 @@ class CorotationalFEM final : public DeformableModel {
       const double V = rd_.volume[t] * cK;
       const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
       const Vec3 loa = (V * lambda_) * o[a], moa = (V * mu_) * o[a];
-      const size_t base = static_cast<size_t>(m) * 4;
-      const unsigned up = upper_[m];
-      for (int b = 0; b < 4; ++b) {
-        if (!(up >> b & 1u)) continue;
-        Mat3& B = A_[slot_[base + b]];
+      for_upper(m, [&](Mat3& B, int b) {
         const Vec3 &gb = g[b], &ob = o[b];
         const double dg = mga.dot(gb) - moa.dot(ob);
         for (int c = 0; c < 3; ++c) {
@@ -221,7 +219,7 @@ class CorotationalFEM final : public DeformableModel {
           col[c] += dg;
           B.col(c) += col;
         }
-      }
+      });
     };
     par(nv, [&](int i0, int i1) {
       for (int i = i0; i < i1; ++i) {
