@@ -5,5 +5,7 @@ target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE softcontact_warnings)
 # The per-tet kernel's four-lane AVX2 path must round as its scalar path does (sim/rotation.cpp):
-# no a·b + c contracted into an FMA, whatever the flags a user adds.
-set_source_files_properties(rotation.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# no a·b + c contracted into an FMA, whatever the flags a user adds. -Wno-psabi: GCC notes that
+# passing 32-byte vectors by value changed ABI in GCC 4.6 — irrelevant for these internal,
+# always-inline lane helpers, and it was the only diagnostic in the build.
+set_source_files_properties(rotation.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
