@@ -126,8 +126,8 @@ class CorotationalFEM final : public DeformableModel {
 
   void elastic_forces(const MatX3& x, MatX3& f) const override {
     const int nt = static_cast<int>(T_.rows());
-    std::vector<Mat3> R, PV;
-    converged_rotations(x, R, PV);
+    std::vector<Mat3> PV;
+    converged_rotations(x, PV);
     f.setZero(x.rows(), 3);
     for (int t = 0; t < nt; ++t)
       for (int a = 0; a < 4; ++a) f.row(T_(t, a)) -= (PV[t] * grads_[t][a]).transpose();
@@ -136,7 +136,7 @@ class CorotationalFEM final : public DeformableModel {
   double elastic_energy(const MatX3& x) const override {
     const int nt = static_cast<int>(T_.rows());
     std::vector<Mat3> R, PV;
-    converged_rotations(x, R, PV);
+    converged_rotations(x, PV, &R);
     double e = 0;
     for (int t = 0; t < nt; ++t) {
       const Mat3 eps = strain(deformation_gradient(x, t), R[t]);
@@ -284,12 +284,14 @@ class CorotationalFEM final : public DeformableModel {
   TetKernel kernel(const MatX3& x, int max_iter, double tol) const {
     return TetKernel{x, T_, rd_.Dm_inv, rd_.volume, mu_, lambda_, max_iter, tol};
   }
-  // Every tet's R and V·P at x from a cold start, converged to 1e-12 rad (forces and energy).
-  void converged_rotations(const MatX3& x, std::vector<Mat3>& R, std::vector<Mat3>& PV) const {
+  // Every tet's V·P (and R, if asked) at x from a cold start, converged to 1e-12 rad (forces and
+  // energy).
+  void converged_rotations(const MatX3& x, std::vector<Mat3>& PV, std::vector<Mat3>* R = nullptr) const {
     const int nt = static_cast<int>(T_.rows());
     std::vector<Eigen::Quaterniond> q(nt, Eigen::Quaterniond::Identity());
-    R.resize(nt), PV.resize(nt);
-    corotate_tets(kernel(x, 100, 1e-12), 0, nt, q.data(), R.data(), PV.data());
+    PV.resize(nt);
+    if (R) R->resize(nt);
+    corotate_tets(kernel(x, 100, 1e-12), 0, nt, q.data(), R ? R->data() : nullptr, PV.data());
   }
   // Fixed rows (by position) of a solve vector to zero.
   void zero_fixed_rows(MatX3& w) const {

@@ -564,12 +564,9 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     // fps or a large frame count cannot ask for an endless run (or overflow the step count).
     // fps · dt may underflow to 0 here, which the first test catches before any division.
     if (!(rs.fps * wc.dt >= 2e-8)) r.fail("fps", "expected at least one frame per 5e7 time steps (fps >= 2e-8 / dt)");
-    {
-      const double spf = std::max(1.0, std::round(1.0 / (rs.fps * wc.dt)));
-      const double nframes = rs.frames > 0 ? rs.frames : std::max(1.0, std::floor(s.duration * rs.fps + 1e-9));
-      if (spf * nframes > 5e7)
-        r.fail(rs.frames > 0 ? "frames" : "fps", "expected at most 5e7 time steps in all (frames · steps per frame)");
-    }
+    // Both fit an int here: duration · fps ≤ duration / dt ≤ 5e7, and 1 / (fps · dt) ≤ 5e7.
+    if (static_cast<double>(s.frames()) * s.steps_per_frame() > 5e7)
+      r.fail(rs.frames > 0 ? "frames" : "fps", "expected at most 5e7 time steps in all (frames · steps per frame)");
     rs.hud = r.boolean("hud", rs.hud);
     rs.point_size = r.number("point_size", rs.point_size, 0, 64, "px", true);
     rs.show_colliding = r.boolean("show_colliding", rs.show_colliding);

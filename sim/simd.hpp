@@ -6,14 +6,13 @@
 #pragma once
 #include <cmath>
 
-// The helpers are always inlined into the AVX2 functions, so the ABI note about passing 32-byte
-// vectors without AVX does not apply.
-#pragma GCC diagnostic ignored "-Wpsabi"
+// The helpers are always inlined into the AVX2 functions, so GCC's ABI note about passing
+// 32-byte vectors by value does not apply; sim/CMakeLists.txt builds their user with -Wno-psabi
+// (a #pragma here did not silence the note).
 
 namespace sim::simd {
 
 typedef double d4 __attribute__((vector_size(32)));
-typedef double d4u __attribute__((vector_size(32), aligned(8)));  // for unaligned loads
 typedef decltype(d4{} < d4{}) m4;
 
 #define SIM_INLINE __attribute__((always_inline)) inline

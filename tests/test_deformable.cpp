@@ -25,13 +25,15 @@ struct Fixture {
 };
 TetMesh small_sphere() { return mesh_shape(ShapeSpec{"sphere", Vec3(0.01, 0, 0), 0.004}); }
 
-// A 2 cm ball held at its base (z < −12 mm, at rest) with its top cap (z > 12 mm) turned about z
-// at `rate` rad/s by prescribed velocities, so the tets between turn at different rates; stepped
-// `steps` times at Δt = 1 ms by a co-rotational model with the options `set` leaves (gravity on
-// if asked). Returns the state; `iterations`, if given, the CG iterations summed over the steps.
+TetMesh twisted_ball_mesh() { return mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005}); }
+// A 2 cm ball (twisted_ball_mesh) held at its base (z < −12 mm, at rest) with its top cap
+// (z > 12 mm) turned about z at `rate` rad/s by prescribed velocities, so the tets between turn at
+// different rates; stepped `steps` times at Δt = 1 ms by a co-rotational model with the options
+// `set` leaves (gravity on if asked). Returns the state; `iterations`, if given, the CG iterations
+// summed over the steps.
 BodyState twisted_ball(double rate, int steps, const std::function<void(SolverOptions&)>& set,
                        bool gravity = false, long* iterations = nullptr) {
-  const TetMesh m = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005});
+  const TetMesh m = twisted_ball_mesh();
   const int n = static_cast<int>(m.V.rows());
   std::vector<uint8_t> fixed(n, 0);
   MatX3 vfix = MatX3::Zero(n, 3);
@@ -336,7 +338,7 @@ TEST(Corotational, SsorAndBlockJacobiSolveTheSameSystem) {
 // different rates and many rows hold both kinds. To a 1e-12 CG tolerance the two runs agree to
 // round-off — and are not bitwise equal, so the incremental path did run.
 TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
-  const MatX3 V0 = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005}).V;
+  const MatX3 V0 = twisted_ball_mesh().V;
   auto run = [&](bool incremental) {
     return twisted_ball(2.0, 40, [&](SolverOptions& o) {
       o.stiffness_incremental = incremental;
@@ -358,7 +360,7 @@ TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
 // lanes converging after different numbers of iterations), the same state to the bit.
 TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
   if (!simd_available()) GTEST_SKIP() << "no AVX2 on this CPU: the four-lane path does not run here";
-  const MatX3 V0 = mesh_shape(ShapeSpec{"sphere", Vec3(0.02, 0.02, 0.02), 0.005}).V;
+  const MatX3 V0 = twisted_ball_mesh().V;
   auto run = [](bool simd) { return twisted_ball(40.0, 60, [&](SolverOptions& o) { o.simd = simd; }); };
   const BodyState lanes = run(true), scalar = run(false);
   EXPECT_GT((scalar.x - V0).rowwise().norm().maxCoeff(), 1e-3);
