@@ -191,18 +191,26 @@ class CorotationalFEM final : public DeformableModel {
       for (int b = 0; b < 4; ++b)
         if (up >> b & 1u) f(A_[slot_[base + b]], b);
     };
-    // Tet t's blocks of corner a (incidence m) with gradients g, added to A_, a column at a time.
+    // B(k, c) += e(k, c), plus d on the diagonal (e + d, then added), entry by entry in registers.
+    // (A column built in a temporary whose diagonal entry was then changed made every add read a
+    // 16-byte value just written in part by an 8-byte store: a store-forwarding stall, 28 % of the
+    // assembly's samples in perf.)
+    auto add_entries = [](Mat3& B, auto&& e, double d) {
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) {
+          double v = e(k, c);
+          if (k == c) v += d;
+          B(k, c) += v;
+        }
+    };
+    // Tet t's blocks of corner a (incidence m) with gradients g, added to A_.
     auto add_corner = [&](int t, int a, int m, const std::array<Vec3, 4>& g) {
       const double V = rd_.volume[t] * cK;
       const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
       for_upper(m, [&](Mat3& B, int b) {
         const Vec3& gb = g[b];
         const double dg = mga.dot(gb);
-        for (int c = 0; c < 3; ++c) {
-          Vec3 col = lga * gb[c] + gb * mga[c];
-          col[c] += dg;
-          B.col(c) += col;
-        }
+        add_entries(B, [&](int k, int c) { return lga[k] * gb[c] + gb[k] * mga[c]; }, dg);
       });
     };
     // The same blocks' change from the gradients o they were built with to g, in one pass (one
@@ -214,11 +222,8 @@ class CorotationalFEM final : public DeformableModel {
       for_upper(m, [&](Mat3& B, int b) {
         const Vec3 &gb = g[b], &ob = o[b];
         const double dg = mga.dot(gb) - moa.dot(ob);
-        for (int c = 0; c < 3; ++c) {
-          Vec3 col = (lga * gb[c] - loa * ob[c]) + (gb * mga[c] - ob * moa[c]);
-          col[c] += dg;
-          B.col(c) += col;
-        }
+        add_entries(B, [&](int k, int c) { return (lga[k] * gb[c] - loa[k] * ob[c]) + (gb[k] * mga[c] - ob[k] * moa[c]); },
+                    dg);
       });
     };
     par(nv, [&](int i0, int i1) {
