@@ -10,3 +10,5 @@ target_link_libraries(sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Thre
 # always-inline lane helpers, and it was the only diagnostic in the build. -fno-math-errno: the
 # lanes' square roots as one vsqrtpd (nothing here reads errno; sqrt is correctly rounded either way).
 set_source_files_properties(rotation.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-Wno-psabi")
+# The same for the solve's four-lane block products (sim/corotational_fem.cpp, AvxBlocks).
+set_source_files_properties(corotational_fem.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")

@@ -10,18 +10,64 @@
 // Threads (solver.threads): the per-tet rotations and stresses, the per-row gathers of forces and
 // stiffness blocks, and block Jacobi's matrix-vector products and preconditioner run in parallel,
 // each item writing only its own output; reductions and the SSOR sweeps stay serial in a fixed
-// order, so any thread count is bitwise identical.
+// order, so any thread count is bitwise identical. Where the CPU has AVX2 the sweeps' and products'
+// 3×3 blocks are multiplied a column to a register (AvxBlocks), bitwise the scalar code.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 
 #include "deformable.hpp"
 #include "parallel.hpp"
 #include "rotation.hpp"
+#include "simd.hpp"
 #include "xpbd.hpp"
 
 namespace sim {
 namespace {
+
+// The solve's 3×3 block products (a block column-major, as Mat3 stores it; vectors as 3 doubles):
+// t = B·x entry by entry as (B(i,0)·x0 + B(i,1)·x1) + B(i,2)·x2, then acc + t or acc − t. Scalar
+// code (three entries) and AVX2 code (rows 0–2 in the lanes 0–2 of one register, lane 3 zero) do
+// exactly these operations per entry, so both give bitwise the same result (sim/simd.hpp's
+// contract; this file is built with -ffp-contract=off).
+struct ScalarBlocks {
+  using V = std::array<double, 3>;
+  static SIM_INLINE V load(const double* p) { return {p[0], p[1], p[2]}; }
+  static SIM_INLINE V zero() { return {0.0, 0.0, 0.0}; }
+  static SIM_INLINE void store(const V& a, double* p) { p[0] = a[0], p[1] = a[1], p[2] = a[2]; }
+  static SIM_INLINE V mul(const Mat3& B, const double* x) {
+    const double* b = B.data();
+    V t;
+    for (int i = 0; i < 3; ++i) t[i] = (b[i] * x[0] + b[3 + i] * x[1]) + b[6 + i] * x[2];
+    return t;
+  }
+  static SIM_INLINE void add(V& a, const V& t) { a[0] += t[0], a[1] += t[1], a[2] += t[2]; }
+  static SIM_INLINE void sub(V& a, const V& t) { a[0] -= t[0], a[1] -= t[1], a[2] -= t[2]; }
+};
+struct AvxBlocks {
+  using V = simd::d4;
+  static SIM_INLINE V load(const double* p) { return V{p[0], p[1], p[2], 0.0}; }
+  static SIM_INLINE V zero() { return V{}; }
+  static SIM_INLINE void store(const V& a, double* p) { std::memcpy(p, &a, 3 * sizeof(double)); }
+  static SIM_INLINE V mul(const Mat3& B, const double* x) {
+    // Columns 0 and 1 as 32-byte loads, column 2 from entries 5–8 moved down one lane (no read
+    // past the block); lane 3 of the columns is zeroed, so the extra lane stays 0 whatever x.
+    const double* b = B.data();
+    V c0, c1, t;
+    std::memcpy(&c0, b, sizeof(V));
+    std::memcpy(&c1, b + 3, sizeof(V));
+    std::memcpy(&t, b + 5, sizeof(V));
+    const simd::m4 keep = {-1, -1, -1, 0};
+    c0 = (V)((simd::m4)c0 & keep);
+    c1 = (V)((simd::m4)c1 & keep);
+    const V c2 = (V)((simd::m4)__builtin_shufflevector(t, t, 1, 2, 3, 3) & keep);
+    return (c0 * x[0] + c1 * x[1]) + c2 * x[2];
+  }
+  static SIM_INLINE void add(V& a, const V& t) { a += t; }
+  static SIM_INLINE void sub(V& a, const V& t) { a -= t; }
+};
 
 class CorotationalFEM final : public DeformableModel {
  public:
@@ -320,13 +366,24 @@ class CorotationalFEM final : public DeformableModel {
     else f(0, n);
   }
   void matvec(const MatX3& p, MatX3& out) {
+    out.resize(p.rows(), 3);
+    const bool avx = use_avx();
     par(static_cast<int>(p.rows()), [&](int i0, int i1) {
-      for (int i = i0; i < i1; ++i) {
-        Vec3 acc = Vec3::Zero();
-        for (int k = row_[i]; k < row_[i + 1]; ++k) acc.noalias() += A_[k] * row3(p, col_[k]);
-        out.row(i) = acc.transpose();
-      }
+      if (avx) matvec_avx(p.data(), out.data(), i0, i1);
+      else matvec_rows<ScalarBlocks>(p.data(), out.data(), i0, i1);
     });
+  }
+  bool use_avx() const { return opt_.simd && simd_available(); }
+  template <class B>
+  SIM_INLINE void matvec_rows(const double* p, double* out, int i0, int i1) const {
+    for (int i = i0; i < i1; ++i) {
+      typename B::V acc = B::zero();
+      for (int k = row_[i]; k < row_[i + 1]; ++k) B::add(acc, B::mul(A_[k], p + 3 * col_[k]));
+      B::store(acc, out + 3 * i);
+    }
+  }
+  SIM_AVX2_FN void matvec_avx(const double* p, double* out, int i0, int i1) const {
+    matvec_rows<AvxBlocks>(p, out, i0, i1);
   }
   void precondition(const MatX3& r, MatX3& z) {
     par(static_cast<int>(r.rows()), [&](int i0, int i1) {
@@ -456,48 +513,18 @@ class CorotationalFEM final : public DeformableModel {
     using VMap = Eigen::Map<Vec3>;
     for (MatX3* w : {&rho_, &drho_, &s_, &p_, &t_, &y_, &q_v_}) w->setZero(nv, 3);
     const Mat3* A = A_.data();
-    const int* col = col_.data();
-    double *V = vp_.data(), *R = r_.data(), *RHO = rho_.data(), *DRHO = drho_.data(), *S = s_.data(),
-           *PT = p_.data(), *T = t_.data(), *Y = y_.data(), *AP = q_v_.data();
+    double *V = vp_.data(), *R = r_.data(), *RHO = rho_.data(), *DRHO = drho_.data(), *PT = p_.data(), *Y = y_.data(),
+           *AP = q_v_.data();
+    const bool avx = use_avx();
     // ρ = (D + L)⁻¹ r, Dρ, γ = ρᵀDρ (= rᵀ M⁻¹ r).
-    double gamma = 0;
-    for (int r = 0; r < nv; ++r) {
-      if (fixed_p_[r]) continue;
-      Vec3 acc = CMap(R + 3 * r);
-      for (int k = row_[r]; k < diag_[r]; ++k) acc.noalias() -= A[k] * CMap(RHO + 3 * col[k]);
-      const Vec3 x = Pinv_[r] * acc, dx = A[diag_[r]] * x;
-      VMap(RHO + 3 * r) = x;
-      VMap(DRHO + 3 * r) = dx;
-      gamma += x.dot(dx);
-    }
+    double gamma = avx ? ssor_start_avx() : ssor_start<ScalarBlocks>();
     double beta = 0;
     const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
     StepStats st;
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
-      // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending.
-      for (int r = nv - 1; r >= 0; --r) {
-        if (fixed_p_[r]) continue;
-        const Vec3 si = CMap(DRHO + 3 * r) + beta * CMap(S + 3 * r);
-        Vec3 acc = Vec3::Zero();
-        for (int k = diag_[r] + 1; k < row_[r + 1]; ++k) acc.noalias() += A[k] * CMap(PT + 3 * col[k]);
-        VMap(S + 3 * r) = si;
-        VMap(T + 3 * r) = acc;
-        VMap(PT + 3 * r) = Pinv_[r] * (si - acc);
-      }
-      // Forward: y = (D + L)⁻¹ t, A p̃ = L p̃ + s, δ = sᵀ(p̃ + y) = p̃ᵀ A p̃, positions ascending.
-      double delta = 0;
-      for (int r = 0; r < nv; ++r) {
-        if (fixed_p_[r]) continue;
-        Vec3 acc = CMap(T + 3 * r), lp = CMap(S + 3 * r);
-        for (int k = row_[r]; k < diag_[r]; ++k) {
-          acc.noalias() -= A[k] * CMap(Y + 3 * col[k]);
-          lp.noalias() += A[k] * CMap(PT + 3 * col[k]);
-        }
-        const Vec3 yi = Pinv_[r] * acc;
-        VMap(Y + 3 * r) = yi;
-        VMap(AP + 3 * r) = lp;
-        delta += CMap(S + 3 * r).dot(CMap(PT + 3 * r) + yi);
-      }
+      if (avx) ssor_backward_avx(beta);
+      else ssor_backward<ScalarBlocks>(beta);
+      const double delta = avx ? ssor_forward_avx() : ssor_forward<ScalarBlocks>();
       if (!(delta > 0)) break;  // not positive definite along p̃ (cannot happen for SPD A): stop
       const double alpha = gamma / delta;
       double gamma2 = 0;
@@ -520,6 +547,72 @@ class CorotationalFEM final : public DeformableModel {
     st.residual = std::sqrt(rr / scale2);
     return st;
   }
+  // The SSOR sweeps of cg_ssor, over the vectors by position; B: the block products' code.
+  // ρ = (D + L)⁻¹ r, Dρ; returns γ = ρᵀDρ.
+  template <class B>
+  SIM_INLINE double ssor_start() {
+    using CMap = Eigen::Map<const Vec3>;
+    const int nv = static_cast<int>(vp_.rows());
+    const double *R = r_.data();
+    double *RHO = rho_.data(), *DRHO = drho_.data();
+    double gamma = 0;
+    for (int r = 0; r < nv; ++r) {
+      if (fixed_p_[r]) continue;
+      typename B::V acc = B::load(R + 3 * r);
+      for (int k = row_[r]; k < diag_[r]; ++k) B::sub(acc, B::mul(A_[k], RHO + 3 * col_[k]));
+      double a[3];
+      B::store(acc, a);
+      B::store(B::mul(Pinv_[r], a), RHO + 3 * r);
+      B::store(B::mul(A_[diag_[r]], RHO + 3 * r), DRHO + 3 * r);
+      gamma += CMap(RHO + 3 * r).dot(CMap(DRHO + 3 * r));
+    }
+    return gamma;
+  }
+  // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending.
+  template <class B>
+  SIM_INLINE void ssor_backward(double beta) {
+    using CMap = Eigen::Map<const Vec3>;
+    using VMap = Eigen::Map<Vec3>;
+    const int nv = static_cast<int>(vp_.rows());
+    const double* DRHO = drho_.data();
+    double *S = s_.data(), *PT = p_.data(), *T = t_.data();
+    for (int r = nv - 1; r >= 0; --r) {
+      if (fixed_p_[r]) continue;
+      const Vec3 si = CMap(DRHO + 3 * r) + beta * CMap(S + 3 * r);
+      typename B::V acc = B::zero();
+      for (int k = diag_[r] + 1; k < row_[r + 1]; ++k) B::add(acc, B::mul(A_[k], PT + 3 * col_[k]));
+      B::store(acc, T + 3 * r);
+      VMap(S + 3 * r) = si;
+      const double d[3] = {si[0] - T[3 * r], si[1] - T[3 * r + 1], si[2] - T[3 * r + 2]};
+      B::store(B::mul(Pinv_[r], d), PT + 3 * r);
+    }
+  }
+  // Forward: y = (D + L)⁻¹ t, A p̃ = L p̃ + s, positions ascending; returns δ = sᵀ(p̃ + y) = p̃ᵀ A p̃.
+  template <class B>
+  SIM_INLINE double ssor_forward() {
+    using CMap = Eigen::Map<const Vec3>;
+    const int nv = static_cast<int>(vp_.rows());
+    const double *S = s_.data(), *PT = p_.data(), *T = t_.data();
+    double *Y = y_.data(), *AP = q_v_.data();
+    double delta = 0;
+    for (int r = 0; r < nv; ++r) {
+      if (fixed_p_[r]) continue;
+      typename B::V acc = B::load(T + 3 * r), lp = B::load(S + 3 * r);
+      for (int k = row_[r]; k < diag_[r]; ++k) {
+        B::sub(acc, B::mul(A_[k], Y + 3 * col_[k]));
+        B::add(lp, B::mul(A_[k], PT + 3 * col_[k]));
+      }
+      double a[3];
+      B::store(acc, a);
+      B::store(lp, AP + 3 * r);
+      B::store(B::mul(Pinv_[r], a), Y + 3 * r);
+      delta += CMap(S + 3 * r).dot(CMap(PT + 3 * r) + CMap(Y + 3 * r));
+    }
+    return delta;
+  }
+  SIM_AVX2_FN double ssor_start_avx() { return ssor_start<AvxBlocks>(); }
+  SIM_AVX2_FN void ssor_backward_avx(double beta) { ssor_backward<AvxBlocks>(beta); }
+  SIM_AVX2_FN double ssor_forward_avx() { return ssor_forward<AvxBlocks>(); }
 
   MatX4i T_;
   MatX3 X0_;

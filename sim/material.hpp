@@ -39,9 +39,9 @@ struct SolverOptions {
   // sums every such row afresh (the same matrix up to round-off; the reference it is tested
   // against — not a scene key).
   bool stiffness_incremental = true;
-  // The per-tet rotations and stresses four tets at a time where the CPU has AVX2 (bitwise the
-  // same as the scalar code; false is the scalar code everywhere, the reference it is tested
-  // against — not a scene key).
+  // The per-tet rotations and stresses four tets at a time, and the solve's 3×3 block products a
+  // block column to a register, where the CPU has AVX2 (bitwise the same as the scalar code; false
+  // is the scalar code everywhere, the reference it is tested against — not a scene key).
   bool simd = true;
   // CG starts from the best point, in the energy norm, of v plus the span of the velocity's last
   // warm_start_history changes (that many matrix-vector products a step; sim/METHOD.md); 0

@@ -355,9 +355,10 @@ TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
   EXPECT_LT(diff, 1e-9 * moved);
 }
 
-// The per-tet phase four tets at a time (AVX2) against the scalar code, through a whole step:
-// a ball twisted at one end and held at the other for 60 steps (rotations up to ~0.1 rad a step,
-// lanes converging after different numbers of iterations), the same state to the bit.
+// The AVX2 code (the per-tet phase four tets at a time, the solve's block products a column to a
+// register) against the scalar code, through a whole step: a ball twisted at one end and held at
+// the other for 60 steps (rotations up to ~0.1 rad a step, lanes converging after different
+// numbers of iterations, SSOR-preconditioned CG), the same state to the bit.
 TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
   if (!simd_available()) GTEST_SKIP() << "no AVX2 on this CPU: the four-lane path does not run here";
   const MatX3 V0 = twisted_ball_mesh().V;
