@@ -168,7 +168,9 @@ void BM_HapticFeedback(benchmark::State& st) {
 }
 BENCHMARK(BM_HapticFeedback)->Unit(benchmark::kMicrosecond);
 
-BENCHMARK(BM_IdleBody)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+// A fixed window (steps 400–600, the probe on the tumour): with as many iterations as the library
+// chose, a long run went on into a later phase and /0 read 0.0025 or 0.27 ms from run to run.
+BENCHMARK(BM_IdleBody)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 #ifdef SOFTCONTACT_HAVE_RENDER
 // Frame output: render (4× MSAA, HUD) + PNG encode on the worker thread + atomic write, 1280×720.
