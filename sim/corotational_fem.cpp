@@ -45,6 +45,26 @@ struct ScalarBlocks {
   }
   static SIM_INLINE void add(V& a, const V& t) { a[0] += t[0], a[1] += t[1], a[2] += t[2]; }
   static SIM_INLINE void sub(V& a, const V& t) { a[0] -= t[0], a[1] -= t[1], a[2] -= t[2]; }
+  // The assembly's block updates (a tet corner pair's R·K·Rᵀ block, scaled): per entry (k, c),
+  // B(k, c) += e + (k == c ? d : nothing), e = la_k gb_c + gb_k ma_c (add_block) or
+  // (la_k gb_c − lo_k ob_c) + (gb_k ma_c − ob_k mo_c) (update_block: new minus old in one pass).
+  static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) {
+        double v = la[k] * gb[c] + gb[k] * ma[c];
+        if (k == c) v += d;
+        B(k, c) += v;
+      }
+  }
+  static SIM_INLINE void update_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& lo, const Vec3& mo,
+                                      const Vec3& gb, const Vec3& ob, double d) {
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) {
+        double v = (la[k] * gb[c] - lo[k] * ob[c]) + (gb[k] * ma[c] - ob[k] * mo[c]);
+        if (k == c) v += d;
+        B(k, c) += v;
+      }
+  }
 };
 struct AvxBlocks {
   using V = simd::d4;
@@ -67,6 +87,35 @@ struct AvxBlocks {
   }
   static SIM_INLINE void add(V& a, const V& t) { a += t; }
   static SIM_INLINE void sub(V& a, const V& t) { a -= t; }
+  // The block's nine entries, column-major, as two lane vectors (entries 0–3: (k, c) = (0,0),
+  // (1,0), (2,0), (0,1); 4–7: (1,1), (2,1), (0,2), (1,2)) and entry 8 = (2,2) alone; the diagonal
+  // ones are lane 0 of each vector and entry 8. The same per-entry operations as ScalarBlocks.
+  static SIM_INLINE V k0(const Vec3& a) { return V{a[0], a[1], a[2], a[0]}; }
+  static SIM_INLINE V c0(const Vec3& a) { return V{a[0], a[0], a[0], a[1]}; }
+  static SIM_INLINE V k1(const Vec3& a) { return V{a[1], a[2], a[0], a[1]}; }
+  static SIM_INLINE V c1(const Vec3& a) { return V{a[1], a[1], a[2], a[2]}; }
+  static SIM_INLINE void add_entries(Mat3& B, V e0, V e1, double e8, double d) {
+    const simd::m4 lane0 = {-1, 0, 0, 0};
+    e0 = lane0 ? e0 + d : e0;
+    e1 = lane0 ? e1 + d : e1;
+    double* b = B.data();
+    V b0, b1;
+    std::memcpy(&b0, b, sizeof(V));
+    std::memcpy(&b1, b + 4, sizeof(V));
+    b0 += e0, b1 += e1;
+    std::memcpy(b, &b0, sizeof(V));
+    std::memcpy(b + 4, &b1, sizeof(V));
+    b[8] += e8 + d;
+  }
+  static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
+    add_entries(B, k0(la) * c0(gb) + k0(gb) * c0(ma), k1(la) * c1(gb) + k1(gb) * c1(ma), la[2] * gb[2] + gb[2] * ma[2], d);
+  }
+  static SIM_INLINE void update_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& lo, const Vec3& mo,
+                                      const Vec3& gb, const Vec3& ob, double d) {
+    add_entries(B, (k0(la) * c0(gb) - k0(lo) * c0(ob)) + (k0(gb) * c0(ma) - k0(ob) * c0(mo)),
+                (k1(la) * c1(gb) - k1(lo) * c1(ob)) + (k1(gb) * c1(ma) - k1(ob) * c1(mo)),
+                (la[2] * gb[2] - lo[2] * ob[2]) + (gb[2] * ma[2] - ob[2] * mo[2]), d);
+  }
 };
 
 class CorotationalFEM final : public DeformableModel {
@@ -229,70 +278,10 @@ class CorotationalFEM final : public DeformableModel {
     // otherwise it changes by its turned tets only, each adding its blocks at the new rotation and
     // taking off those at the rotation they were built with (G_old_). A row with no turned tet
     // keeps its blocks (and its preconditioner block).
-    const auto& M = rd_.mass;
-    // f(B, b) for each block B = (i, b) of incidence m's corner whose position is ≥ i's (upper_).
-    auto for_upper = [&](int m, auto&& f) {
-      const size_t base = static_cast<size_t>(m) * 4;
-      const unsigned up = upper_[m];
-      for (int b = 0; b < 4; ++b)
-        if (up >> b & 1u) f(A_[slot_[base + b]], b);
-    };
-    // B(k, c) += e(k, c), plus d on the diagonal (e + d, then added), entry by entry in registers.
-    // (A column built in a temporary whose diagonal entry was then changed made every add read a
-    // 16-byte value just written in part by an 8-byte store: a store-forwarding stall, 28 % of the
-    // assembly's samples in perf.)
-    auto add_entries = [](Mat3& B, auto&& e, double d) {
-      for (int c = 0; c < 3; ++c)
-        for (int k = 0; k < 3; ++k) {
-          double v = e(k, c);
-          if (k == c) v += d;
-          B(k, c) += v;
-        }
-    };
-    // Tet t's blocks of corner a (incidence m) with gradients g, added to A_.
-    auto add_corner = [&](int t, int a, int m, const std::array<Vec3, 4>& g) {
-      const double V = rd_.volume[t] * cK;
-      const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
-      for_upper(m, [&](Mat3& B, int b) {
-        const Vec3& gb = g[b];
-        const double dg = mga.dot(gb);
-        add_entries(B, [&](int k, int c) { return lga[k] * gb[c] + gb[k] * mga[c]; }, dg);
-      });
-    };
-    // The same blocks' change from the gradients o they were built with to g, in one pass (one
-    // read-modify-write of each block instead of an add and a subtract).
-    auto update_corner = [&](int t, int a, int m, const std::array<Vec3, 4>& g, const std::array<Vec3, 4>& o) {
-      const double V = rd_.volume[t] * cK;
-      const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
-      const Vec3 loa = (V * lambda_) * o[a], moa = (V * mu_) * o[a];
-      for_upper(m, [&](Mat3& B, int b) {
-        const Vec3 &gb = g[b], &ob = o[b];
-        const double dg = mga.dot(gb) - moa.dot(ob);
-        add_entries(B, [&](int k, int c) { return (lga[k] * gb[c] - loa[k] * ob[c]) + (gb[k] * mga[c] - ob[k] * moa[c]); },
-                    dg);
-      });
-    };
+    const bool avx = use_avx();
     par(nv, [&](int i0, int i1) {
-      for (int i = i0; i < i1; ++i) {
-        const int r = rank_[i];
-        int turned = 0;
-        for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) turned += stale_[inc_[m] >> 2];
-        row_stale_[r] = turned > 0;
-        // Afresh when at least half the row's tets turned (the update would cost as much).
-        const bool afresh = rebuild_all || (turned > 0 && !opt_.stiffness_incremental) ||
-                            2 * turned >= inc_row_[i + 1] - inc_row_[i];
-        if (afresh)
-          for (int k = diag_[r]; k < row_[r + 1]; ++k) A_[k].setZero();
-        Vec3 f = Vec3::Zero();
-        for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
-          const int t = inc_[m] >> 2, a = inc_[m] & 3;
-          f.noalias() -= PV_[t] * grads_[t][a];
-          if (afresh) add_corner(t, a, m, G_[t]);
-          else if (stale_[t]) update_corner(t, a, m, G_[t], G_old_[t]);
-        }
-        if (afresh) A_[diag_[r]].diagonal().array() += M[i] * (1.0 + h * alpha_);
-        fe_.row(i) = f.transpose();
-      }
+      if (avx) assemble_rows_avx(i0, i1, h, cK, rebuild_all);
+      else assemble_rows<ScalarBlocks>(i0, i1, h, cK, rebuild_all);
     }, 256);
     // The blocks below the diagonal, as transposes, from the rows that rebuilt theirs.
     par(nv, [&](int r0, int r1) {
@@ -301,6 +290,7 @@ class CorotationalFEM final : public DeformableModel {
           if (row_stale_[col_[k]]) A_[k] = A_[mirror_[k]].transpose();
     }, 256);
     rhs_.resize(nv, 3);
+    const auto& M = rd_.mass;
     // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
     // ‖Mg‖) over the free vertices. Not ‖b‖ itself: at rest or in resting contact the terms cancel,
     // b → 0, and ‖r‖ ≤ tol·‖b‖ asks for ever more digits of a vanishing number (fig4 ran every
@@ -374,6 +364,51 @@ class CorotationalFEM final : public DeformableModel {
     });
   }
   bool use_avx() const { return opt_.simd && simd_available(); }
+  // The per-vertex gather of step() over vertices [i0, i1): elastic forces and stiffness rows.
+  // B: the block entries' code (ScalarBlocks / AvxBlocks, bitwise the same).
+  template <class B>
+  SIM_INLINE void assemble_rows(int i0, int i1, double h, double cK, bool rebuild_all) {
+    const auto& M = rd_.mass;
+    for (int i = i0; i < i1; ++i) {
+      const int r = rank_[i];
+      int turned = 0;
+      for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) turned += stale_[inc_[m] >> 2];
+      row_stale_[r] = turned > 0;
+      // Afresh when at least half the row's tets turned (the update would cost as much).
+      const bool afresh = rebuild_all || (turned > 0 && !opt_.stiffness_incremental) ||
+                          2 * turned >= inc_row_[i + 1] - inc_row_[i];
+      if (afresh)
+        for (int k = diag_[r]; k < row_[r + 1]; ++k) A_[k].setZero();
+      Vec3 f = Vec3::Zero();
+      for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
+        const int t = inc_[m] >> 2, a = inc_[m] & 3;
+        f.noalias() -= PV_[t] * grads_[t][a];
+        if (!afresh && !stale_[t]) continue;
+        // Tet t's blocks (a, b) for the b on or after a's row position (upper_), with its rotated
+        // gradients: added (afresh), or changed from the gradients they were built with (G_old_).
+        const double V = rd_.volume[t] * cK;
+        const std::array<Vec3, 4>& g = G_[t];
+        const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
+        const size_t base = static_cast<size_t>(m) * 4;
+        const unsigned up = upper_[m];
+        if (afresh) {
+          for (int b = 0; b < 4; ++b)
+            if (up >> b & 1u) B::add_block(A_[slot_[base + b]], lga, mga, g[b], mga.dot(g[b]));
+        } else {
+          const std::array<Vec3, 4>& o = G_old_[t];
+          const Vec3 loa = (V * lambda_) * o[a], moa = (V * mu_) * o[a];
+          for (int b = 0; b < 4; ++b)
+            if (up >> b & 1u)
+              B::update_block(A_[slot_[base + b]], lga, mga, loa, moa, g[b], o[b], mga.dot(g[b]) - moa.dot(o[b]));
+        }
+      }
+      if (afresh) A_[diag_[r]].diagonal().array() += M[i] * (1.0 + h * alpha_);
+      fe_.row(i) = f.transpose();
+    }
+  }
+  SIM_AVX2_FN void assemble_rows_avx(int i0, int i1, double h, double cK, bool rebuild_all) {
+    assemble_rows<AvxBlocks>(i0, i1, h, cK, rebuild_all);
+  }
   template <class B>
   SIM_INLINE void matvec_rows(const double* p, double* out, int i0, int i1) const {
     for (int i = i0; i < i1; ++i) {
