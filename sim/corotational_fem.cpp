@@ -48,22 +48,21 @@ struct ScalarBlocks {
   // The assembly's block updates (a tet corner pair's R·K·Rᵀ block, scaled): per entry (k, c),
   // B(k, c) += e + (k == c ? d : nothing), e = la_k gb_c + gb_k ma_c (add_block) or
   // (la_k gb_c − lo_k ob_c) + (gb_k ma_c − ob_k mo_c) (update_block: new minus old in one pass).
-  static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
+  template <class E>
+  static SIM_INLINE void add_entries(Mat3& B, E&& e, double d) {
     for (int c = 0; c < 3; ++c)
       for (int k = 0; k < 3; ++k) {
-        double v = la[k] * gb[c] + gb[k] * ma[c];
+        double v = e(k, c);
         if (k == c) v += d;
         B(k, c) += v;
       }
   }
+  static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
+    add_entries(B, [&](int k, int c) { return la[k] * gb[c] + gb[k] * ma[c]; }, d);
+  }
   static SIM_INLINE void update_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& lo, const Vec3& mo,
                                       const Vec3& gb, const Vec3& ob, double d) {
-    for (int c = 0; c < 3; ++c)
-      for (int k = 0; k < 3; ++k) {
-        double v = (la[k] * gb[c] - lo[k] * ob[c]) + (gb[k] * ma[c] - ob[k] * mo[c]);
-        if (k == c) v += d;
-        B(k, c) += v;
-      }
+    add_entries(B, [&](int k, int c) { return (la[k] * gb[c] - lo[k] * ob[c]) + (gb[k] * ma[c] - ob[k] * mo[c]); }, d);
   }
 };
 struct AvxBlocks {
