@@ -8,9 +8,9 @@
 // preconditioned with SSOR (Eisenstat's trick) or block Jacobi (solver.preconditioner). The linear
 // system is held in the sweep order: vertices by colour, so no two rows of a colour couple.
 // Threads (solver.threads): the per-tet rotations and stresses, the per-row gathers of forces and
-// stiffness blocks, and block Jacobi's matrix-vector products and preconditioner run in parallel,
-// each item writing only its own output; reductions and the SSOR sweeps stay serial in a fixed
-// order, so any thread count is bitwise identical. Where the CPU has AVX2 the sweeps' and products'
+// stiffness blocks, the matrix-vector products, the preconditioners and the SSOR sweeps (colour by
+// colour) run in parallel, each item writing only its own output; every sum is taken in one fixed
+// order (per-row parts, added by position), so any thread count is bitwise identical. Where the CPU has AVX2 the sweeps' and products'
 // 3×3 blocks are multiplied a column to a register (AvxBlocks), bitwise the scalar code.
 #include <algorithm>
 #include <array>
@@ -150,6 +150,11 @@ class CorotationalFEM final : public DeformableModel {
       std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) { return colour[a] < colour[b]; });
       rank_.resize(nv);
       for (int r = 0; r < nv; ++r) rank_[order_[r]] = r;
+      // Each colour's positions [colour_start_[c], colour_start_[c + 1]).
+      colour_start_.assign(1, 0);
+      for (int r = 0; r < nv; ++r)
+        if (r > 0 && colour[order_[r]] != colour[order_[r - 1]]) colour_start_.push_back(r);
+      colour_start_.push_back(nv);
     }
     // Block-CSR pattern over positions: row r holds r and its edge neighbours' positions, ascending
     // (those before diag_[r] are L, after it U, for the sweeps).
@@ -543,36 +548,28 @@ class CorotationalFEM final : public DeformableModel {
   // vector, so their columns add nothing. Serial, so the same result for any thread count.
   StepStats cg_ssor(double rr, double scale2) {
     const int nv = static_cast<int>(vp_.rows());
-    using CMap = Eigen::Map<const Vec3>;
-    using VMap = Eigen::Map<Vec3>;
     for (MatX3* w : {&rho_, &drho_, &s_, &p_, &t_, &y_, &q_v_}) w->setZero(nv, 3);
-    const Mat3* A = A_.data();
-    double *V = vp_.data(), *R = r_.data(), *RHO = rho_.data(), *DRHO = drho_.data(), *PT = p_.data(), *Y = y_.data(),
-           *AP = q_v_.data();
-    const bool avx = use_avx();
     // ρ = (D + L)⁻¹ r, Dρ, γ = ρᵀDρ (= rᵀ M⁻¹ r).
-    double gamma = avx ? ssor_start_avx() : ssor_start<ScalarBlocks>();
+    double gamma = sweep(Sweep::Start);
     double beta = 0;
     const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
     StepStats st;
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
-      if (avx) ssor_backward_avx(beta);
-      else ssor_backward<ScalarBlocks>(beta);
-      const double delta = avx ? ssor_forward_avx() : ssor_forward<ScalarBlocks>();
+      beta_ssor_ = beta;
+      sweep(Sweep::Backward);
+      const double delta = sweep(Sweep::Forward);
       if (!(delta > 0)) break;  // not positive definite along p̃ (cannot happen for SPD A): stop
-      const double alpha = gamma / delta;
+      alpha_ssor_ = gamma / delta;
       double gamma2 = 0;
       rr = 0;
-      for (int r = 0; r < nv; ++r) {
-        if (fixed_p_[r]) continue;
-        VMap(V + 3 * r) += alpha * CMap(PT + 3 * r);
-        const Vec3 x = CMap(RHO + 3 * r) - alpha * (CMap(PT + 3 * r) + CMap(Y + 3 * r)), dx = A[diag_[r]] * x;
-        VMap(RHO + 3 * r) = x;
-        VMap(DRHO + 3 * r) = dx;
-        gamma2 += x.dot(dx);
-        const Vec3 ri = CMap(R + 3 * r) - alpha * CMap(AP + 3 * r);
-        VMap(R + 3 * r) = ri;
-        rr += ri.squaredNorm();
+      if (parallel_rows(nv, kUpdateItems)) {
+        red_.resize(nv);
+        red2_.resize(nv);
+        par(nv, [&](int r0, int r1) { ssor_update(r0, r1, red_.data(), red2_.data()); }, kUpdateItems);
+        ordered_sum(red_, gamma2);
+        ordered_sum(red2_, rr);
+      } else {
+        ssor_update(0, nv, nullptr, nullptr, &gamma2, &rr);
       }
       beta = gamma2 / gamma;
       gamma = gamma2;
@@ -581,16 +578,88 @@ class CorotationalFEM final : public DeformableModel {
     st.residual = std::sqrt(rr / scale2);
     return st;
   }
-  // The SSOR sweeps of cg_ssor, over the vectors by position; B: the block products' code.
-  // ρ = (D + L)⁻¹ r, Dρ; returns γ = ρᵀDρ.
-  template <class B>
-  SIM_INLINE double ssor_start() {
-    using CMap = Eigen::Map<const Vec3>;
+  // The sweeps run serially, or — with threads — colour by colour, each colour's rows side by side
+  // (no two rows of a colour couple, so a row reads only rows of colours already swept and writes
+  // only its own). A sweep's sum is then taken from per-row values in ascending position order,
+  // which is the serial loop's order: bitwise the same for any thread count.
+  enum class Sweep { Start, Backward, Forward };
+  static constexpr int kSweepItems = 64, kUpdateItems = 256;  // rows per extra thread, at least
+  bool parallel_rows(int n, int min_items) const { return pool_ && own_threads_ && n >= 2 * min_items; }
+  // Σ v[r] over the free rows, ascending (the serial loops' order).
+  void ordered_sum(const std::vector<double>& v, double& sum) const {
+    for (int r = 0; r < static_cast<int>(v.size()); ++r)
+      if (!fixed_p_[r]) sum += v[r];
+  }
+  double sweep(Sweep which) {
     const int nv = static_cast<int>(vp_.rows());
+    const bool avx = use_avx();
+    auto rows = [&](int r0, int r1, double* red, double* sum) {
+      if (which == Sweep::Start) {
+        if (avx) ssor_start_avx(r0, r1, red, sum);
+        else ssor_start<ScalarBlocks>(r0, r1, red, sum);
+      } else if (which == Sweep::Backward) {
+        if (avx) ssor_backward_avx(r0, r1);
+        else ssor_backward<ScalarBlocks>(r0, r1);
+      } else {
+        if (avx) ssor_forward_avx(r0, r1, red, sum);
+        else ssor_forward<ScalarBlocks>(r0, r1, red, sum);
+      }
+    };
+    double sum = 0;
+    if (!parallel_rows(nv, kSweepItems)) {
+      rows(0, nv, nullptr, &sum);
+      return sum;
+    }
+    red_.resize(nv);
+    const int nc = static_cast<int>(colour_start_.size()) - 1;
+    for (int k = 0; k < nc; ++k) {
+      const int c = which == Sweep::Backward ? nc - 1 - k : k;
+      const int c0 = colour_start_[c], c1 = colour_start_[c + 1];
+      par(c1 - c0, [&](int a, int b) { rows(c0 + a, c0 + b, red_.data(), nullptr); }, kSweepItems);
+    }
+    if (which != Sweep::Backward) ordered_sum(red_, sum);
+    return sum;
+  }
+  // Each row's part of a sweep's sum goes to red[r] (side by side) or is added, in row order, to
+  // the local acc (serial; the caller adds acc to *sum once, which starts at 0: the serial loop's
+  // own sum).
+  static SIM_INLINE void reduce(double v, int r, double* red, double& acc) {
+    if (red) red[r] = v;
+    else acc += v;
+  }
+  // cg_ssor's per-row update over [r0, r1): v += αp̃, ρ −= α(p̃ + y), Dρ, r −= α·Ap̃; the parts of
+  // γ' = ρᵀDρ and ‖r‖² to red/red2 or to *gamma2/*rr (as reduce).
+  void ssor_update(int r0, int r1, double* red, double* red2, double* gamma2 = nullptr, double* rr = nullptr) {
+    using CMap = Eigen::Map<const Vec3>;
+    using VMap = Eigen::Map<Vec3>;
+    const Mat3* A = A_.data();
+    const double alpha = alpha_ssor_;
+    double *V = vp_.data(), *R = r_.data(), *RHO = rho_.data(), *DRHO = drho_.data();
+    const double *PT = p_.data(), *Y = y_.data(), *AP = q_v_.data();
+    double g = 0, n = 0;
+    for (int r = r0; r < r1; ++r) {
+      if (fixed_p_[r]) continue;
+      VMap(V + 3 * r) += alpha * CMap(PT + 3 * r);
+      const Vec3 x = CMap(RHO + 3 * r) - alpha * (CMap(PT + 3 * r) + CMap(Y + 3 * r)), dx = A[diag_[r]] * x;
+      VMap(RHO + 3 * r) = x;
+      VMap(DRHO + 3 * r) = dx;
+      reduce(x.dot(dx), r, red, g);
+      const Vec3 ri = CMap(R + 3 * r) - alpha * CMap(AP + 3 * r);
+      VMap(R + 3 * r) = ri;
+      reduce(ri.squaredNorm(), r, red2, n);
+    }
+    if (gamma2) *gamma2 += g;
+    if (rr) *rr += n;
+  }
+  // The SSOR sweeps of cg_ssor over positions [r0, r1), on the vectors by position; B: the block
+  // products' code. Start: ρ = (D + L)⁻¹ r, Dρ; the parts of γ = ρᵀDρ.
+  template <class B>
+  SIM_INLINE void ssor_start(int r0, int r1, double* red, double* sum) {
+    using CMap = Eigen::Map<const Vec3>;
     const double *R = r_.data();
     double *RHO = rho_.data(), *DRHO = drho_.data();
-    double gamma = 0;
-    for (int r = 0; r < nv; ++r) {
+    double g = 0;
+    for (int r = r0; r < r1; ++r) {
       if (fixed_p_[r]) continue;
       typename B::V acc = B::load(R + 3 * r);
       for (int k = row_[r]; k < diag_[r]; ++k) B::sub(acc, B::mul(A_[k], RHO + 3 * col_[k]));
@@ -598,19 +667,19 @@ class CorotationalFEM final : public DeformableModel {
       B::store(acc, a);
       B::store(B::mul(Pinv_[r], a), RHO + 3 * r);
       B::store(B::mul(A_[diag_[r]], RHO + 3 * r), DRHO + 3 * r);
-      gamma += CMap(RHO + 3 * r).dot(CMap(DRHO + 3 * r));
+      reduce(CMap(RHO + 3 * r).dot(CMap(DRHO + 3 * r)), r, red, g);
     }
-    return gamma;
+    if (sum) *sum += g;
   }
-  // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending.
+  // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending (serially).
   template <class B>
-  SIM_INLINE void ssor_backward(double beta) {
+  SIM_INLINE void ssor_backward(int r0, int r1) {
     using CMap = Eigen::Map<const Vec3>;
     using VMap = Eigen::Map<Vec3>;
-    const int nv = static_cast<int>(vp_.rows());
+    const double beta = beta_ssor_;
     const double* DRHO = drho_.data();
     double *S = s_.data(), *PT = p_.data(), *T = t_.data();
-    for (int r = nv - 1; r >= 0; --r) {
+    for (int r = r1 - 1; r >= r0; --r) {
       if (fixed_p_[r]) continue;
       const Vec3 si = CMap(DRHO + 3 * r) + beta * CMap(S + 3 * r);
       typename B::V acc = B::zero();
@@ -621,15 +690,14 @@ class CorotationalFEM final : public DeformableModel {
       B::store(B::mul(Pinv_[r], d), PT + 3 * r);
     }
   }
-  // Forward: y = (D + L)⁻¹ t, A p̃ = L p̃ + s, positions ascending; returns δ = sᵀ(p̃ + y) = p̃ᵀ A p̃.
+  // Forward: y = (D + L)⁻¹ t, A p̃ = L p̃ + s, positions ascending; the parts of δ = sᵀ(p̃ + y) = p̃ᵀ A p̃.
   template <class B>
-  SIM_INLINE double ssor_forward() {
+  SIM_INLINE void ssor_forward(int r0, int r1, double* red, double* sum) {
     using CMap = Eigen::Map<const Vec3>;
-    const int nv = static_cast<int>(vp_.rows());
     const double *S = s_.data(), *PT = p_.data(), *T = t_.data();
     double *Y = y_.data(), *AP = q_v_.data();
-    double delta = 0;
-    for (int r = 0; r < nv; ++r) {
+    double d = 0;
+    for (int r = r0; r < r1; ++r) {
       if (fixed_p_[r]) continue;
       typename B::V acc = B::load(T + 3 * r), lp = B::load(S + 3 * r);
       for (int k = row_[r]; k < diag_[r]; ++k) {
@@ -640,13 +708,13 @@ class CorotationalFEM final : public DeformableModel {
       B::store(acc, a);
       B::store(lp, AP + 3 * r);
       B::store(B::mul(Pinv_[r], a), Y + 3 * r);
-      delta += CMap(S + 3 * r).dot(CMap(PT + 3 * r) + CMap(Y + 3 * r));
+      reduce(CMap(S + 3 * r).dot(CMap(PT + 3 * r) + CMap(Y + 3 * r)), r, red, d);
     }
-    return delta;
+    if (sum) *sum += d;
   }
-  SIM_AVX2_FN double ssor_start_avx() { return ssor_start<AvxBlocks>(); }
-  SIM_AVX2_FN void ssor_backward_avx(double beta) { ssor_backward<AvxBlocks>(beta); }
-  SIM_AVX2_FN double ssor_forward_avx() { return ssor_forward<AvxBlocks>(); }
+  SIM_AVX2_FN void ssor_start_avx(int r0, int r1, double* red, double* sum) { ssor_start<AvxBlocks>(r0, r1, red, sum); }
+  SIM_AVX2_FN void ssor_backward_avx(int r0, int r1) { ssor_backward<AvxBlocks>(r0, r1); }
+  SIM_AVX2_FN void ssor_forward_avx(int r0, int r1, double* red, double* sum) { ssor_forward<AvxBlocks>(r0, r1, red, sum); }
 
   MatX4i T_;
   MatX3 X0_;
@@ -658,6 +726,7 @@ class CorotationalFEM final : public DeformableModel {
   double h_built_ = -1;                           // Δt the stiffness blocks were built for
   std::vector<std::array<Vec3, 4>> grads_;
   std::vector<int> order_, rank_;  // the sweep order: the vertex at each position, each vertex's position
+  std::vector<int> colour_start_;  // the first position of each colour, then nv (no two rows of a colour couple)
   std::vector<int> row_, col_, diag_, mirror_;  // block-CSR over positions
   std::vector<int> slot_;             // per incidence m (tet t, corner a), 4 each: the slot of block (a, b) in A_
   std::vector<unsigned char> upper_;  // per incidence: bit b set when b's position ≥ a's (the blocks a row sums)
@@ -670,6 +739,8 @@ class CorotationalFEM final : public DeformableModel {
   std::vector<MatX3> hist_, dir_, adir_;  // warm starts of the last steps; extrapolation directions, A times them (by position)
   MatX3 fe_;                                                  // elastic forces, by vertex
   MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
+  std::vector<double> red_, red2_;  // per-row parts of the SSOR sums (threads), by position
+  double alpha_ssor_ = 0, beta_ssor_ = 0;  // this CG iteration's α (update) and β (backward sweep)
 };
 
 }  // namespace
