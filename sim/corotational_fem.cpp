@@ -32,6 +32,15 @@ namespace {
 // code (three entries) and AVX2 code (rows 0–2 in the lanes 0–2 of one register, lane 3 zero) do
 // exactly these operations per entry, so both give bitwise the same result (sim/simd.hpp's
 // contract; this file is built with -ffp-contract=off).
+// A·x for a 3×3 block, inline, entry by entry in the order Eigen 3.4's (out-of-line) 3×3 product
+// takes — rows 0 and 1 (p0 + p1) + p2, row 2 p0 + (p1 + p2) — so the state stays bitwise what it
+// was with Eigen's call (the pinned hash), without the call: a turned tet's four rotated
+// gradients and the CG update's Dρ were 2 % of the fig6 step as calls.
+SIM_INLINE Vec3 mul3(const Mat3& A, const Vec3& x) {
+  return Vec3((A(0, 0) * x[0] + A(0, 1) * x[1]) + A(0, 2) * x[2], (A(1, 0) * x[0] + A(1, 1) * x[1]) + A(1, 2) * x[2],
+              A(2, 0) * x[0] + (A(2, 1) * x[1] + A(2, 2) * x[2]));
+}
+
 struct ScalarBlocks {
   using V = std::array<double, 3>;
   static SIM_INLINE V load(const double* p) { return {p[0], p[1], p[2]}; }
@@ -267,7 +276,7 @@ class CorotationalFEM final : public DeformableModel {
         q_built_[t] = q_[t];
         if (!rebuild_all) G_old_[t] = G_[t];
         const Mat3 R = rotation_matrix(q_[t]);
-        for (int a = 0; a < 4; ++a) G_[t][a] = R * grads_[t][a];
+        for (int a = 0; a < 4; ++a) G_[t][a] = mul3(R, grads_[t][a]);
       }
     }, 512);
     // Per vertex, independent (a gather over the tets at vertex i, in ascending tet order, in
@@ -640,7 +649,7 @@ class CorotationalFEM final : public DeformableModel {
     for (int r = r0; r < r1; ++r) {
       if (fixed_p_[r]) continue;
       VMap(V + 3 * r) += alpha * CMap(PT + 3 * r);
-      const Vec3 x = CMap(RHO + 3 * r) - alpha * (CMap(PT + 3 * r) + CMap(Y + 3 * r)), dx = A[diag_[r]] * x;
+      const Vec3 x = CMap(RHO + 3 * r) - alpha * (CMap(PT + 3 * r) + CMap(Y + 3 * r)), dx = mul3(A[diag_[r]], x);
       VMap(RHO + 3 * r) = x;
       VMap(DRHO + 3 * r) = dx;
       reduce(x.dot(dx), r, red, g);
