@@ -10,8 +10,9 @@
 // Threads (solver.threads): the per-tet rotations and stresses, the per-row gathers of forces and
 // stiffness blocks, the matrix-vector products, the preconditioners and the SSOR sweeps (colour by
 // colour) run in parallel, each item writing only its own output; every sum is taken in one fixed
-// order (per-row parts, added by position), so any thread count is bitwise identical. Where the CPU has AVX2 the sweeps' and products'
-// 3×3 blocks are multiplied a column to a register (AvxBlocks), bitwise the scalar code.
+// order (per-row parts, added by position), so any thread count is bitwise identical. Where the
+// CPU has AVX2 the sweeps' and products' 3×3 blocks are multiplied a column to a register
+// (AvxBlocks), bitwise the scalar code.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -27,20 +28,20 @@
 namespace sim {
 namespace {
 
-// The solve's 3×3 block products (a block column-major, as Mat3 stores it; vectors as 3 doubles):
-// t = B·x entry by entry as (B(i,0)·x0 + B(i,1)·x1) + B(i,2)·x2, then acc + t or acc − t. Scalar
-// code (three entries) and AVX2 code (rows 0–2 in the lanes 0–2 of one register, lane 3 zero) do
-// exactly these operations per entry, so both give bitwise the same result (sim/simd.hpp's
-// contract; this file is built with -ffp-contract=off).
 // A·x for a 3×3 block, inline, entry by entry in the order Eigen 3.4's (out-of-line) 3×3 product
 // takes — rows 0 and 1 (p0 + p1) + p2, row 2 p0 + (p1 + p2) — so the state stays bitwise what it
 // was with Eigen's call (the pinned hash), without the call: a turned tet's four rotated
-// gradients and the CG update's Dρ were 2 % of the fig6 step as calls.
+// gradients and the CG update's Dρ were ~31k calls a fig6 step (1.7 % of its instructions).
 SIM_INLINE Vec3 mul3(const Mat3& A, const Vec3& x) {
   return Vec3((A(0, 0) * x[0] + A(0, 1) * x[1]) + A(0, 2) * x[2], (A(1, 0) * x[0] + A(1, 1) * x[1]) + A(1, 2) * x[2],
               A(2, 0) * x[0] + (A(2, 1) * x[1] + A(2, 2) * x[2]));
 }
 
+// The solve's 3×3 block products (a block column-major, as Mat3 stores it; vectors as 3 doubles):
+// t = B·x entry by entry as (B(i,0)·x0 + B(i,1)·x1) + B(i,2)·x2, then acc + t or acc − t. Scalar
+// code (three entries) and AVX2 code (rows 0–2 in the lanes 0–2 of one register, lane 3 zero) do
+// exactly these operations per entry, so both give bitwise the same result (sim/simd.hpp's
+// contract; this file is built with -ffp-contract=off).
 struct ScalarBlocks {
   using V = std::array<double, 3>;
   static SIM_INLINE V load(const double* p) { return {p[0], p[1], p[2]}; }
@@ -554,7 +555,8 @@ class CorotationalFEM final : public DeformableModel {
   // backward sweep (the blocks after the diagonal) and one forward sweep (before it, each block
   // used twice: for (D + L)⁻¹ and for L p̃, which keeps the true residual's recurrence r −= α A p̃,
   // A p̃ = L p̃ + s): one pass over A, as a matrix-vector product. Fixed rows are zero in every
-  // vector, so their columns add nothing. Serial, so the same result for any thread count.
+  // vector, so their columns add nothing. With threads the sweeps and the update run side by side
+  // (sweep(); every sum in position order), so the same result for any thread count.
   StepStats cg_ssor(double rr, double scale2) {
     const int nv = static_cast<int>(vp_.rows());
     for (MatX3* w : {&rho_, &drho_, &s_, &p_, &t_, &y_, &q_v_}) w->setZero(nv, 3);
@@ -680,7 +682,7 @@ class CorotationalFEM final : public DeformableModel {
     }
     if (sum) *sum += g;
   }
-  // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending (serially).
+  // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending within [r0, r1).
   template <class B>
   SIM_INLINE void ssor_backward(int r0, int r1) {
     using CMap = Eigen::Map<const Vec3>;
