@@ -23,6 +23,8 @@ typedef decltype(d4{} < d4{}) m4;
 #define SIM_AVX2_FN __attribute__((target("avx2")))
 SIM_INLINE bool any(bool m) { return m; }
 SIM_INLINE bool any(m4 m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+SIM_INLINE bool all(bool m) { return m; }
+SIM_INLINE bool all(m4 m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
 SIM_INLINE double vsqrt(double x) { return std::sqrt(x); }
 // Per lane; the user is built with -fno-math-errno, so this is vsqrtpd (correctly rounded, as
 // std::sqrt is) and not four sqrtsd with an errno branch each.
