@@ -21,7 +21,7 @@ struct Material {
 // The conjugate-gradient preconditioner (sim/METHOD.md, "The linear solve").
 enum class Preconditioner {
   Ssor,         // symmetric block Gauss–Seidel, applied with Eisenstat's trick (one pass over A per
-                // iteration, as a matrix-vector product); its sweeps run on one thread
+                // iteration, as a matrix-vector product); with threads, its sweeps colour by colour
   BlockJacobi,  // the 3×3 diagonal blocks' inverses; matrix-vector products on the pool
 };
 
@@ -48,7 +48,7 @@ struct SolverOptions {
   // starts from v (scene key solver.warm_start_history, 0–8).
   int warm_start_history = 2;
   int xpbd_iterations = 10;        // XPBD: Gauss–Seidel sweeps per step
-  int threads = 1;                 // FEM rotation phase and CG row loops of a body; independent bodies side by side; any count gives bitwise the same result
+  int threads = 1;                 // FEM rotation phase, assembly and CG row loops and sweeps of a body; independent bodies side by side; any count gives bitwise the same result
 };
 
 }  // namespace sim
