@@ -566,21 +566,20 @@ class CorotationalFEM final : public DeformableModel {
     const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
     StepStats st;
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
-      beta_ssor_ = beta;
-      sweep(Sweep::Backward);
+      sweep(Sweep::Backward, beta);
       const double delta = sweep(Sweep::Forward);
       if (!(delta > 0)) break;  // not positive definite along p̃ (cannot happen for SPD A): stop
-      alpha_ssor_ = gamma / delta;
+      const double alpha = gamma / delta;
       double gamma2 = 0;
       rr = 0;
       if (parallel_rows(nv, kUpdateItems)) {
         red_.resize(nv);
         red2_.resize(nv);
-        par(nv, [&](int r0, int r1) { ssor_update(r0, r1, red_.data(), red2_.data()); }, kUpdateItems);
+        par(nv, [&](int r0, int r1) { ssor_update(r0, r1, alpha, red_.data(), red2_.data()); }, kUpdateItems);
         ordered_sum(red_, gamma2);
         ordered_sum(red2_, rr);
       } else {
-        ssor_update(0, nv, nullptr, nullptr, &gamma2, &rr);
+        ssor_update(0, nv, alpha, nullptr, nullptr, &gamma2, &rr);
       }
       beta = gamma2 / gamma;
       gamma = gamma2;
@@ -601,7 +600,8 @@ class CorotationalFEM final : public DeformableModel {
     for (int r = 0; r < static_cast<int>(v.size()); ++r)
       if (!fixed_p_[r]) sum += v[r];
   }
-  double sweep(Sweep which) {
+  // beta: the backward sweep's β (s = Dρ + βs); unused by the others.
+  double sweep(Sweep which, double beta = 0) {
     const int nv = static_cast<int>(vp_.rows());
     const bool avx = use_avx();
     auto rows = [&](int r0, int r1, double* red, double* sum) {
@@ -609,8 +609,8 @@ class CorotationalFEM final : public DeformableModel {
         if (avx) ssor_start_avx(r0, r1, red, sum);
         else ssor_start<ScalarBlocks>(r0, r1, red, sum);
       } else if (which == Sweep::Backward) {
-        if (avx) ssor_backward_avx(r0, r1);
-        else ssor_backward<ScalarBlocks>(r0, r1);
+        if (avx) ssor_backward_avx(r0, r1, beta);
+        else ssor_backward<ScalarBlocks>(r0, r1, beta);
       } else {
         if (avx) ssor_forward_avx(r0, r1, red, sum);
         else ssor_forward<ScalarBlocks>(r0, r1, red, sum);
@@ -640,11 +640,11 @@ class CorotationalFEM final : public DeformableModel {
   }
   // cg_ssor's per-row update over [r0, r1): v += αp̃, ρ −= α(p̃ + y), Dρ, r −= α·Ap̃; the parts of
   // γ' = ρᵀDρ and ‖r‖² to red/red2 or to *gamma2/*rr (as reduce).
-  void ssor_update(int r0, int r1, double* red, double* red2, double* gamma2 = nullptr, double* rr = nullptr) {
+  void ssor_update(int r0, int r1, double alpha, double* red, double* red2, double* gamma2 = nullptr,
+                   double* rr = nullptr) {
     using CMap = Eigen::Map<const Vec3>;
     using VMap = Eigen::Map<Vec3>;
     const Mat3* A = A_.data();
-    const double alpha = alpha_ssor_;
     double *V = vp_.data(), *R = r_.data(), *RHO = rho_.data(), *DRHO = drho_.data();
     const double *PT = p_.data(), *Y = y_.data(), *AP = q_v_.data();
     double g = 0, n = 0;
@@ -684,10 +684,9 @@ class CorotationalFEM final : public DeformableModel {
   }
   // Backward: s = Dρ + βs, t = U p̃, p̃ = D⁻¹ (s − t), positions descending within [r0, r1).
   template <class B>
-  SIM_INLINE void ssor_backward(int r0, int r1) {
+  SIM_INLINE void ssor_backward(int r0, int r1, double beta) {
     using CMap = Eigen::Map<const Vec3>;
     using VMap = Eigen::Map<Vec3>;
-    const double beta = beta_ssor_;
     const double* DRHO = drho_.data();
     double *S = s_.data(), *PT = p_.data(), *T = t_.data();
     for (int r = r1 - 1; r >= r0; --r) {
@@ -724,7 +723,7 @@ class CorotationalFEM final : public DeformableModel {
     if (sum) *sum += d;
   }
   SIM_AVX2_FN void ssor_start_avx(int r0, int r1, double* red, double* sum) { ssor_start<AvxBlocks>(r0, r1, red, sum); }
-  SIM_AVX2_FN void ssor_backward_avx(int r0, int r1) { ssor_backward<AvxBlocks>(r0, r1); }
+  SIM_AVX2_FN void ssor_backward_avx(int r0, int r1, double beta) { ssor_backward<AvxBlocks>(r0, r1, beta); }
   SIM_AVX2_FN void ssor_forward_avx(int r0, int r1, double* red, double* sum) { ssor_forward<AvxBlocks>(r0, r1, red, sum); }
 
   MatX4i T_;
@@ -751,7 +750,6 @@ class CorotationalFEM final : public DeformableModel {
   MatX3 fe_;                                                  // elastic forces, by vertex
   MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
   std::vector<double> red_, red2_;  // per-row parts of the SSOR sums (threads), by position
-  double alpha_ssor_ = 0, beta_ssor_ = 0;  // this CG iteration's α (update) and β (backward sweep)
 };
 
 }  // namespace

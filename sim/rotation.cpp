@@ -59,25 +59,8 @@ SIM_INLINE void rt_times(const T* r, const T* a, T* s) {
     for (int j = 0; j < 3; ++j) s[3 * i + j] = r[i] * a[j] + r[3 + i] * a[3 + j] + r[6 + i] * a[6 + j];
 }
 
-// The warm-started iteration on q = (w, x, y, z) for A = a (row-major), lanes in `active`.
-// Returns the iterations run (the most of any lane).
-template <class T, class M>
-SIM_INLINE int iterate_on(const T* A, const T& sc, T* q, M active, int max_iter, double tol);
-template <class T, class M>
-SIM_INLINE int rotation_iterate(const T* a, T* q, M active, int max_iter, double tol) {
-  T n2 = a[0] * a[0];
-  for (int k = 1; k < 9; ++k) n2 += a[k] * a[k];
-  const T scale = vsqrt(n2);
-  active = active & (scale > 0) & (scale <= DBL_MAX);  // nothing to rotate towards: keep q
-  // Every lane regular (the usual case): iterate on a itself. Otherwise the lanes that start
-  // inactive iterate on the identity (no division by a zero scale). The same values either way;
-  // the first saves the copy and its registers (the four-lane kernel spilled them).
-  if (all(active)) return iterate_on(a, scale, q, active, max_iter, tol);
-  T A[9];
-  for (int k = 0; k < 9; ++k) A[k] = sel(active, a[k], T{} + (k % 4 == 0 ? 1.0 : 0.0));
-  return iterate_on(A, sel(active, scale, T{} + 1.0), q, active, max_iter, tol);
-}
-// The iteration of rotation_iterate on A (scale sc), lanes in `active`.
+// The iteration of rotation_iterate on A (scale sc), lanes in `active`. Returns the iterations run
+// (the most of any lane).
 template <class T, class M>
 SIM_INLINE int iterate_on(const T* A, const T& sc, T* q, M active, int max_iter, double tol) {
   const double tol2 = tol * tol;
@@ -124,6 +107,23 @@ SIM_INLINE int iterate_on(const T* A, const T& sc, T* q, M active, int max_iter,
     active = active & !(newton & (dd * vsqrt(dd) < tol));
   }
   return it;
+}
+
+// The warm-started iteration on q = (w, x, y, z) for A = a (row-major), lanes in `active`.
+// Returns the iterations run (the most of any lane).
+template <class T, class M>
+SIM_INLINE int rotation_iterate(const T* a, T* q, M active, int max_iter, double tol) {
+  T n2 = a[0] * a[0];
+  for (int k = 1; k < 9; ++k) n2 += a[k] * a[k];
+  const T scale = vsqrt(n2);
+  active = active & (scale > 0) & (scale <= DBL_MAX);  // nothing to rotate towards: keep q
+  // Every lane regular (the usual case): iterate on a itself. Otherwise the lanes that start
+  // inactive iterate on the identity (no division by a zero scale). The same values either way;
+  // the first saves the copy and its registers (the four-lane kernel spilled them).
+  if (all(active)) return iterate_on(a, scale, q, active, max_iter, tol);
+  T A[9];
+  for (int k = 0; k < 9; ++k) A[k] = sel(active, a[k], T{} + (k % 4 == 0 ? 1.0 : 0.0));
+  return iterate_on(A, sel(active, scale, T{} + 1.0), q, active, max_iter, tol);
 }
 
 // One tet per lane: x_k (k = 0..3, each 3 coordinates), Dm⁻¹ (column-major, as Eigen stores it:
