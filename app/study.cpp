@@ -268,7 +268,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
   std::vector<long long> sample_step;
   for (double ts : sample_t) sample_step.push_back(std::llround(ts / d.dt));
   size_t next = 0;
-  std::vector<double> st[7];
+  std::vector<double> st[10];
   long long cg = 0;
   double total = 0;
   for (int k = 0; k < d.steps; ++k) {
@@ -290,8 +290,9 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
     d.max_depth = std::max(d.max_depth, r.max_depth);
     d.tunnelling += r.probe_tunnelling;
     cg += r.solver_iterations;
-    const double v[7] = {r.ms.detect, r.ms.depth, r.ms.penalty, r.ms.stage3, r.ms.stage4, r.ms.integrate, r.ms.total()};
-    for (int i = 0; i < 7; ++i) st[i].push_back(v[i]);
+    const double v[10] = {r.ms.detect, r.ms.depth, r.ms.penalty, r.ms.stage3, r.ms.stage4, r.ms.integrate, r.ms.total(),
+                          r.ms.model.rotate, r.ms.model.assemble, r.ms.model.solve};
+    for (int i = 0; i < 10; ++i) st[i].push_back(v[i]);
     if (!region)
       for (int b = 0; b < nb; ++b)
         for (int vtx : w.bodies()[b]->colliding) d.ever[b][vtx] = 1;
@@ -323,6 +324,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
   d.med.detect = median(st[0]), d.med.depth = median(st[1]), d.med.penalty = median(st[2]);
   d.med.stage3 = median(st[3]), d.med.stage4 = median(st[4]), d.med.integrate = median(st[5]);
   d.ms_step = median(st[6]);
+  d.med.model = {median(st[7]), median(st[8]), median(st[9])};
   d.ms_mean = d.steps ? total / d.steps : 0;
   d.cg_mean = d.steps ? double(cg) / d.steps : 0;
   return true;
@@ -343,13 +345,14 @@ struct Row {
 std::string csv_text(const std::vector<Row>& rows) {
   std::ostringstream o;
   o << "knob,value,baseline,reference,tets,vertices,dt,steps,ms_step,ms_detect,ms_depth,ms_penalty,ms_stage3,ms_stage4,"
-       "ms_integrate,ms_contact,ms_step_mean,ms_per_sim_ms,cg_iterations_mean,force_error,displacement_error,max_depth_m,force_jump,"
+       "ms_integrate,ms_rotate,ms_assemble,ms_solve,ms_contact,ms_step_mean,ms_per_sim_ms,cg_iterations_mean,force_error,displacement_error,max_depth_m,force_jump,"
        "tunnelling_steps,pareto,failed\n";
   for (const auto& r : rows) {
     const auto& d = r.d;
     o << r.knob << "," << r.value << "," << r.baseline << "," << r.reference << "," << d.tets << "," << d.vertices << ","
       << num(d.dt) << "," << d.steps << "," << num(d.ms_step) << "," << num(d.med.detect) << "," << num(d.med.depth) << ","
       << num(d.med.penalty) << "," << num(d.med.stage3) << "," << num(d.med.stage4) << "," << num(d.med.integrate) << ","
+      << num(d.med.model.rotate) << "," << num(d.med.model.assemble) << "," << num(d.med.model.solve) << ","
       << num(d.med.contact()) << "," << num(d.ms_mean) << "," << num(r.cost()) << "," << num(d.cg_mean) << "," << num(r.force_err) << "," << num(r.disp_err) << ","
       << num(d.max_depth) << "," << num(r.jump) << "," << d.tunnelling << "," << r.pareto << ",\""
       << (d.failed.empty() ? "" : "diverged") << "\"\n";

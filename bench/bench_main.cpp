@@ -53,10 +53,11 @@ void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm, c
   World w = build_world(s, m);
   for (int i = 0; i < warm; ++i) w.step();
   StageTimes sum;
-  long n = 0;
+  long n = 0, iterations = 0;
   for (auto _ : st) {
     StepReport r = w.step();
     sum += r.ms;
+    iterations += r.solver_iterations;
     ++n;
   }
   // Per stage, microseconds per step (the sum of the five is the contact pipeline).
@@ -67,6 +68,11 @@ void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm, c
   st.counters["stage4_us"] = 1e3 * sum.stage4 / n;
   st.counters["contact_us"] = 1e3 * sum.contact() / n;
   st.counters["integrate_ms"] = sum.integrate / n;
+  // integrate's phases (summed over bodies) and the CG iterations, per step.
+  st.counters["rotate_ms"] = sum.model.rotate / n;
+  st.counters["assemble_ms"] = sum.model.assemble / n;
+  st.counters["solve_ms"] = sum.model.solve / n;
+  st.counters["cg_iterations"] = double(iterations) / n;
 }
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper, "fig4_two_tumours.json", Method::Paper, 50)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_intersected, "fig4_two_tumours.json", Method::Intersected, 50)->Unit(benchmark::kMillisecond);

@@ -15,6 +15,7 @@
 // (AvxBlocks), bitwise the scalar code.
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -259,6 +260,9 @@ class CorotationalFEM final : public DeformableModel {
     const double h = in.dt;
     const double cK = h * beta_ + h * h;
     own_threads_ = in.own_threads;
+    using Clock = std::chrono::steady_clock;
+    const auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    const Clock::time_point t_rotate = Clock::now();
     // Per tet, independent: deformation gradient, warm-started rotation, the stress times the
     // volume (PV = V·R·σ) and the rotated, scaled shape-function gradients.
     // A tet's stiffness is rebuilt (G_ from the current R) when its rotation has turned more than
@@ -280,6 +284,7 @@ class CorotationalFEM final : public DeformableModel {
         for (int a = 0; a < 4; ++a) G_[t][a] = mul3(R, grads_[t][a]);
       }
     }, 512);
+    const Clock::time_point t_assemble = Clock::now();
     // Per vertex, independent (a gather over the tets at vertex i, in ascending tet order, in
     // vertex order for the tets' locality): the elastic force f_i = −Σ V·P·g_a and the stiffness
     // blocks of i's row, r = rank_[i]. No row is written by two items, so any thread count sums in
@@ -303,6 +308,7 @@ class CorotationalFEM final : public DeformableModel {
         for (int k = row_[r]; k < diag_[r]; ++k)
           if (row_stale_[col_[k]]) A_[k] = A_[mirror_[k]].transpose();
     }, 256);
+    const Clock::time_point t_solve = Clock::now();
     rhs_.resize(nv, 3);
     const auto& M = rd_.mass;
     // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
@@ -332,6 +338,7 @@ class CorotationalFEM final : public DeformableModel {
     if (!s.x.allFinite()) throw NumericalError("corotational FEM: non-finite positions after the step");
     st.max_speed = std::sqrt(v2);
     st.max_displacement = h * st.max_speed;
+    st.ms = {ms(t_rotate, t_assemble), ms(t_assemble, t_solve), ms(t_solve, Clock::now())};
     return st;
   }
 

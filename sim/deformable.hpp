@@ -30,11 +30,20 @@ struct StepInputs {
   bool own_threads = true;                // the model may use its threads (false: bodies run side by side)
 };
 
+// Wall time of a model step's phases, ms; a phase a model does not have stays 0. Co-rotational
+// FEM: `rotate` the per-tet rotations and stresses (and the turned tets' rotated gradients),
+// `assemble` the forces and the system matrix's rows, `solve` the rest of the step (right-hand
+// side, warm start, preconditioner, CG, x⁺). XPBD: the whole step is `solve`.
+struct PhaseTimes {
+  double rotate = 0, assemble = 0, solve = 0;
+};
+
 struct StepStats {
   int iterations = 0;
   double residual = 0;
   double max_speed = 0;         // m/s: max over vertices |v⁺| after the step
   double max_displacement = 0;  // m: max over vertices |x⁺ − x| of the step (up to round-off)
+  PhaseTimes ms;
 };
 
 class DeformableModel {

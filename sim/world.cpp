@@ -22,6 +22,7 @@ Vec3 attachment_target(const Body& T, const Attachment& a) {
 StageTimes& StageTimes::operator+=(const StageTimes& o) {
   detect += o.detect; depth += o.depth; penalty += o.penalty;
   stage3 += o.stage3; stage4 += o.stage4; integrate += o.integrate;
+  model.rotate += o.model.rotate; model.assemble += o.model.assemble; model.solve += o.model.solve;
   return *this;
 }
 
@@ -379,6 +380,9 @@ StepReport World::step() {
     ++rep.bodies_integrated;
     rep.solver_iterations += r.iterations;
     rep.max_residual = std::max(rep.max_residual, r.residual);
+    rep.ms.model.rotate += r.ms.rotate;
+    rep.ms.model.assemble += r.ms.assemble;
+    rep.ms.model.solve += r.ms.solve;
   }
   rep.ms.integrate += ms_since(t5);
   t_ += dt;
@@ -416,7 +420,7 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   in.gravity_on = cfg_.effects.gravity;
   in.own_threads = own_threads;
   const StepStats ss = B.model->step(B.state, in);
-  out = {true, ss.iterations, ss.residual};
+  out = {true, ss.iterations, ss.residual, ss.ms};
   {
     // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
     // too stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.

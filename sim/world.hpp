@@ -60,6 +60,9 @@ struct WorldConfig {
 
 struct StageTimes {
   double detect = 0, depth = 0, penalty = 0, stage3 = 0, stage4 = 0, integrate = 0;  // ms
+  // integrate's phases, summed over the integrated bodies (sim/deformable.hpp PhaseTimes), ms.
+  // Bodies stepped side by side (solver.threads > 1) can sum to more than integrate's wall time.
+  PhaseTimes model;
   double contact() const { return detect + depth + penalty + stage3 + stage4; }
   double total() const { return contact() + integrate; }
   StageTimes& operator+=(const StageTimes& o);
@@ -163,6 +166,7 @@ class World {
     bool stepped = false;
     int iterations = 0;
     double residual = 0;
+    PhaseTimes ms;
   };
   Integrated integrate(Body& b, bool own_threads);
   double stage2_forces(const Body& A, const std::vector<Contact>& cs, double dt, const Vec3& v_probe,

@@ -1,5 +1,6 @@
 #include "xpbd.hpp"
 
+#include <chrono>
 #include <cmath>
 
 namespace sim {
@@ -61,6 +62,7 @@ class XPBD final : public DeformableModel {
   }
 
   StepStats step(BodyState& s, const StepInputs& in) override {
+    const auto t0 = std::chrono::steady_clock::now();
     const int nv = static_cast<int>(s.x.rows());
     const double h = in.dt;
     auto fixed = [&](int i) { return in.fixed && (*in.fixed)[i]; };
@@ -124,6 +126,7 @@ class XPBD final : public DeformableModel {
     st.iterations = opt_.xpbd_iterations;
     st.max_displacement = std::sqrt(d2);
     st.max_speed = st.max_displacement / h * damp;
+    st.ms.solve = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return st;
   }
 

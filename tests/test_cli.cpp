@@ -37,6 +37,7 @@ void expect_run_json(const json& j, int steps) {
     EXPECT_TRUE(j.contains(k)) << k;
   for (const char* k : {"detect", "depth", "penalty", "stage3", "stage4", "integrate", "render", "encode", "total"})
     EXPECT_TRUE(j["wall_ms"].contains(k)) << k;
+  for (const char* k : {"rotate", "assemble", "solve"}) EXPECT_TRUE(j["wall_ms"]["integrate_phases"].contains(k)) << k;
   EXPECT_EQ(j["steps"], steps);
   EXPECT_EQ(j["nan_count"], 0);
   EXPECT_EQ(j["interrupted"], false);
@@ -303,7 +304,7 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   const auto head = split_csv(rows[0]);
   auto col = [&](const std::string& n) { return static_cast<size_t>(std::find(head.begin(), head.end(), n) - head.begin()); };
   for (const char* c : {"knob", "value", "ms_step", "ms_contact", "force_error", "displacement_error", "max_depth_m",
-                        "force_jump", "pareto", "tets", "dt"})
+                        "force_jump", "pareto", "tets", "dt", "ms_integrate", "ms_rotate", "ms_assemble", "ms_solve"})
     ASSERT_LT(col(c), head.size()) << c;
   const auto ref = split_csv(rows[1]);
   EXPECT_EQ(ref[col("knob")], "reference");
@@ -318,6 +319,9 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
     EXPECT_GT(fe, 0.0) << rows[i];
     EXPECT_GT(de, 0.0) << rows[i];
     EXPECT_GT(std::stod(c[col("ms_step")]), 0.0);
+    // The integrate phases are medians of per-step values, each inside its step's integrate.
+    const double phases = std::stod(c[col("ms_rotate")]) + std::stod(c[col("ms_assemble")]) + std::stod(c[col("ms_solve")]);
+    EXPECT_GT(phases, 0.0) << rows[i];
     EXPECT_GT(std::stoi(c[col("tets")]), 0);
     pareto += c[col("pareto")] == "1";
     if (c[col("baseline")] == "1") {

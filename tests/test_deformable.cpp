@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <functional>
 #include <random>
 
@@ -161,6 +162,34 @@ TEST_P(Models, StepReportsItsLargestSpeedAndDisplacement) {
     EXPECT_GE(st.max_displacement, dmax * (1 - 1e-12)) << "step " << k;
     EXPECT_LE(st.max_displacement, dmax * (1 + 1e-12)) << "step " << k;
     EXPECT_NEAR(st.max_speed, vmax, 1e-12 * vmax) << "step " << k;
+  }
+}
+
+// The step's phase times (PhaseTimes): non-negative, inside the step's own wall time, and the
+// phases the model has are measured (the co-rotational FEM has all three; XPBD is all solve).
+TEST_P(Models, StepReportsItsPhaseTimesWithinItsWallTime) {
+  Fixture f(GetParam(), small_sphere());
+  BodyState s{f.mesh.V * 1.1, MatX3::Zero(f.mesh.V.rows(), 3)};
+  StepInputs in;
+  in.dt = 1e-3;
+  PhaseTimes sum;
+  for (int k = 0; k < 5; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const StepStats st = f.model->step(s, in);
+    const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_GE(st.ms.rotate, 0);
+    EXPECT_GE(st.ms.assemble, 0);
+    EXPECT_GE(st.ms.solve, 0);
+    EXPECT_LE(st.ms.rotate + st.ms.assemble + st.ms.solve, wall) << "step " << k;
+    sum.rotate += st.ms.rotate, sum.assemble += st.ms.assemble, sum.solve += st.ms.solve;
+  }
+  EXPECT_GT(sum.solve, 0);
+  if (GetParam() == "corotational") {
+    EXPECT_GT(sum.rotate, 0);
+    EXPECT_GT(sum.assemble, 0);
+  } else {
+    EXPECT_EQ(sum.rotate, 0);
+    EXPECT_EQ(sum.assemble, 0);
   }
 }
 

@@ -138,6 +138,35 @@ TEST(World, ProbePushesAndFeelsTheReaction) {
   EXPECT_FALSE(B.stage4.empty());
 }
 
+// The step's integrate time split by the model's phases: summed over the integrated bodies, and,
+// with the bodies stepped one after another, inside integrate's wall time.
+TEST(World, StepReportsIntegratePhasesWithinIntegrate) {
+  WorldConfig cfg;
+  World w(cfg);
+  BodyConfig bc = sphere_body("t", 0.01, 0.003, Vec3::Zero());
+  bc.fixed.assign(bc.mesh.V.rows(), 0);
+  for (int i = 0; i < bc.mesh.V.rows(); ++i) bc.fixed[i] = bc.mesh.V(i, 2) < -0.007;
+  const int t = w.add_body(bc);
+  Probe p;
+  p.radius = 0.005;
+  p.path = ProbePath({{0, Vec3(0, 0, 0.016)}, {0.1, Vec3(0, 0, 0.012)}}, Interp::Linear, false);
+  w.set_probe(p);
+  w.add_pair(t, kProbe);
+  StageTimes sum;
+  int integrated = 0;
+  for (int s = 0; s < 100; ++s) {
+    const StepReport r = w.step();
+    const PhaseTimes& m = r.ms.model;
+    EXPECT_LE(m.rotate + m.assemble + m.solve, r.ms.integrate) << "step " << s;
+    integrated += r.bodies_integrated;
+    sum += r.ms;
+  }
+  ASSERT_GT(integrated, 0);  // the probe reached the ball
+  EXPECT_GT(sum.model.rotate, 0);
+  EXPECT_GT(sum.model.assemble, 0);
+  EXPECT_GT(sum.model.solve, 0);
+}
+
 // fig4's two tumours come to rest pressed together. With the approach momentum taken at the
 // effective mass (before the fix) this contact never settled: from step ~300 one point per
 // tumour joined and left the colliding set on alternate steps, the fastest vertex stayed at
