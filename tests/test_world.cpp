@@ -18,6 +18,20 @@ BodyConfig sphere_body(const std::string& name, double r, double h, const Vec3& 
   b.material.young_modulus = 5e3;
   return b;
 }
+// A 1 cm ball (E = 5 kPa) held below z = −7 mm, pressed from above by a 5 mm probe moving down
+// from z = 16 mm to z_end over `seconds`. Returns the ball's body index.
+int pressed_ball(World& w, double z_end, double seconds) {
+  BodyConfig bc = sphere_body("t", 0.01, 0.003, Vec3::Zero());
+  bc.fixed.assign(bc.mesh.V.rows(), 0);
+  for (int i = 0; i < bc.mesh.V.rows(); ++i) bc.fixed[i] = bc.mesh.V(i, 2) < -0.007;
+  const int t = w.add_body(bc);
+  Probe p;
+  p.radius = 0.005;
+  p.path = ProbePath({{0, Vec3(0, 0, 0.016)}, {seconds, Vec3(0, 0, z_end)}}, Interp::Linear, false);
+  w.set_probe(p);
+  w.add_pair(t, kProbe);
+  return t;
+}
 Vec3 centroid(const Body& b) { return b.state.x.colwise().mean().transpose(); }
 Vec3 momentum(const World& w) {
   Vec3 p = Vec3::Zero();
@@ -116,15 +130,7 @@ TEST(World, ForcesOverAllBodiesAndTheProbeSumToZero) {
 TEST(World, ProbePushesAndFeelsTheReaction) {
   WorldConfig cfg;
   World w(cfg);
-  BodyConfig bc = sphere_body("t", 0.01, 0.003, Vec3::Zero());
-  bc.fixed.assign(bc.mesh.V.rows(), 0);
-  for (int i = 0; i < bc.mesh.V.rows(); ++i) bc.fixed[i] = bc.mesh.V(i, 2) < -0.007;
-  int t = w.add_body(bc);
-  Probe p;
-  p.radius = 0.005;
-  p.path = ProbePath({{0, Vec3(0, 0, 0.016)}, {0.2, Vec3(0, 0, 0.011)}}, Interp::Linear, false);
-  w.set_probe(p);
-  w.add_pair(t, kProbe);
+  const int t = pressed_ball(w, 0.011, 0.2);
   StepReport r;
   for (int s = 0; s < 300; ++s) r = w.step();
   EXPECT_GT(r.probe_force.z(), 0);  // the tissue pushes the probe back up
@@ -143,15 +149,7 @@ TEST(World, ProbePushesAndFeelsTheReaction) {
 TEST(World, StepReportsIntegratePhasesWithinIntegrate) {
   WorldConfig cfg;
   World w(cfg);
-  BodyConfig bc = sphere_body("t", 0.01, 0.003, Vec3::Zero());
-  bc.fixed.assign(bc.mesh.V.rows(), 0);
-  for (int i = 0; i < bc.mesh.V.rows(); ++i) bc.fixed[i] = bc.mesh.V(i, 2) < -0.007;
-  const int t = w.add_body(bc);
-  Probe p;
-  p.radius = 0.005;
-  p.path = ProbePath({{0, Vec3(0, 0, 0.016)}, {0.1, Vec3(0, 0, 0.012)}}, Interp::Linear, false);
-  w.set_probe(p);
-  w.add_pair(t, kProbe);
+  pressed_ball(w, 0.012, 0.1);
   StageTimes sum;
   int integrated = 0;
   for (int s = 0; s < 100; ++s) {
