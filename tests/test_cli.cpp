@@ -319,7 +319,7 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
     EXPECT_GT(fe, 0.0) << rows[i];
     EXPECT_GT(de, 0.0) << rows[i];
     EXPECT_GT(std::stod(c[col("ms_step")]), 0.0);
-    // The integrate phases are medians of per-step values, each inside its step's integrate.
+    // The integration's phases are measured (medians over the steps, per phase).
     const double phases = std::stod(c[col("ms_rotate")]) + std::stod(c[col("ms_assemble")]) + std::stod(c[col("ms_solve")]);
     EXPECT_GT(phases, 0.0) << rows[i];
     EXPECT_GT(std::stoi(c[col("tets")]), 0);
