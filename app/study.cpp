@@ -555,22 +555,28 @@ int run_study(const StudyOptions& opt) {
      << "- **max depth**: the deepest residual penetration of the run;\n"
      << "- **jump**: RMS step-to-step change of the force over its mean (force continuity; lower is smoother; it "
         "depends on the time step);\n"
-     << "- **ms/step**: median wall time of a whole step, of which **contact** is stages 1–4 (medians); **ms/sim ms**: "
+     << "- **ms/step**: median wall time of a whole step, of which **contact** is stages 1–4 (medians); "
+        "**rotate / assemble / solve**: the deformable model's phases (medians, ms, summed over the bodies: per-tet "
+        "rotations and stresses, forces and system matrix, linear solve) and **CG its** the mean solver iterations a "
+        "step (XPBD's own for the XPBD row), which show where a knob's time goes; **ms/sim ms**: "
         "mean wall time per simulated millisecond (mean step × 1 ms / dt), the cost of the run, compared across time "
         "steps (the median says little when bodies sleep between contacts);\n"
      << "- **Pareto**: ◆ = no other row is both cheaper (ms/sim ms) and more accurate ("
      << (by_disp ? "displacement" : "force") << " error; `--error` chooses). Timings of rows "
         "within a few per cent of each other are within the machine's noise.\n\n"
-     << "| knob | value | tets | dt (ms) | ms/step | contact (ms) | ms/sim ms | force error | displacement error | max depth (mm) | jump | Pareto |\n"
-     << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|\n";
+     << "| knob | value | tets | dt (ms) | ms/step | contact (ms) | rotate / assemble / solve (ms) | CG its | ms/sim ms | "
+        "force error | displacement error | max depth (mm) | jump | Pareto |\n"
+     << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|\n";
   for (const auto& r : rows) {
-    char b[512];
-    std::snprintf(b, sizeof b, "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f | %.3g | %.3g | %.3f | %.3g | %s |\n",
+    char b[640];
+    const sim::PhaseTimes& m = r.d.med.model;
+    std::snprintf(b, sizeof b,
+                  "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f / %.3f / %.3f | %.1f | %.3f | %.3g | %.3g | %.3f | %.3g | %s |\n",
                   r.knob.c_str(), r.value.c_str(), r.baseline ? " *scene*" : "", r.d.tets, r.d.dt * 1e3, r.d.ms_step,
-                  r.d.med.contact(), r.cost(),
-                  r.force_err, r.disp_err, r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
+                  r.d.med.contact(), m.rotate, m.assemble, m.solve, r.d.cg_mean, r.cost(), r.force_err, r.disp_err,
+                  r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
     md << b;
-    if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |\n";
+    if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |  |  |\n";
   }
   if (std::isfinite(repeat_cost) && first_cost > 0) {
     char b[320];

@@ -336,6 +336,7 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   EXPECT_GT(std::stoi(ref[col("tets")]), std::stoi(split_csv(rows[2])[col("tets")]));  // finer mesh
   const std::string md = slurp(out + "/study.md");
   EXPECT_NE(md.find("| knob | value |"), std::string::npos);
+  EXPECT_NE(md.find("| rotate / assemble / solve (ms) | CG its |"), std::string::npos);
   EXPECT_NE(md.find("◆"), std::string::npos);
   // The noise line: the scene's settings re-run last, both costs positive.
   const size_t again = md.find("run again after every row: ");
