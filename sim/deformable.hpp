@@ -36,6 +36,10 @@ struct StepInputs {
 // side, warm start, preconditioner, CG, x⁺). XPBD: the whole step is `solve`.
 struct PhaseTimes {
   double rotate = 0, assemble = 0, solve = 0;
+  PhaseTimes& operator+=(const PhaseTimes& o) {
+    rotate += o.rotate, assemble += o.assemble, solve += o.solve;
+    return *this;
+  }
 };
 
 struct StepStats {

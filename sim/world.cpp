@@ -22,7 +22,7 @@ Vec3 attachment_target(const Body& T, const Attachment& a) {
 StageTimes& StageTimes::operator+=(const StageTimes& o) {
   detect += o.detect; depth += o.depth; penalty += o.penalty;
   stage3 += o.stage3; stage4 += o.stage4; integrate += o.integrate;
-  model.rotate += o.model.rotate; model.assemble += o.model.assemble; model.solve += o.model.solve;
+  model += o.model;
   return *this;
 }
 
@@ -380,9 +380,7 @@ StepReport World::step() {
     ++rep.bodies_integrated;
     rep.solver_iterations += r.iterations;
     rep.max_residual = std::max(rep.max_residual, r.residual);
-    rep.ms.model.rotate += r.ms.rotate;
-    rep.ms.model.assemble += r.ms.assemble;
-    rep.ms.model.solve += r.ms.solve;
+    rep.ms.model += r.ms;
   }
   rep.ms.integrate += ms_since(t5);
   t_ += dt;

@@ -181,7 +181,7 @@ TEST_P(Models, StepReportsItsPhaseTimesWithinItsWallTime) {
     EXPECT_GE(st.ms.assemble, 0);
     EXPECT_GE(st.ms.solve, 0);
     EXPECT_LE(st.ms.rotate + st.ms.assemble + st.ms.solve, wall) << "step " << k;
-    sum.rotate += st.ms.rotate, sum.assemble += st.ms.assemble, sum.solve += st.ms.solve;
+    sum += st.ms;
   }
   EXPECT_GT(sum.solve, 0);
   if (GetParam() == "corotational") {
