@@ -32,7 +32,7 @@ namespace {
 // A·x for a 3×3 block, inline, entry by entry in the order Eigen 3.4's (out-of-line) 3×3 product
 // takes — rows 0 and 1 (p0 + p1) + p2, row 2 p0 + (p1 + p2) — so the state stays bitwise what it
 // was with Eigen's call (the pinned hash), without the call: a turned tet's four rotated
-// gradients and the CG update's Dρ were ~31k calls a fig6 step (1.7 % of its instructions).
+// gradients were most of ~31k calls a fig6 step (1.7 % of its instructions).
 SIM_INLINE Vec3 mul3(const Mat3& A, const Vec3& x) {
   return Vec3((A(0, 0) * x[0] + A(0, 1) * x[1]) + A(0, 2) * x[2], (A(1, 0) * x[0] + A(1, 1) * x[1]) + A(1, 2) * x[2],
               A(2, 0) * x[0] + (A(2, 1) * x[1] + A(2, 2) * x[2]));
@@ -571,6 +571,8 @@ class CorotationalFEM final : public DeformableModel {
     double gamma = sweep(Sweep::Start);
     double beta = 0;
     const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
+    const bool avx = use_avx();
+    all_rows_ = {0, nv};
     StepStats st;
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
       sweep(Sweep::Backward, beta);
@@ -579,15 +581,10 @@ class CorotationalFEM final : public DeformableModel {
       const double alpha = gamma / delta;
       double gamma2 = 0;
       rr = 0;
-      if (parallel_rows(nv, kUpdateItems)) {
-        red_.resize(nv);
-        red2_.resize(nv);
-        par(nv, [&](int r0, int r1) { ssor_update(r0, r1, alpha, red_.data(), red2_.data()); }, kUpdateItems);
-        ordered_sum(red_, gamma2);
-        ordered_sum(red2_, rr);
-      } else {
-        ssor_update(0, nv, alpha, nullptr, nullptr, &gamma2, &rr);
-      }
+      by_rows(kUpdateItems, all_rows_, false, [&](int r0, int r1, double* red, double* red2, double* g, double* n) {
+        if (avx) ssor_update_avx(r0, r1, alpha, red, red2, g, n);
+        else ssor_update<ScalarBlocks>(r0, r1, alpha, red, red2, g, n);
+      }, &gamma2, &rr);
       beta = gamma2 / gamma;
       gamma = gamma2;
       ++st.iterations;
@@ -595,23 +592,43 @@ class CorotationalFEM final : public DeformableModel {
     st.residual = std::sqrt(rr / scale2);
     return st;
   }
-  // The sweeps run serially, or — with threads — colour by colour, each colour's rows side by side
-  // (no two rows of a colour couple, so a row reads only rows of colours already swept and writes
-  // only its own). A sweep's sum is then taken from per-row values in ascending position order,
-  // which is the serial loop's order: bitwise the same for any thread count.
+  // The CG's row loops, through rows(r0, r1, red, red2, sum, sum2) over all positions [0, nv):
+  // serially (red = red2 = nullptr; each row's parts go to *sum and *sum2 in position order), or —
+  // with threads and enough rows — over the ranges [bounds[k], bounds[k + 1]) one after another
+  // (k descending when `descending`), each range's rows side by side (they must not couple), each
+  // row's parts to red_[r] and red2_[r], summed afterwards in ascending position order, which is
+  // the serial loop's order: bitwise the same sums for any thread count. sum2 may be null.
+  template <class Rows>
+  void by_rows(int min_items, const std::vector<int>& bounds, bool descending, Rows&& rows, double* sum,
+               double* sum2) {
+    const int nv = bounds.back();
+    if (!(pool_ && own_threads_ && nv >= 2 * min_items)) {
+      rows(0, nv, nullptr, nullptr, sum, sum2);
+      return;
+    }
+    red_.resize(nv);
+    red2_.resize(nv);
+    const int nb = static_cast<int>(bounds.size()) - 1;
+    for (int k = 0; k < nb; ++k) {
+      const int c = descending ? nb - 1 - k : k;
+      const int c0 = bounds[c];
+      par(bounds[c + 1] - c0, [&](int a, int b) { rows(c0 + a, c0 + b, red_.data(), red2_.data(), nullptr, nullptr); },
+          min_items);
+    }
+    for (int r = 0; r < nv; ++r) {
+      if (fixed_p_[r]) continue;
+      if (sum) *sum += red_[r];
+      if (sum2) *sum2 += red2_[r];
+    }
+  }
+  // The sweeps run colour by colour (bounds = colour_start_): no two rows of a colour couple, so a
+  // row reads only rows of colours already swept and writes only its own.
   enum class Sweep { Start, Backward, Forward };
   static constexpr int kSweepItems = 64, kUpdateItems = 256;  // rows per extra thread, at least
-  bool parallel_rows(int n, int min_items) const { return pool_ && own_threads_ && n >= 2 * min_items; }
-  // Σ v[r] over the free rows, ascending (the serial loops' order).
-  void ordered_sum(const std::vector<double>& v, double& sum) const {
-    for (int r = 0; r < static_cast<int>(v.size()); ++r)
-      if (!fixed_p_[r]) sum += v[r];
-  }
   // beta: the backward sweep's β (s = Dρ + βs); unused by the others.
   double sweep(Sweep which, double beta = 0) {
-    const int nv = static_cast<int>(vp_.rows());
     const bool avx = use_avx();
-    auto rows = [&](int r0, int r1, double* red, double* sum) {
+    auto rows = [&](int r0, int r1, double* red, double*, double* sum, double*) {
       if (which == Sweep::Start) {
         if (avx) ssor_start_avx(r0, r1, red, sum);
         else ssor_start<ScalarBlocks>(r0, r1, red, sum);
@@ -624,18 +641,8 @@ class CorotationalFEM final : public DeformableModel {
       }
     };
     double sum = 0;
-    if (!parallel_rows(nv, kSweepItems)) {
-      rows(0, nv, nullptr, &sum);
-      return sum;
-    }
-    red_.resize(nv);
-    const int nc = static_cast<int>(colour_start_.size()) - 1;
-    for (int k = 0; k < nc; ++k) {
-      const int c = which == Sweep::Backward ? nc - 1 - k : k;
-      const int c0 = colour_start_[c], c1 = colour_start_[c + 1];
-      par(c1 - c0, [&](int a, int b) { rows(c0 + a, c0 + b, red_.data(), nullptr); }, kSweepItems);
-    }
-    if (which != Sweep::Backward) ordered_sum(red_, sum);
+    by_rows(kSweepItems, colour_start_, which == Sweep::Backward, rows, which == Sweep::Backward ? nullptr : &sum,
+            nullptr);
     return sum;
   }
   // Each row's part of a sweep's sum goes to red[r] (side by side) or is added, in row order, to
@@ -646,9 +653,11 @@ class CorotationalFEM final : public DeformableModel {
     else acc += v;
   }
   // cg_ssor's per-row update over [r0, r1): v += αp̃, ρ −= α(p̃ + y), Dρ, r −= α·Ap̃; the parts of
-  // γ' = ρᵀDρ and ‖r‖² to red/red2 or to *gamma2/*rr (as reduce).
-  void ssor_update(int r0, int r1, double alpha, double* red, double* red2, double* gamma2 = nullptr,
-                   double* rr = nullptr) {
+  // γ' = ρᵀDρ and ‖r‖² to red/red2 or to *gamma2/*rr (as reduce). Dρ by B's product, as the start
+  // sweep forms it.
+  template <class B>
+  SIM_INLINE void ssor_update(int r0, int r1, double alpha, double* red, double* red2, double* gamma2,
+                              double* rr) {
     using CMap = Eigen::Map<const Vec3>;
     using VMap = Eigen::Map<Vec3>;
     const Mat3* A = A_.data();
@@ -658,10 +667,10 @@ class CorotationalFEM final : public DeformableModel {
     for (int r = r0; r < r1; ++r) {
       if (fixed_p_[r]) continue;
       VMap(V + 3 * r) += alpha * CMap(PT + 3 * r);
-      const Vec3 x = CMap(RHO + 3 * r) - alpha * (CMap(PT + 3 * r) + CMap(Y + 3 * r)), dx = mul3(A[diag_[r]], x);
+      const Vec3 x = CMap(RHO + 3 * r) - alpha * (CMap(PT + 3 * r) + CMap(Y + 3 * r));
       VMap(RHO + 3 * r) = x;
-      VMap(DRHO + 3 * r) = dx;
-      reduce(x.dot(dx), r, red, g);
+      B::store(B::mul(A[diag_[r]], RHO + 3 * r), DRHO + 3 * r);
+      reduce(x.dot(CMap(DRHO + 3 * r)), r, red, g);
       const Vec3 ri = CMap(R + 3 * r) - alpha * CMap(AP + 3 * r);
       VMap(R + 3 * r) = ri;
       reduce(ri.squaredNorm(), r, red2, n);
@@ -729,6 +738,10 @@ class CorotationalFEM final : public DeformableModel {
     }
     if (sum) *sum += d;
   }
+  SIM_AVX2_FN void ssor_update_avx(int r0, int r1, double alpha, double* red, double* red2, double* gamma2,
+                                   double* rr) {
+    ssor_update<AvxBlocks>(r0, r1, alpha, red, red2, gamma2, rr);
+  }
   SIM_AVX2_FN void ssor_start_avx(int r0, int r1, double* red, double* sum) { ssor_start<AvxBlocks>(r0, r1, red, sum); }
   SIM_AVX2_FN void ssor_backward_avx(int r0, int r1, double beta) { ssor_backward<AvxBlocks>(r0, r1, beta); }
   SIM_AVX2_FN void ssor_forward_avx(int r0, int r1, double* red, double* sum) { ssor_forward<AvxBlocks>(r0, r1, red, sum); }
@@ -757,6 +770,7 @@ class CorotationalFEM final : public DeformableModel {
   MatX3 fe_;                                                  // elastic forces, by vertex
   MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
   std::vector<double> red_, red2_;  // per-row parts of the SSOR sums (threads), by position
+  std::vector<int> all_rows_;        // {0, nv}: the update's one range of rows for by_rows
 };
 
 }  // namespace
