@@ -1,6 +1,6 @@
 #include "png_writer.hpp"
 
-#include <chrono>
+#include "sim/types.hpp"
 
 namespace render {
 
@@ -39,14 +39,14 @@ void PngWriter::run() {
     busy_ = true;
     cv_.notify_all();
     l.unlock();
-    auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = sim::Clock::now();
     std::exception_ptr e;
     try {
       write_png(job.first, job.second);
     } catch (...) {
       e = std::current_exception();
     }
-    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double ms = sim::ms_between(t0);
     l.lock();
     busy_ = false;
     encode_ms_ += ms;

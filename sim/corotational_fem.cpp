@@ -260,8 +260,6 @@ class CorotationalFEM final : public DeformableModel {
     const double h = in.dt;
     const double cK = h * beta_ + h * h;
     own_threads_ = in.own_threads;
-    using Clock = std::chrono::steady_clock;
-    const auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     const Clock::time_point t_rotate = Clock::now();
     // Per tet, independent: deformation gradient, warm-started rotation, the stress times the
     // volume (PV = V·R·σ) and the rotated, scaled shape-function gradients.
@@ -338,7 +336,7 @@ class CorotationalFEM final : public DeformableModel {
     if (!s.x.allFinite()) throw NumericalError("corotational FEM: non-finite positions after the step");
     st.max_speed = std::sqrt(v2);
     st.max_displacement = h * st.max_speed;
-    st.ms = {ms(t_rotate, t_assemble), ms(t_assemble, t_solve), ms(t_solve, Clock::now())};
+    st.ms = {ms_between(t_rotate, t_assemble), ms_between(t_assemble, t_solve), ms_between(t_solve)};
     return st;
   }
 

@@ -3,6 +3,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -24,6 +25,13 @@ struct InputError : std::runtime_error {
 };
 
 inline Vec3 row3(const MatX3& M, int i) { return M.row(i).transpose(); }
+
+// Wall time in milliseconds from a to b (b: now by default), steady clock: the stage, phase,
+// render and encode times.
+using Clock = std::chrono::steady_clock;
+inline double ms_between(Clock::time_point a, Clock::time_point b = Clock::now()) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
 
 // FNV-1a over n bytes, continuing from `h` (start with kFnvOffset): state hashes, run signatures.
 constexpr uint64_t kFnvOffset = 1469598103934665603ull;

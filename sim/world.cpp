@@ -7,10 +7,6 @@
 
 namespace sim {
 namespace {
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 // Where attachment a sits in its target body T now (barycentric in a's tet).
 Vec3 attachment_target(const Body& T, const Attachment& a) {
   Vec3 target = Vec3::Zero();
@@ -233,13 +229,13 @@ StepReport World::step() {
       }
       probe_contacts(A.state.x, probe_pos_, probe_.radius, -v_probe, sphere_hits_, subset);
       for (auto& h : sphere_hits_) contacts_[a].push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
-      rep.ms.detect += ms_since(t0);
+      rep.ms.detect += ms_between(t0);
       continue;
     }
     const auto tb = Clock::now();
     const Aabb boxA = box_of(a);
     const Aabb boxB = box_of(b);
-    rep.ms.detect += ms_since(tb);
+    rep.ms.detect += ms_between(tb);
     // A self pair (b == a) is one direction: A's vertices in A's own tets away from their 1-ring,
     // depths against A's own surface away from each point's 1-ring (see sim/METHOD.md).
     const bool self = b == a;
@@ -255,7 +251,7 @@ StepReport World::step() {
       const Adjacency* self_adj = self ? &P.rest.adj : nullptr;
       detect_points_in_tets(P.state.x, Q.state.x, Q.cfg.mesh.T, region, cell, 1e-12 * ellq * ellq * ellq, hash_,
                             scratch_, hits_, self_adj);
-      rep.ms.detect += ms_since(t0);
+      rep.ms.detect += ms_between(t0);
       if (hits_.empty()) continue;
       t0 = Clock::now();
       if (!normals_ready[ib]) {
@@ -276,7 +272,7 @@ StepReport World::step() {
         rep.depth_fallbacks += depths_[k].fallback;
       }
       if (self) rep.n_self += static_cast<int>(hits_.size());
-      rep.ms.depth += ms_since(t0);
+      rep.ms.depth += ms_between(t0);
     }
   }
 
@@ -314,7 +310,7 @@ StepReport World::step() {
       rep.max_depth = std::max(rep.max_depth, c.d.depth);
     }
   }
-  rep.ms.penalty += ms_since(t2);
+  rep.ms.penalty += ms_between(t2);
 
   // Stages 3 and 4 on each body's own penalty forces.
   for (int i = 0; i < nb; ++i) {
@@ -329,7 +325,7 @@ StepReport World::step() {
     auto t3 = Clock::now();
     if (rp.stage3()) stage3(A.state.x, A.rest.adj, A.colliding, A.depth, rp.attenuation, A.rest.mean_edge, F, rscratch_, roots_);
     border_points(A.rest.adj, A.colliding, rscratch_, A.border);
-    rep.ms.stage3 += ms_since(t3);
+    rep.ms.stage3 += ms_between(t3);
     auto t4 = Clock::now();
     if (rp.stage4())
       stage4(A.state.x, A.rest.adj, A.colliding, A.border, rp.attenuation,
@@ -338,7 +334,7 @@ StepReport World::step() {
     Vec3 after = Vec3::Zero();
     for (int v : A.colliding) after += row3(F, v);
     for (int v : A.stage4) after += row3(F, v);
-    rep.ms.stage4 += ms_since(t4);
+    rep.ms.stage4 += ms_between(t4);
     if (mag > 0) rep.conservation_error = std::max(rep.conservation_error, (after - before).norm() / mag);
     rep.n_colliding += static_cast<int>(A.colliding.size());
     rep.n_border += static_cast<int>(A.border.size());
@@ -382,7 +378,7 @@ StepReport World::step() {
     rep.max_residual = std::max(rep.max_residual, r.residual);
     rep.ms.model += r.ms;
   }
-  rep.ms.integrate += ms_since(t5);
+  rep.ms.integrate += ms_between(t5);
   t_ += dt;
   ++step_;
   rep.t = t_;
@@ -478,7 +474,7 @@ HapticSample World::probe_feedback(double t) {
     hs.n_contacts += static_cast<int>(cs.size());
   }
   if (!hs.force.allFinite()) throw NumericalError("probe feedback: non-finite force");
-  hs.ms = ms_since(t0);
+  hs.ms = ms_between(t0);
   return hs;
 }
 

@@ -62,7 +62,7 @@ class XPBD final : public DeformableModel {
   }
 
   StepStats step(BodyState& s, const StepInputs& in) override {
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = Clock::now();
     const int nv = static_cast<int>(s.x.rows());
     const double h = in.dt;
     auto fixed = [&](int i) { return in.fixed && (*in.fixed)[i]; };
@@ -126,7 +126,7 @@ class XPBD final : public DeformableModel {
     st.iterations = opt_.xpbd_iterations;
     st.max_displacement = std::sqrt(d2);
     st.max_speed = st.max_displacement / h * damp;
-    st.ms.solve = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    st.ms.solve = ms_between(t0);
     return st;
   }
 

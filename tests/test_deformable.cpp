@@ -174,9 +174,9 @@ TEST_P(Models, StepReportsItsPhaseTimesWithinItsWallTime) {
   in.dt = 1e-3;
   PhaseTimes sum;
   for (int k = 0; k < 5; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = Clock::now();
     const StepStats st = f.model->step(s, in);
-    const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double wall = ms_between(t0);
     EXPECT_GE(st.ms.rotate, 0);
     EXPECT_GE(st.ms.assemble, 0);
     EXPECT_GE(st.ms.solve, 0);
