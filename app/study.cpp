@@ -253,6 +253,24 @@ struct Region {
   }
 };
 
+// Field by field, the median of the steps' stage times (each field's own median, so the fields
+// need not come from one step), and the median of their totals.
+sim::StageTimes median_per_stage(const std::vector<sim::StageTimes>& ts, double& total) {
+  using S = sim::StageTimes;
+  using P = sim::PhaseTimes;
+  std::vector<double> v(ts.size());
+  auto med = [&](auto get) {
+    for (size_t k = 0; k < ts.size(); ++k) v[k] = get(ts[k]);
+    return median(v);
+  };
+  S m;
+  for (double S::*f : {&S::detect, &S::depth, &S::penalty, &S::stage3, &S::stage4, &S::integrate})
+    m.*f = med([f](const S& t) { return t.*f; });
+  for (double P::*f : {&P::rotate, &P::assemble, &P::solve}) m.model.*f = med([f](const S& t) { return t.model.*f; });
+  total = med([](const S& t) { return t.total(); });
+  return m;
+}
+
 bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const Region* region, RunData& d) {
   sim::World w = sim::build_world(s);
   const int nb = static_cast<int>(w.bodies().size());
@@ -268,7 +286,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
   std::vector<long long> sample_step;
   for (double ts : sample_t) sample_step.push_back(std::llround(ts / d.dt));
   size_t next = 0;
-  std::vector<double> st[10];
+  std::vector<sim::StageTimes> times;
   long long cg = 0;
   double total = 0;
   for (int k = 0; k < d.steps; ++k) {
@@ -290,9 +308,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
     d.max_depth = std::max(d.max_depth, r.max_depth);
     d.tunnelling += r.probe_tunnelling;
     cg += r.solver_iterations;
-    const double v[10] = {r.ms.detect, r.ms.depth, r.ms.penalty, r.ms.stage3, r.ms.stage4, r.ms.integrate, r.ms.total(),
-                          r.ms.model.rotate, r.ms.model.assemble, r.ms.model.solve};
-    for (int i = 0; i < 10; ++i) st[i].push_back(v[i]);
+    times.push_back(r.ms);
     if (!region)
       for (int b = 0; b < nb; ++b)
         for (int vtx : w.bodies()[b]->colliding) d.ever[b][vtx] = 1;
@@ -321,10 +337,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
       ++next;
     }
   }
-  d.med.detect = median(st[0]), d.med.depth = median(st[1]), d.med.penalty = median(st[2]);
-  d.med.stage3 = median(st[3]), d.med.stage4 = median(st[4]), d.med.integrate = median(st[5]);
-  d.ms_step = median(st[6]);
-  d.med.model = {median(st[7]), median(st[8]), median(st[9])};
+  d.med = median_per_stage(times, d.ms_step);
   d.ms_mean = d.steps ? total / d.steps : 0;
   d.cg_mean = d.steps ? double(cg) / d.steps : 0;
   return true;
