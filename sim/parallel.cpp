@@ -44,9 +44,21 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
     std::lock_guard<std::mutex> lk(m_);
     go_.notify_all();
   }
-  f(0, n / chunks);  // chunk 0
-  while (pending_.load() != 0) SIM_PAUSE();
+  std::exception_ptr caller_error;
+  try {
+    f(0, n / chunks);  // chunk 0
+  } catch (...) {
+    caller_error = std::current_exception();
+  }
+  while (pending_.load() != 0) SIM_PAUSE();  // f's captures must outlive every chunk
   job_ = nullptr;
+  std::exception_ptr worker_error;
+  if (worker_failed_.exchange(false)) {  // taken in every case, so none reaches the next run
+    std::lock_guard<std::mutex> lk(m_);
+    worker_error.swap(worker_error_);
+  }
+  if (caller_error) std::rethrow_exception(caller_error);
+  if (worker_error) std::rethrow_exception(worker_error);
 }
 
 void ThreadPool::work(int index) {
@@ -67,7 +79,13 @@ void ThreadPool::work(int index) {
       const int n = n_;
       const int b = static_cast<int>(static_cast<long long>(n) * index / chunks);
       const int e = static_cast<int>(static_cast<long long>(n) * (index + 1) / chunks);
-      (*job_)(b, e);
+      try {
+        (*job_)(b, e);
+      } catch (...) {
+        std::lock_guard<std::mutex> lk(m_);
+        if (!worker_error_) worker_error_ = std::current_exception();
+        worker_failed_.store(true);  // before pending_ drops: the caller sees it once all are done
+      }
     }
     pending_.fetch_sub(1);  // so no worker can lag a generation behind
   }

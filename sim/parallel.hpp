@@ -1,10 +1,12 @@
 // A small fixed pool for data-parallel loops. In: n items and a body f(begin, end). Out: f run
-// over [0, n) split into size() contiguous chunks, chunk 0 on the calling thread. Invariants: the
-// split depends only on n and size(); callers whose per-item work does not depend on the split
-// (each item writes only its own output) get bitwise the same result for any thread count.
+// over [0, n) split into at most size() contiguous chunks, chunk 0 on the calling thread. Invariants:
+// the split depends only on n, min_items and size(); callers whose per-item work does not depend on
+// the split (each item writes only its own output) get bitwise the same result for any thread count.
+// An exception from f in any chunk is rethrown by run() after every chunk has finished.
 #pragma once
 #include <atomic>
 #include <condition_variable>
+#include <exception>
 #include <mutex>
 #include <thread>
 #include <type_traits>
@@ -36,7 +38,10 @@ class ThreadPool {
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
   int size() const { return static_cast<int>(workers_.size()) + 1; }
-  // Blocks until every chunk is done. Below `min_items` items per extra thread it runs serially.
+  // Blocks until every chunk is done. Chunks: n / min_items, clamped to [1, size()]; one chunk runs
+  // f(0, n) on the caller. Chunk k is [n·k / chunks, n·(k + 1) / chunks). If chunks throw, the
+  // caller's exception is rethrown, else the first caught on a worker; the rest are dropped.
+  // Not reentrant: one run() at a time per pool, and not from inside f.
   void run(int n, RangeFn f, int min_items = 256);
 
  private:
@@ -51,6 +56,8 @@ class ThreadPool {
   std::atomic<unsigned long long> generation_{0};
   std::atomic<int> pending_{0}, sleepers_{0};
   std::atomic<bool> stop_{false};
+  std::exception_ptr worker_error_;  // the first exception a worker caught this run (under m_)
+  std::atomic<bool> worker_failed_{false};  // worker_error_ is set
 };
 
 }  // namespace sim
