@@ -53,7 +53,7 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
   while (pending_.load() != 0) SIM_PAUSE();  // f's captures must outlive every chunk
   job_ = nullptr;
   std::exception_ptr worker_error;
-  if (worker_failed_.exchange(false)) {  // taken in every case, so none reaches the next run
+  if (worker_failed_.load() && worker_failed_.exchange(false)) {  // taken in every case: none reaches the next run
     std::lock_guard<std::mutex> lk(m_);
     worker_error.swap(worker_error_);
   }
