@@ -23,14 +23,24 @@ std::string encode_png(const Image& img, int level) {
   if (!ctx) throw std::runtime_error("png: out of memory");
   spng_set_option(ctx.get(), SPNG_ENCODE_TO_BUFFER, 1);
   spng_set_option(ctx.get(), SPNG_IMG_COMPRESSION_LEVEL, level);
-  spng_set_option(ctx.get(), SPNG_FILTER_CHOICE, SPNG_FILTER_CHOICE_UP);
+  spng_set_option(ctx.get(), SPNG_FILTER_CHOICE, SPNG_DISABLE_FILTERING);
+  const size_t n = static_cast<size_t>(img.width) * img.height;
+  bool opaque = true;
+  for (size_t i = 0; i < n && opaque; ++i) opaque = img.rgba[4 * i + 3] == 255;
+  std::vector<uint8_t> rgb;
+  if (opaque) {
+    rgb.resize(3 * n);
+    for (size_t i = 0; i < n; ++i)
+      rgb[3 * i] = img.rgba[4 * i], rgb[3 * i + 1] = img.rgba[4 * i + 1], rgb[3 * i + 2] = img.rgba[4 * i + 2];
+  }
   spng_ihdr ihdr{};
   ihdr.width = static_cast<uint32_t>(img.width);
   ihdr.height = static_cast<uint32_t>(img.height);
   ihdr.bit_depth = 8;
-  ihdr.color_type = SPNG_COLOR_TYPE_TRUECOLOR_ALPHA;
+  ihdr.color_type = opaque ? SPNG_COLOR_TYPE_TRUECOLOR : SPNG_COLOR_TYPE_TRUECOLOR_ALPHA;
   spng_set_ihdr(ctx.get(), &ihdr);
-  int err = spng_encode_image(ctx.get(), img.rgba.data(), img.rgba.size(), SPNG_FMT_PNG, SPNG_ENCODE_FINALIZE);
+  int err = opaque ? spng_encode_image(ctx.get(), rgb.data(), rgb.size(), SPNG_FMT_PNG, SPNG_ENCODE_FINALIZE)
+                   : spng_encode_image(ctx.get(), img.rgba.data(), img.rgba.size(), SPNG_FMT_PNG, SPNG_ENCODE_FINALIZE);
   if (err) throw std::runtime_error(std::string("png: encode failed: ") + spng_strerror(err));
   size_t len = 0;
   void* buf = spng_get_png_buffer(ctx.get(), &len, &err);

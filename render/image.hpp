@@ -15,7 +15,9 @@ struct Image {
   const uint8_t* px(int x, int y) const { return &rgba[(static_cast<size_t>(y) * width + x) * 4]; }
 };
 
-// zlib level 1 and the "up" filter: a fast encoder (see README, frame output benchmark).
+// zlib level 1, no row filter; 8-bit RGB when every pixel is opaque (the renderer's frames),
+// RGBA otherwise — decoding gives back the same RGBA either way. On fig. 4 and fig. 6 frames this
+// encodes 2× faster than RGBA with the "up" filter, into 7–10 % smaller files (README, frame output).
 std::string encode_png(const Image& img, int compression_level = 1);
 Image decode_png(const std::string& bytes, const std::string& name);  // throws InputError-like runtime_error
 Image read_png(const std::string& path);

@@ -55,6 +55,21 @@ TEST(Png, EncodeDecodeRoundTripAndAtomicWrite) {
   EXPECT_THROW(read_png(dir + "/missing.png"), sim::InputError);
 }
 
+// The IHDR's colour type (byte 25 of the file): opaque images go out as RGB (2), any translucent
+// pixel keeps RGBA (6); both decode to exactly the pixels encoded.
+TEST(Png, OpaqueImagesAreWrittenAsRgbAndTranslucentOnesKeepTheirAlpha) {
+  const Image opaque = gradient(64, 33);
+  const std::string a = encode_png(opaque);
+  ASSERT_GT(a.size(), 26u);
+  EXPECT_EQ(static_cast<int>(static_cast<uint8_t>(a[25])), 2);
+  EXPECT_EQ(decode_png(a, "opaque").rgba, opaque.rgba);
+  Image translucent = opaque;
+  translucent.px(63, 32)[3] = 254;  // the last pixel only
+  const std::string b = encode_png(translucent);
+  EXPECT_EQ(static_cast<int>(static_cast<uint8_t>(b[25])), 6);
+  EXPECT_EQ(decode_png(b, "translucent").rgba, translucent.rgba);
+}
+
 TEST(Diff, ToleratesAntialiasingButNotRealChanges) {
   const Image a = gradient(200, 100);
   DiffOptions o;
