@@ -309,7 +309,8 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
             }
           }
           const auto r0 = Clock::now();
-          render::Image img = renderer->render(panels, ro);
+          render::Image img = writer->spare();
+          renderer->render_into(panels, ro, img);
           render_ms += ms_between(r0, Clock::now());
           writer->push((out / frame_name(f)).string(), std::move(img));
         }

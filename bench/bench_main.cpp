@@ -198,7 +198,11 @@ void BM_FrameOutput(benchmark::State& st) {
   std::filesystem::create_directories(dir);
   render::PngWriter wr(4);
   int k = 0;
-  for (auto _ : st) wr.push(dir + "/f" + std::to_string(k++ % 8) + ".png", R.render({p}, o));
+  for (auto _ : st) {  // as `softcontact run` does: a written frame's buffer is reused
+    render::Image img = wr.spare();
+    R.render_into({p}, o, img);
+    wr.push(dir + "/f" + std::to_string(k++ % 8) + ".png", std::move(img));
+  }
   wr.finish();
   st.counters["fps"] = benchmark::Counter(double(k), benchmark::Counter::kIsRate);
   st.counters["encode_ms"] = wr.encode_ms() / k;
@@ -218,9 +222,17 @@ void BM_RenderOnly(benchmark::State& st) {
   render::Panel p;
   p.frame = &snap;
   p.camera = render::frame_all(snap, 35, 16.0 / 9);
-  for (auto _ : st) benchmark::DoNotOptimize(R.render({p}, o));
+  // Second argument 1: into one reused image (as `softcontact run` renders); 0: a fresh image a
+  // frame (3.7 MB allocated, zero-filled and faulted in each time), the way frames were rendered
+  // before render_into.
+  render::Image img;
+  for (auto _ : st) {
+    if (st.range(1)) R.render_into({p}, o, img);
+    else img = R.render({p}, o);
+    benchmark::DoNotOptimize(img.rgba.data());
+  }
 }
-BENCHMARK(BM_RenderOnly)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(30);
+BENCHMARK(BM_RenderOnly)->Args({0, 1})->Args({0, 0})->Args({4, 1})->Args({4, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(30);
 #endif
 }  // namespace
 

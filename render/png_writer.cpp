@@ -29,6 +29,14 @@ void PngWriter::finish() {
   if (err_) std::rethrow_exception(err_);
 }
 
+Image PngWriter::spare() {
+  std::lock_guard<std::mutex> l(m_);
+  if (spare_.empty()) return Image{};
+  Image img = std::move(spare_.back());
+  spare_.pop_back();
+  return img;
+}
+
 void PngWriter::run() {
   std::unique_lock<std::mutex> l(m_);
   while (true) {
@@ -55,6 +63,7 @@ void PngWriter::run() {
       q_.clear();
     } else {
       ++written_;
+      if (spare_.size() <= cap_) spare_.push_back(std::move(job.second));
     }
     cv_.notify_all();
   }

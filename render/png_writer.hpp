@@ -9,6 +9,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "image.hpp"
 
@@ -20,6 +21,9 @@ class PngWriter {
   ~PngWriter();
   void push(std::string path, Image img);
   void finish();
+  // A written frame's image, for its storage (Renderer::render_into), or an empty one: a frame
+  // sequence then reuses a few buffers instead of allocating (and faulting in) one per frame.
+  Image spare();
   double encode_ms() const { return encode_ms_; }  // total time spent encoding + writing
   long long frames_written() const { return written_; }
 
@@ -28,6 +32,7 @@ class PngWriter {
   std::mutex m_;
   std::condition_variable cv_;
   std::deque<std::pair<std::string, Image>> q_;
+  std::vector<Image> spare_;  // written images, at most capacity + 1
   size_t cap_;
   bool stop_ = false, busy_ = false;
   std::exception_ptr err_;

@@ -469,7 +469,7 @@ struct Renderer::Impl {
     gl::check("HUD pass");
   }
 
-  Image render(const std::vector<Panel>& panels, const RenderOptions& o) {
+  void render(const std::vector<Panel>& panels, const RenderOptions& o, Image& out) {
     if (panels.empty()) throw std::runtime_error("render: no panels");
     if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192)
       throw std::runtime_error("render: expected a resolution between 16 and 8192 pixels");
@@ -492,29 +492,30 @@ struct Renderer::Impl {
     build_hud(panels, o, cols, pw, ph);
     if (o.hud || std::any_of(panels.begin(), panels.end(), [](const Panel& p) { return !p.label.empty(); }))
       draw_imgui(o.width, o.height);
-    return read_back(o.width, o.height);
+    read_back(o.width, o.height, out);
   }
 
-  Image read_back(int width, int height) {
+  // Resolves the MSAA buffer and reads it into img (its storage reused: no allocation, and no
+  // fresh pages to fault in, when it already has the size), rows flipped in place to top-down.
+  void read_back(int width, int height, Image& img) {
     gl::BindFramebuffer(GL_READ_FRAMEBUFFER, fbo_ms);
     gl::BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_res);
     gl::BlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     gl::BindFramebuffer(GL_READ_FRAMEBUFFER, fbo_res);
     gl::ReadBuffer(GL_COLOR_ATTACHMENT0);
     gl::PixelStorei(GL_PACK_ALIGNMENT, 1);
-    Image img;
     img.width = width;
     img.height = height;
     img.rgba.resize(static_cast<size_t>(width) * height * 4);
-    std::vector<uint8_t> raw(img.rgba.size());
-    gl::ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+    gl::ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, img.rgba.data());
     gl::check("resolve and read-back");
     const size_t row = static_cast<size_t>(width) * 4;
-    for (int y = 0; y < height; ++y)  // GL rows are bottom-up
-      std::copy_n(raw.data() + static_cast<size_t>(height - 1 - y) * row, row, img.rgba.data() + static_cast<size_t>(y) * row);
+    for (int y = 0; y < height / 2; ++y) {  // GL rows are bottom-up
+      uint8_t* a = img.rgba.data() + static_cast<size_t>(y) * row;
+      std::swap_ranges(a, a + row, img.rgba.data() + static_cast<size_t>(height - 1 - y) * row);
+    }
     for (size_t k = 3; k < img.rgba.size(); k += 4) img.rgba[k] = 255;  // opaque (blending touched alpha)
     gl::BindFramebuffer(GL_FRAMEBUFFER, 0);
-    return img;
   }
 
   Image plot(const Plot& pl, int width, int height) {
@@ -619,13 +620,22 @@ struct Renderer::Impl {
     }
     ImGui::Render();
     draw_imgui(width, height);
-    return read_back(width, height);
+    Image img;
+    read_back(width, height, img);
+    return img;
   }
 };
 
 Renderer::Renderer(GlContext& ctx) : impl_(std::make_unique<Impl>(ctx)) {}
 Renderer::~Renderer() = default;
-Image Renderer::render(const std::vector<Panel>& panels, const RenderOptions& opt) { return impl_->render(panels, opt); }
+Image Renderer::render(const std::vector<Panel>& panels, const RenderOptions& opt) {
+  Image img;
+  impl_->render(panels, opt, img);
+  return img;
+}
+void Renderer::render_into(const std::vector<Panel>& panels, const RenderOptions& opt, Image& out) {
+  impl_->render(panels, opt, out);
+}
 Image Renderer::plot(const Plot& p, int width, int height) { return impl_->plot(p, width, height); }
 
 }  // namespace render

@@ -84,6 +84,9 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
   // Panels are laid out in a grid of `columns` per row (default: one row), left to right, top to bottom.
   Image render(const std::vector<Panel>& panels, const RenderOptions& opt);
+  // The same image into `out`, reusing its pixel storage: no allocation when it already has the
+  // size (e.g. an image PngWriter::spare() handed back), whatever it held.
+  void render_into(const std::vector<Panel>& panels, const RenderOptions& opt, Image& out);
   Image plot(const Plot& p, int width, int height);
 
  private:

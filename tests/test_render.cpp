@@ -8,6 +8,10 @@
 #include "cli_util.hpp"
 #include "render/context.hpp"
 #include "render/image.hpp"
+#include "render/png_writer.hpp"
+#include "render/renderer.hpp"
+#include "sim/scene.hpp"
+#include "sim/snapshot.hpp"
 #include "sim/types.hpp"
 
 using namespace render;
@@ -95,6 +99,70 @@ TEST(Diff, ToleratesAntialiasingButNotRealChanges) {
   EXPECT_EQ(diff.width, 200);
   Image small = gradient(10, 10);
   EXPECT_FALSE(compare_images(a, small, o).same_size);
+}
+
+// The frame sequence's buffers: PngWriter writes every frame (each file decodes to the image
+// pushed), hands written images back through spare() (at most capacity + 1), and an I/O error
+// reaches the caller at finish() and at every push after it.
+TEST(PngWriter, WritesEveryFrameAndHandsBackWrittenBuffers) {
+  const std::string dir = testing::TempDir() + "/png_writer";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::vector<Image> sent;
+  {
+    PngWriter w(4);
+    EXPECT_TRUE(w.spare().rgba.empty());  // nothing written yet
+    for (int k = 0; k < 7; ++k) {
+      Image im = gradient(40 + k, 30);
+      im.px(0, 0)[0] = uint8_t(k);
+      sent.push_back(im);
+      w.push(dir + "/f" + std::to_string(k) + ".png", std::move(im));
+    }
+    w.finish();
+    EXPECT_EQ(w.frames_written(), 7);
+    int spares = 0;
+    for (Image s = w.spare(); !s.rgba.empty(); s = w.spare()) {
+      EXPECT_EQ(s.rgba.size(), size_t(s.width) * s.height * 4);
+      ++spares;
+    }
+    EXPECT_EQ(spares, 5);
+  }
+  for (int k = 0; k < 7; ++k) EXPECT_EQ(read_png(dir + "/f" + std::to_string(k) + ".png").rgba, sent[k].rgba) << k;
+  PngWriter bad(2);
+  bad.push(dir + "/no_such_folder/f.png", gradient(8, 8));
+  EXPECT_THROW(bad.finish(), std::runtime_error);
+  EXPECT_THROW(bad.push(dir + "/f.png", gradient(8, 8)), std::runtime_error);
+}
+
+// render_into gives render()'s image whatever the reused image held: a stale one of another size,
+// or one of the same size full of other pixels (its storage then kept, not reallocated).
+TEST(Renderer, RenderIntoAReusedImageGivesTheSameImage) {
+  const sim::Scene sc = sim::load_scene(kSrc + "/scenes/fig4_two_tumours.json");
+  sim::World w = sim::build_world(sc);
+  sim::StepReport r;
+  for (int k = 0; k < 150; ++k) r = w.step();
+  const sim::FrameSnapshot snap = sim::make_snapshot(w, r);
+  auto ctx = create_context("osmesa");
+  Renderer R(*ctx);
+  RenderOptions o;
+  o.width = 320, o.height = 180;
+  Panel p;
+  p.frame = &snap;
+  p.camera = frame_all(snap, 35, 16.0 / 9);
+  const Image fresh = R.render({p}, o);
+  ASSERT_EQ(fresh.rgba.size(), size_t(320) * 180 * 4);
+  const uint8_t* bg = fresh.px(0, 0);
+  EXPECT_LT(count_pixels(fresh, bg[0], bg[1], bg[2], 8), 320 * 180 * 9 / 10) << "the bodies are not in view";
+  Image reused = gradient(50, 70);
+  R.render_into({p}, o, reused);
+  EXPECT_EQ(reused.width, 320);
+  EXPECT_EQ(reused.height, 180);
+  EXPECT_EQ(reused.rgba, fresh.rgba);
+  std::fill(reused.rgba.begin(), reused.rgba.end(), uint8_t(7));
+  const uint8_t* storage = reused.rgba.data();
+  R.render_into({p}, o, reused);
+  EXPECT_EQ(reused.rgba.data(), storage);
+  EXPECT_EQ(reused.rgba, fresh.rgba);
 }
 
 TEST(Context, UnknownBackendIsAClearError) {
