@@ -32,7 +32,8 @@ namespace {
 // A·x for a 3×3 block, inline, entry by entry in the order Eigen 3.4's (out-of-line) 3×3 product
 // takes — rows 0 and 1 (p0 + p1) + p2, row 2 p0 + (p1 + p2) — so the state stays bitwise what it
 // was with Eigen's call (the pinned hash), without the call: a turned tet's four rotated
-// gradients were most of ~31k calls a fig6 step (1.7 % of its instructions).
+// gradients (and, until the CG update took the block product, its Dρ) were ~31k calls a fig6 step
+// (1.7 % of its instructions).
 SIM_INLINE Vec3 mul3(const Mat3& A, const Vec3& x) {
   return Vec3((A(0, 0) * x[0] + A(0, 1) * x[1]) + A(0, 2) * x[2], (A(1, 0) * x[0] + A(1, 1) * x[1]) + A(1, 2) * x[2],
               A(2, 0) * x[0] + (A(2, 1) * x[1] + A(2, 2) * x[2]));
