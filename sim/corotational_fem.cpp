@@ -571,7 +571,7 @@ class CorotationalFEM final : public DeformableModel {
     double beta = 0;
     const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
     const bool avx = use_avx();
-    all_rows_ = {0, nv};
+    const std::vector<int> all_rows = {0, nv};  // the update's one range: its rows never couple
     StepStats st;
     while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
       sweep(Sweep::Backward, beta);
@@ -580,7 +580,7 @@ class CorotationalFEM final : public DeformableModel {
       const double alpha = gamma / delta;
       double gamma2 = 0;
       rr = 0;
-      by_rows(kUpdateItems, all_rows_, false, [&](int r0, int r1, double* red, double* red2, double* g, double* n) {
+      by_rows(kUpdateItems, all_rows, false, [&](int r0, int r1, double* red, double* red2, double* g, double* n) {
         if (avx) ssor_update_avx(r0, r1, alpha, red, red2, g, n);
         else ssor_update<ScalarBlocks>(r0, r1, alpha, red, red2, g, n);
       }, &gamma2, &rr);
@@ -640,8 +640,8 @@ class CorotationalFEM final : public DeformableModel {
       }
     };
     double sum = 0;
-    by_rows(kSweepItems, colour_start_, which == Sweep::Backward, rows, which == Sweep::Backward ? nullptr : &sum,
-            nullptr);
+    const bool backward = which == Sweep::Backward;  // colours in reverse, and no sum
+    by_rows(kSweepItems, colour_start_, backward, rows, backward ? nullptr : &sum, nullptr);
     return sum;
   }
   // Each row's part of a sweep's sum goes to red[r] (side by side) or is added, in row order, to
@@ -769,7 +769,6 @@ class CorotationalFEM final : public DeformableModel {
   MatX3 fe_;                                                  // elastic forces, by vertex
   MatX3 rhs_, vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
   std::vector<double> red_, red2_;  // per-row parts of the SSOR sums (threads), by position
-  std::vector<int> all_rows_;        // {0, nv}: the update's one range of rows for by_rows
 };
 
 }  // namespace
