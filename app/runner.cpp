@@ -20,6 +20,7 @@
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
 #include "render/png_writer.hpp"
+#include "render/render_thread.hpp"
 #include "render/renderer.hpp"
 #endif
 
@@ -191,14 +192,14 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   }
 
 #ifdef SOFTCONTACT_HAVE_RENDER
-  std::unique_ptr<render::GlContext> ctx;
-  std::unique_ptr<render::Renderer> renderer;
+  // Frames are drawn on a thread of their own (the next frame's steps run meanwhile) and encoded
+  // on the writer's; the render thread goes first (declared last), as its jobs push to the writer.
   std::unique_ptr<render::PngWriter> writer;
+  std::unique_ptr<render::RenderThread> renderer;
   render::RenderOptions ro;
   if (opt.images) {
-    ctx = render::create_context(opt.backend);
-    renderer = std::make_unique<render::Renderer>(*ctx);
     writer = std::make_unique<render::PngWriter>(4);
+    renderer = std::make_unique<render::RenderThread>(opt.backend);
     ro.width = scene.render.width;
     ro.height = scene.render.height;
     ro.hud = scene.render.hud;
@@ -274,7 +275,7 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
       }
 #ifdef SOFTCONTACT_HAVE_RENDER
       if (opt.images && !(replay && camera)) {
-        std::vector<sim::FrameSnapshot> snaps;
+        std::vector<sim::FrameSnapshot> snaps;  // the render job's own copy of the state
         for (auto& tr : tracks) {
           snaps.push_back(sim::make_snapshot(tr->world, tr->last));
           for (const auto& b : snaps.back().bodies) tr->nan_count += (!b.x.array().isFinite()).count();
@@ -292,7 +293,6 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
         if (!replay) {  // a replayed frame only needed the camera
           std::vector<render::Panel> panels(tracks.size());
           for (size_t i = 0; i < tracks.size(); ++i) {
-            panels[i].frame = &snaps[i];
             panels[i].camera = *camera;
             if (opt.compare)
               panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
@@ -308,11 +308,16 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
               panels[i].hud.force_history.push_back(m);
             }
           }
-          const auto r0 = Clock::now();
-          render::Image img = writer->spare();
-          renderer->render_into(panels, ro, img);
-          render_ms += ms_between(r0, Clock::now());
-          writer->push((out / frame_name(f)).string(), std::move(img));
+          // render_ms is written by the render thread only, and read after its finish().
+          renderer->post([snaps = std::move(snaps), panels = std::move(panels), path = (out / frame_name(f)).string(),
+                          &ro, &writer, &render_ms](render::Renderer& R) mutable {
+            for (size_t i = 0; i < panels.size(); ++i) panels[i].frame = &snaps[i];
+            const auto r0 = Clock::now();
+            render::Image img = writer->spare();
+            R.render_into(panels, ro, img);
+            render_ms += ms_between(r0, Clock::now());
+            writer->push(path, std::move(img));
+          });
         }
       }
 #endif
@@ -328,6 +333,11 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
   double encode_ms = 0;
 #ifdef SOFTCONTACT_HAVE_RENDER
   if (writer) {
+    try {
+      renderer->finish();  // every frame drawn (and pushed), then every frame written
+    } catch (const std::runtime_error& e) {
+      if (error.empty()) error = std::string("output: ") + e.what();
+    }
     try {
       writer->finish();
     } catch (const std::runtime_error& e) {
@@ -433,7 +443,8 @@ int run_scene(const sim::Scene& scene, const RunOptions& opt) {
         se.y = tracks[i]->fmag;
         pl.series.push_back(std::move(se));
       }
-      render::write_png((out / "force_continuity.png").string(), renderer->plot(pl, 1200, 600));
+      render::write_png((out / "force_continuity.png").string(),
+                        renderer->call([&](render::Renderer& R) { return R.plot(pl, 1200, 600); }));
     }
 #endif
   }

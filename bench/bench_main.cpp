@@ -10,6 +10,7 @@
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
 #include "render/png_writer.hpp"
+#include "render/render_thread.hpp"
 #include "render/renderer.hpp"
 #include "sim/snapshot.hpp"
 #endif
@@ -208,6 +209,56 @@ void BM_FrameOutput(benchmark::State& st) {
   st.counters["encode_ms"] = wr.encode_ms() / k;
 }
 BENCHMARK(BM_FrameOutput)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(40);
+
+// A frame sequence as `softcontact run` writes one: the scene's steps of a frame (fig6 from the
+// probe's press, 33 steps a frame at 30 fps), its snapshot, the render (4× MSAA, HUD) and the PNG
+// on the writer thread. Argument 0: the frame drawn on the stepping thread, which waits for it;
+// 1: on a render thread (render::RenderThread, as run does since it has one), the next frame's
+// steps running meanwhile. An iteration is a frame; the same frames for both.
+void BM_FrameSequence(benchmark::State& st) {
+  const Scene s = load_scene(kScenes + "fig6_kidney_probe.json");
+  World w = build_world(s);
+  StepReport r;
+  for (int i = 0; i < 1200; ++i) r = w.step();
+  const int spf = s.steps_per_frame();
+  const bool threaded = st.range(0) != 0;
+  const std::string dir = std::string(SOFTCONTACT_BINARY_DIR) + "/bench_frames";
+  std::filesystem::create_directories(dir);
+  render::PngWriter wr(4);
+  std::unique_ptr<render::GlContext> ctx;
+  std::unique_ptr<render::Renderer> here;
+  std::unique_ptr<render::RenderThread> there;
+  if (threaded) there = std::make_unique<render::RenderThread>("osmesa");
+  else ctx = render::create_context("osmesa"), here = std::make_unique<render::Renderer>(*ctx);
+  const render::RenderOptions o;
+  render::Camera cam;
+  int k = 0;
+  double step_ms = 0;
+  for (auto _ : st) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < spf; ++i) r = w.step();
+    step_ms += ms_between(t0);
+    FrameSnapshot snap = make_snapshot(w, r);
+    if (k == 0) cam = render::frame_all(snap, 35, 16.0 / 9);
+    const std::string path = dir + "/s" + std::to_string(k++ % 8) + ".png";
+    auto draw = [&wr, &o, cam, path, snap = std::move(snap)](render::Renderer& R) {
+      render::Panel p;
+      p.frame = &snap;
+      p.camera = cam;
+      p.hud.scene = "bench";
+      render::Image img = wr.spare();
+      R.render_into({p}, o, img);
+      wr.push(path, std::move(img));
+    };
+    if (threaded) there->post(std::move(draw));
+    else draw(*here);
+  }
+  if (there) there->finish();
+  wr.finish();
+  st.counters["fps"] = benchmark::Counter(double(k), benchmark::Counter::kIsRate);
+  st.counters["step_ms"] = step_ms / (double(k) * spf);
+}
+BENCHMARK(BM_FrameSequence)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(20);
 
 void BM_RenderOnly(benchmark::State& st) {
   const Scene s = load_scene(kScenes + "fig6_kidney_probe.json");

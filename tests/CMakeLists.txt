@@ -8,7 +8,7 @@ include(GoogleTest)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)
 
 if(TARGET render)
-  add_executable(render_tests test_main.cpp test_render.cpp)
+  add_executable(render_tests test_main.cpp test_render.cpp test_render_thread.cpp)
   target_link_libraries(render_tests PRIVATE render sim GTest::gtest softcontact_warnings)
   target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(render_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
