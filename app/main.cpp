@@ -53,7 +53,10 @@ int cmd_info_scene(const std::string& file, const std::vector<std::string>& sets
     jb["model"] = b.model;
     jb["fixed_vertices"] = fixed;
     jb["attached_vertices"] = b.attachments.size();
-    if (b.attach_to >= 0) jb["attached_to"] = s.bodies[b.attach_to].name;
+    if (b.attach_to >= 0) {
+      jb["attached_to"] = s.bodies[b.attach_to].name;
+      jb["attach_two_way"] = b.attach_two_way;
+    }
     jb["node"] = s.body_node[i] >= 0 ? s.nodes[s.body_node[i]].name : "";
     j["bodies"].push_back(jb);
   }

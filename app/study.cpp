@@ -184,12 +184,18 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                              "0", "/simulation/solver/stiffness_reuse", 0, 0.1, "an angle in [0, 0.1] rad"));
   }
   const int nb = static_cast<int>(base.bodies.size());
-  k.push_back({"model", "deformable model of every body", {"corotational", "xpbd"}, base.bodies[0].model, "corotational",
-               [nb](const std::string& v) {
+  std::vector<int> two_way;  // XPBD reports no reactions: its rows attach one way
+  for (int i = 0; i < nb; ++i)
+    if (base.bodies[i].attach_two_way) two_way.push_back(i);
+  k.push_back({"model", two_way.empty() ? "deformable model of every body" : "deformable model of every body (XPBD: attachments one way)",
+               {"corotational", "xpbd"}, base.bodies[0].model, "corotational",
+               [nb, two_way](const std::string& v) {
                  if (v != "corotational" && v != "xpbd")
                    throw sim::InputError("--values model: expected corotational or xpbd, found '" + v + "'");
                  std::vector<std::string> s;
                  for (int i = 0; i < nb; ++i) s.push_back("/bodies/" + std::to_string(i) + "/model=" + v);
+                 if (v == "xpbd")
+                   for (int i : two_way) s.push_back("/bodies/" + std::to_string(i) + "/attach/two_way=false");
                  return s;
                }});
   const auto& rp = base.world.response;

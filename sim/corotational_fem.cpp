@@ -522,9 +522,40 @@ class CorotationalFEM final : public DeformableModel {
       rr = r_.squaredNorm();
     }
     const StepStats st = opt_.preconditioner == Preconditioner::Ssor ? cg_ssor(rr, scale2) : cg_jacobi(rr, scale2);
+    if (in.fixed_load) {
+      if (!in.fixed) throw std::invalid_argument("fixed_load: expected fixed flags");
+      fixed_loads(*in.fixed, in.dt, *in.fixed_load);
+    }
     for (int r = 0; r < nv; ++r) v.row(order_[r]) = vp_.row(r);
     if (!v.allFinite()) throw NumericalError("corotational FEM: the linear solve produced non-finite velocities");
     return st;
+  }
+  // StepInputs::fixed_load, by vertex, after the solve: at a fixed vertex i, the elastic force of
+  // the implicit step, f_e − h·K v⁺ (K as the system holds it, with the tets' lagged gradients G_),
+  // over i's tets that have a free vertex — a tet whose four vertices are all fixed moves as they
+  // are prescribed, so its stress is the prescriber's business. The stiffness damping (β) is left
+  // out. Zero rows elsewhere.
+  void fixed_loads(const std::vector<uint8_t>& fixed, double h, MatX3& out) const {
+    const int nv = static_cast<int>(fixed.size());
+    out.setZero(nv, 3);
+    for (int i = 0; i < nv; ++i) {
+      if (!fixed[i]) continue;
+      Vec3 f = Vec3::Zero();
+      for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) {
+        const int t = inc_[m] >> 2, a = inc_[m] & 3;
+        if (fixed[T_(t, 0)] && fixed[T_(t, 1)] && fixed[T_(t, 2)] && fixed[T_(t, 3)]) continue;
+        f.noalias() -= PV_[t] * grads_[t][a];
+        // (K_t v)_a = V Σ_b λ ĝ_a (ĝ_b·v_b) + μ ĝ_b (ĝ_a·v_b) + μ (ĝ_a·ĝ_b) v_b
+        const std::array<Vec3, 4>& g = G_[t];
+        Vec3 kv = Vec3::Zero();
+        for (int b = 0; b < 4; ++b) {
+          const Vec3 vb = row3(vp_, rank_[T_(t, b)]);
+          kv += lambda_ * g[b].dot(vb) * g[a] + mu_ * g[a].dot(vb) * g[b] + mu_ * g[a].dot(g[b]) * vb;
+        }
+        f -= (h * rd_.volume[t]) * kv;
+      }
+      out.row(i) = f.transpose();
+    }
   }
   // Block-Jacobi PCG on vp_ from the residual r_ (‖r_‖² = rr); returns the iterations and ‖r‖ / scale'.
   StepStats cg_jacobi(double rr, double scale2) {

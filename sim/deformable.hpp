@@ -28,6 +28,12 @@ struct StepInputs {
   Vec3 gravity = Vec3::Zero();            // m/s², applied when gravity_on
   bool gravity_on = false;
   bool own_threads = true;                // the model may use its threads (false: bodies run side by side)
+  // Out, if set (co-rotational FEM only; XPBD throws; needs `fixed`): #V×3, at each fixed vertex
+  // the elastic force (N) of the implicit step, f_e − Δt·K·v⁺, from its tets that have a free
+  // vertex — what the free part of the body pulls on it with (no damping, no f_ext, no weight or
+  // inertia of its own); 0 elsewhere. At rest under gravity they sum to the free vertices' weight;
+  // without damping, Σ over free vertices of their forces plus these is 0 (momentum).
+  MatX3* fixed_load = nullptr;
 };
 
 // Wall time of a model step's phases, ms; a phase a model does not have stays 0. Co-rotational

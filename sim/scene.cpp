@@ -507,6 +507,9 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
       auto it = body_by_name.find(to);
       if (it == body_by_name.end()) a.fail("to", "expected the name of a body listed before this one, found \"" + to + "\"");
       const double within = a.number("within", 0.0, 0, 1, "m beyond the target's surface");
+      bc.attach_two_way = a.boolean("two_way", false);
+      if (bc.attach_two_way && bc.model != "corotational")
+        a.fail("two_way", "expected the corotational model for a two-way attachment (XPBD reports no reactions)");
       bc.attach_to = it->second;
       bc.attachments = bind_attachments(s.bodies[it->second], bc, within);
       if (bc.attachments.empty()) a.fail_at(a.ptr(), "expected some vertices of this body inside or near \"" + to + "\"");

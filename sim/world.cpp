@@ -42,6 +42,10 @@ int World::add_body(BodyConfig bc) {
         throw InputError(bc.name + ": attachments: expected vertex and tet indices in range");
       bc.fixed[a.vertex] = 1;
     }
+    if (bc.attach_two_way && bc.model != "corotational")
+      throw InputError(bc.name + ": attach.two_way: expected the corotational model (XPBD reports no reactions)");
+  } else if (bc.attach_two_way) {
+    throw InputError(bc.name + ": attach.two_way: expected attachments");
   }
   Material mat = bc.material;
   if (!cfg_.effects.damping) mat.rayleigh_alpha = mat.rayleigh_beta = 0;
@@ -65,6 +69,21 @@ int World::add_body(BodyConfig bc) {
   b->cfg = std::move(bc);
   b->model = make_model(b->cfg.model, b->cfg.mesh, b->rest, mat, cfg_.solver);
   b->response = MatX3::Zero(nv, 3);
+  if (b->cfg.attach_two_way) {
+    // The attached vertices move with the target, so the target carries their mass (and with it
+    // their inertia and weight), spread over each attachment's tet by its barycentric weights
+    // (clamped at 0 and renormalised: a vertex bound just outside its tet has one slightly < 0).
+    b->attach_reaction = MatX3::Zero(nv, 3);
+    Body& target = *bodies_[b->cfg.attach_to];
+    if (target.attach_load.size() == 0)
+      target.attach_load = target.load_applied = MatX3::Zero(target.num_vertices(), 3);
+    for (const Attachment& a : b->cfg.attachments) {
+      const Vec4 w = a.bary.cwiseMax(0.0);
+      const double m = b->rest.mass[a.vertex];
+      for (int k = 0; k < 4; ++k) target.rest.mass[target.cfg.mesh.T(a.tet, k)] += m * w[k] / w.sum();
+      target.total_mass += m;
+    }
+  }
   b->total_mass = b->rest.mass.sum();
   b->free_body = std::none_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
   b->all_fixed = std::all_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
@@ -371,6 +390,7 @@ StepReport World::step() {
     for (int i : level)
       if (errors_[i]) std::rethrow_exception(errors_[i]);
   }
+  gather_attachment_loads();
   for (const Integrated& r : integrated_) {
     if (!r.stepped) continue;
     ++rep.bodies_integrated;
@@ -387,11 +407,44 @@ StepReport World::step() {
   return rep;
 }
 
+// Each target's attachment load for its next step: every two-way attached body's last forces on
+// its attached vertices, spread over the attachment's tet by its barycentric weights (the weights
+// that place the vertex, so the load does the same work; they sum to 1, so does the load), summed
+// serially in body and attachment order. A target none of whose attached bodies stepped keeps its
+// load (theirs are unchanged).
+void World::gather_attachment_loads() {
+  const int nb = static_cast<int>(bodies_.size());
+  for (int ti = 0; ti < nb; ++ti) {
+    Body& T = *bodies_[ti];
+    if (T.attach_load.size() == 0) continue;
+    auto attached = [&](int bi) { return bodies_[bi]->cfg.attach_two_way && bodies_[bi]->cfg.attach_to == ti; };
+    bool any = false;
+    for (int bi = ti + 1; bi < nb; ++bi) any |= attached(bi) && integrated_[bi].stepped;
+    if (!any) continue;
+    load_scratch_.setZero(T.num_vertices(), 3);
+    for (int bi = ti + 1; bi < nb; ++bi) {
+      if (!attached(bi)) continue;
+      const Body& B = *bodies_[bi];
+      for (const Attachment& a : B.cfg.attachments)
+        for (int k = 0; k < 4; ++k)
+          load_scratch_.row(T.cfg.mesh.T(a.tet, k)) += a.bary[k] * B.attach_reaction.row(a.vertex);
+    }
+    T.attach_load.swap(load_scratch_);
+  }
+}
+
 World::Integrated World::integrate(Body& B, bool own_threads) {
   Integrated out;
   if (B.all_fixed) return out;
   const double dt = cfg_.dt;
   const bool has_force = !B.colliding.empty() || B.response.cwiseAbs().maxCoeff() > 0;
+  // A steady attachment load is like gravity: it keeps no body awake. One that has changed since
+  // the body's last step by more than could move a vertex at the sleep velocity in a step wakes it.
+  const bool loaded = B.attach_load.size() && B.attach_load.cwiseAbs().maxCoeff() > 0;
+  bool load_wakes = false;
+  if (B.asleep && B.attach_load.size())
+    for (int i = 0; i < B.num_vertices() && !load_wakes; ++i)
+      load_wakes = (B.attach_load.row(i) - B.load_applied.row(i)).norm() > B.rest.mass[i] * cfg_.sleep_velocity / dt;
   MatX3 v_fixed;
   bool moving_attach = false;
   if (!B.cfg.attachments.empty()) {
@@ -403,17 +456,25 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
       moving_attach |= v.squaredNorm() > 0;
     }
   }
-  if (B.asleep && !has_force && !moving_attach) return out;
+  if (B.asleep && !has_force && !moving_attach && !load_wakes) return out;
   B.asleep = false;
   StepInputs in;
   in.dt = dt;
   in.f_ext = has_force ? &B.response : nullptr;
+  if (loaded) {
+    B.ext_scratch = has_force ? MatX3(B.response + B.attach_load) : B.attach_load;
+    in.f_ext = &B.ext_scratch;
+  }
+  if (B.attach_load.size()) B.load_applied = B.attach_load;
+  in.fixed_load = B.cfg.attach_two_way ? &B.attach_reaction : nullptr;
   in.fixed = &B.cfg.fixed;
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
   in.gravity = cfg_.effects.g;
   in.gravity_on = cfg_.effects.gravity;
   in.own_threads = own_threads;
   const StepStats ss = B.model->step(B.state, in);
+  if (B.cfg.attach_two_way && has_force)  // and the external forces on the attached vertices
+    for (const Attachment& a : B.cfg.attachments) B.attach_reaction.row(a.vertex) += B.response.row(a.vertex);
   out = {true, ss.iterations, ss.residual, ss.ms};
   {
     // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
@@ -421,7 +482,11 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
     const Aabb bb = bounds(B.state.x);
     if (!((bb.hi - bb.lo).norm() <= 10.0 * B.rest_diag))
       throw NumericalError("body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
-                           " s: it grew to more than 10x its rest size (the response is too stiff for this time step)");
+                           " s: it grew to more than 10x its rest size (the response is too stiff for this time step" +
+                           (B.cfg.attach_two_way || B.attach_load.size()
+                                ? "; or its two-way attachment: the target feels the attached body a step late, "
+                                  "which a stiff attached body on light target vertices needs a smaller dt for — or attach one way)"
+                                : ")"));
   }
   // The step's largest vertex displacement, for the probe candidates: the model's, plus the
   // round-off-sized correction that snaps attached vertices onto their targets.

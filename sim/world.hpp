@@ -34,6 +34,10 @@ struct BodyConfig {
   std::vector<uint8_t> fixed;  // #V flags, empty = none
   int attach_to = -1;          // target body of `attachments`
   std::vector<Attachment> attachments;
+  // The target feels this body too: the forces holding the attached vertices on it act back on
+  // the target, spread over each attachment's tet, one step later (sim/METHOD.md, "Two-way
+  // attachments"). Needs the corotational model. false: the target does not feel this body.
+  bool attach_two_way = false;
 };
 
 struct Effects {
@@ -105,6 +109,13 @@ struct Body {
   std::vector<int> colliding, border, stage4;
   std::vector<double> depth;  // per colliding point
   MatX3 response;             // #V×3 total response force of the last step (N)
+  // Two-way attachments. On an attached body: #V×3, the force (N) its material and its external
+  // forces put on each attached vertex at its last step (0 elsewhere). On a target: #V×3, those
+  // forces of every body attached to it two-way, spread over their tets — applied at its next step
+  // (empty when none); load_applied: the load its last step had (a sleeping target wakes once the
+  // load at some vertex differs from it by more than m_i·sleep_velocity/Δt).
+  MatX3 attach_reaction, attach_load, load_applied;
+  MatX3 ext_scratch;          // the model's external force when an attachment load is added
   bool asleep = false;
   int slow_steps = 0;
   bool all_fixed = false;
@@ -169,6 +180,7 @@ class World {
     PhaseTimes ms;
   };
   Integrated integrate(Body& b, bool own_threads);
+  void gather_attachment_loads();
   double stage2_forces(const Body& A, const std::vector<Contact>& cs, double dt, const Vec3& v_probe,
                        const ResponseParams& params, bool& capped);
 
@@ -195,6 +207,7 @@ class World {
   std::vector<DepthResult> depths_;
   std::vector<std::vector<Contact>> contacts_;
   std::vector<MatX3> own_force_, reaction_;
+  MatX3 load_scratch_;  // a target's next attachment load, while it is summed
   std::vector<MatX3> normals_;
   RedistScratch rscratch_;
   std::vector<int> roots_;

@@ -62,6 +62,7 @@ class XPBD final : public DeformableModel {
   }
 
   StepStats step(BodyState& s, const StepInputs& in) override {
+    if (in.fixed_load) throw InputError("xpbd: fixed-vertex loads (two-way attachments) need the corotational model");
     const auto t0 = Clock::now();
     const int nv = static_cast<int>(s.x.rows());
     const double h = in.dt;

@@ -160,6 +160,7 @@ TEST(Cli, InfoDescribesScenes) {
   EXPECT_EQ(j["bodies"].size(), 3u);
   EXPECT_EQ(j["pairs"].size(), 3u);
   EXPECT_EQ(j["bodies"][1]["attached_to"], "kidney");
+  EXPECT_EQ(j["bodies"][1]["attach_two_way"], false);
   EXPECT_TRUE(j["effects"].contains("gravity"));
 }
 

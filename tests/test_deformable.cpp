@@ -384,6 +384,93 @@ TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
   EXPECT_LT(diff, 1e-9 * moved);
 }
 
+// StepInputs::fixed_load. A ball held at its base (z < −12 mm), heavily damped, stepped to rest
+// under gravity: the loads on the held vertices add up to the free vertices' weight, and free
+// rows stay 0. Without damping or gravity, with the ball's top cap turned by prescribed velocities,
+// every step's loads balance the free vertices' change of momentum: Σ_free m Δv/Δt + Σ loads = 0
+// (the step's forces sum to zero over the body; a tet with all four vertices held is left out of
+// both). XPBD reports no loads: it refuses.
+TEST(Corotational, FixedLoadsCarryTheFreeWeightAndBalanceTheFreeMomentum) {
+  const TetMesh m = twisted_ball_mesh();
+  const int n = static_cast<int>(m.V.rows());
+  std::vector<uint8_t> fixed(n, 0);
+  for (int i = 0; i < n; ++i) fixed[i] = m.V(i, 2) < -0.012;
+  {
+    Material mat;
+    mat.rayleigh_alpha = 30;
+    Fixture f("corotational", m, mat);
+    f.opt.cg_tolerance = 1e-10;
+    f.opt.cg_max_iterations = 500;
+    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+    BodyState s{m.V, MatX3::Zero(n, 3)};
+    MatX3 load;
+    StepInputs in;
+    in.dt = 1e-3;
+    in.gravity_on = true;
+    in.gravity = Vec3(0, 0, -9.81);
+    in.fixed = &fixed;
+    in.fixed_load = &load;
+    double vmax = 0;
+    for (int k = 0; k < 1500; ++k) vmax = f.model->step(s, in).max_speed;
+    EXPECT_LT(vmax, 1e-8);  // at rest
+    Vec3 weight = Vec3::Zero(), held = Vec3::Zero();
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i]) {
+        held += row3(load, i);
+      } else {
+        weight += f.rd.mass[i] * in.gravity;
+        EXPECT_EQ(row3(load, i), Vec3::Zero()) << i;
+      }
+    }
+    std::printf("fixed loads at rest: %.9g N against the free weight %.9g N\n", held.z(), weight.z());
+    EXPECT_LT((held - weight).norm(), 1e-6 * weight.norm());
+  }
+  {
+    Material mat;
+    mat.rayleigh_alpha = mat.rayleigh_beta = 0;
+    Fixture f("corotational", m, mat);
+    f.opt.cg_tolerance = 1e-12;
+    f.opt.cg_max_iterations = 500;
+    f.model = make_model("corotational", f.mesh, f.rd, f.mat, f.opt);
+    std::vector<uint8_t> held = fixed;
+    MatX3 vfix = MatX3::Zero(n, 3);
+    for (int i = 0; i < n; ++i)
+      if (m.V(i, 2) > 0.012) held[i] = 1, vfix.row(i) = (40.0 * Vec3::UnitZ().cross(row3(m.V, i))).transpose();
+    BodyState s{m.V, MatX3::Zero(n, 3)};
+    MatX3 load;
+    StepInputs in;
+    in.dt = 1e-3;
+    in.fixed = &held;
+    in.v_fixed = &vfix;
+    in.fixed_load = &load;
+    double worst = 0, scale = 0;
+    for (int k = 0; k < 40; ++k) {
+      const MatX3 v0 = s.v;
+      f.model->step(s, in);
+      Vec3 sum = Vec3::Zero();
+      for (int i = 0; i < n; ++i) {
+        if (held[i]) {
+          sum += row3(load, i);
+          scale = std::max(scale, row3(load, i).norm());
+        } else {
+          sum += f.rd.mass[i] * (row3(s.v, i) - row3(v0, i)) / in.dt;
+        }
+      }
+      worst = std::max(worst, sum.norm());
+    }
+    std::printf("free momentum change + fixed loads: worst %.3g N (largest load %.3g N)\n", worst, scale);
+    EXPECT_GT(scale, 1e-4);  // the twist loads the held vertices
+    EXPECT_LT(worst, 1e-8 * scale * n);
+  }
+  Fixture x("xpbd", m);
+  BodyState s{m.V, MatX3::Zero(n, 3)};
+  MatX3 load;
+  StepInputs in;
+  in.fixed = &fixed;
+  in.fixed_load = &load;
+  EXPECT_THROW(x.model->step(s, in), InputError);
+}
+
 // The AVX2 code (the per-tet phase four tets at a time, the solve's block products a column to a
 // register) against the scalar code, through a whole step: a ball twisted at one end and held at
 // the other for 60 steps (rotations up to ~0.1 rad a step, lanes converging after different

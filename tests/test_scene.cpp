@@ -36,7 +36,7 @@ json full_scene() {
        "mesh": {"shape": "sphere", "size": [0.006, 0.006, 0.006], "h": 0.003, "max_tets": 100000},
        "material": {"young_modulus": 30000, "poisson_ratio": 0.45, "density": 1050, "rayleigh_alpha": 0.5,
                     "rayleigh_beta": 0.005, "friction": 1.0},
-       "fixed": [], "attach": {"to": "base", "within": 0.001}}],
+       "fixed": [], "attach": {"to": "base", "within": 0.001, "two_way": false}}],
     "probe": {"radius": 0.004, "friction": 0.5,
               "path": {"interp": "linear", "loop": true, "keys": [{"t": 0, "p": [0, 0, 0.02]}, {"t": 1, "p": [0, 0, 0.01]}]}},
     "simulation": {"dt": 0.0005, "duration": 0.01, "method": "exponential",
@@ -142,6 +142,8 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
       {"/simulation/solver/warm_start_history", "9", "/simulation/solver/warm_start_history: expected an integer in [0, 8]"},
       {"/bodies/0/mesh/file", "\"missing.msh\"", "/bodies/0/mesh: expected exactly one of \"file\" or \"shape\", found both"},
       {"/bodies/1/attach/to", "\"nobody\"", "/bodies/1/attach/to: expected the name of a body listed before"},
+      {"/bodies/1/attach/two_way", "true", "/bodies/1/attach/two_way: expected the corotational model"},
+      {"/bodies/1/attach/two_way", "1", "/bodies/1/attach/two_way: expected true or false"},
       {"/bodies/0/fixed/0/max", "[-2, -2, -2]", "/bodies/0/fixed/0/max: expected max >= min"},
       {"/bodies/0/node", "\"nowhere\"", "/bodies/0/node: expected the name of a node"},
       {"/probe/path/keys/1/t", "-1", "/probe/path/keys/1/t: expected key times to increase strictly"},
@@ -202,6 +204,20 @@ TEST(Scene, OverridesByPointerOrDottedPath) {
   EXPECT_THROW(apply_override(doc, "/bodies/7/name=x"), InputError);  // index out of range
   apply_override(doc, "/simulation/typo_key=1");                        // created, then rejected:
   EXPECT_NE(error_of(doc).find("/simulation/typo_key: unknown key"), std::string::npos);
+}
+
+// attach.two_way: read into the body (default false), and the world it builds steps.
+TEST(Scene, TwoWayAttachmentIsReadAndSteps) {
+  json doc = full_scene();
+  EXPECT_FALSE(parse_scene(doc, "t.json", ".").bodies[1].attach_two_way);
+  doc["bodies"][1]["model"] = "corotational";
+  doc["bodies"][1]["attach"]["two_way"] = true;
+  const Scene s = parse_scene(doc, "t.json", ".");
+  EXPECT_TRUE(s.bodies[1].attach_two_way);
+  World w = build_world(s);
+  for (int k = 0; k < 10; ++k) w.step();
+  EXPECT_EQ(w.bodies()[0]->attach_load.rows(), w.bodies()[0]->num_vertices());
+  EXPECT_TRUE(w.bodies()[0]->state.x.allFinite());
 }
 
 TEST(Scene, AttachedTumourBaseStaysOnTheDeformingKidney) {
