@@ -10,6 +10,7 @@
 #include "render/image.hpp"
 #include "render/png_writer.hpp"
 #include "render/renderer.hpp"
+#include "render_test_util.hpp"
 #include "sim/scene.hpp"
 #include "sim/snapshot.hpp"
 #include "sim/types.hpp"
@@ -137,11 +138,7 @@ TEST(PngWriter, WritesEveryFrameAndHandsBackWrittenBuffers) {
 // render_into gives render()'s image whatever the reused image held: a stale one of another size,
 // or one of the same size full of other pixels (its storage then kept, not reallocated).
 TEST(Renderer, RenderIntoAReusedImageGivesTheSameImage) {
-  const sim::Scene sc = sim::load_scene(kSrc + "/scenes/fig4_two_tumours.json");
-  sim::World w = sim::build_world(sc);
-  sim::StepReport r;
-  for (int k = 0; k < 150; ++k) r = w.step();
-  const sim::FrameSnapshot snap = sim::make_snapshot(w, r);
+  const sim::FrameSnapshot snap = testutil::fig4_snapshot(kSrc);
   auto ctx = create_context("osmesa");
   Renderer R(*ctx);
   RenderOptions o;

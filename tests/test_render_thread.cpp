@@ -11,6 +11,7 @@
 #include "render/context.hpp"
 #include "render/render_thread.hpp"
 #include "render/renderer.hpp"
+#include "render_test_util.hpp"
 #include "sim/scene.hpp"
 #include "sim/snapshot.hpp"
 
@@ -39,11 +40,7 @@ TEST(RenderThread, JobsRunInOrderOnOneThreadOfItsOwn) {
 
 // A frame drawn on the render thread is the frame a renderer on this thread draws, bit for bit.
 TEST(RenderThread, DrawsTheSameImageAsARendererOnTheCallersThread) {
-  const sim::Scene sc = sim::load_scene(kSrc + "/scenes/fig4_two_tumours.json");
-  sim::World w = sim::build_world(sc);
-  sim::StepReport r;
-  for (int k = 0; k < 150; ++k) r = w.step();
-  const sim::FrameSnapshot snap = sim::make_snapshot(w, r);
+  const sim::FrameSnapshot snap = testutil::fig4_snapshot(kSrc);
   RenderOptions o;
   o.width = 320, o.height = 180;
   Panel p;

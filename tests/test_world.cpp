@@ -251,6 +251,13 @@ TEST(World, MomentumConservedWithoutDampingFixedVerticesOrGravity) {
 namespace {
 // A 2 × 2 × 1 cm block (E = 5 kPa, its base held if asked) with a 4 mm ball sunk halfway into the
 // middle of its top; the ball's vertices inside the block are attached to it, one way or two way.
+// Solved to `tol` (500 iterations at most): the conservation tests' solver.
+WorldConfig tight(double tol) {
+  WorldConfig cfg;
+  cfg.solver.cg_tolerance = tol;
+  cfg.solver.cg_max_iterations = 500;
+  return cfg;
+}
 struct BlockAndBump {
   int block = -1, bump = -1;
   double attached_mass = 0, free_mass = 0;
@@ -290,10 +297,8 @@ BlockAndBump block_and_bump(World& w, bool two_way, bool hold_base, double alpha
 TEST(World, TwoWayAttachmentCarriesTheAttachedBodysWeight) {
   double top_z[2] = {0, 0};
   for (bool two_way : {false, true}) {
-    WorldConfig cfg;
+    WorldConfig cfg = tight(1e-10);
     cfg.effects.gravity = true;
-    cfg.solver.cg_tolerance = 1e-10;
-    cfg.solver.cg_max_iterations = 500;
     World w(cfg);
     const BlockAndBump bb = block_and_bump(w, two_way, true, 30);
     const double own_mass = compute_rest_data(w.bodies()[bb.block]->cfg.mesh, Material{}.density).mass.sum();
@@ -380,10 +385,8 @@ TEST(World, TooStiffTwoWayAttachmentStopsWithAClearError) {
 // attached ones move with the block, which carries their mass) plus the load in transit (Δt · the
 // block's next load), less the impulse the probe gave: 0 from the start, to the solver's tolerance.
 TEST(World, TwoWayAttachmentConservesMomentumWithTheLoadInTransit) {
-  WorldConfig cfg;
+  WorldConfig cfg = tight(1e-12);
   cfg.effects.damping = false;
-  cfg.solver.cg_tolerance = 1e-12;
-  cfg.solver.cg_max_iterations = 500;
   World w(cfg);
   const BlockAndBump bb = block_and_bump(w, true, false, 0);
   Probe p;
