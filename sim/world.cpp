@@ -73,6 +73,7 @@ int World::add_body(BodyConfig bc) {
     // The attached vertices move with the target, so the target carries their mass (and with it
     // their inertia and weight), spread over each attachment's tet by its barycentric weights
     // (clamped at 0 and renormalised: a vertex bound just outside its tet has one slightly < 0).
+    // The target's model reads its masses from target.rest (it holds a reference) at every step.
     b->attach_reaction = MatX3::Zero(nv, 3);
     Body& target = *bodies_[b->cfg.attach_to];
     if (target.attach_load.size() == 0)

@@ -34,9 +34,10 @@ struct BodyConfig {
   std::vector<uint8_t> fixed;  // #V flags, empty = none
   int attach_to = -1;          // target body of `attachments`
   std::vector<Attachment> attachments;
-  // The target feels this body too: the forces holding the attached vertices on it act back on
-  // the target, spread over each attachment's tet, one step later (sim/METHOD.md, "Two-way
-  // attachments"). Needs the corotational model. false: the target does not feel this body.
+  // The target feels this body too: it carries the attached vertices' mass, and the forces this
+  // body's material and external forces put on them reach it one step later, spread over each
+  // attachment's tet (sim/METHOD.md, "Two-way attachments"). Needs the corotational model.
+  // false: the target does not feel this body.
   bool attach_two_way = false;
 };
 
