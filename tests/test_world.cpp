@@ -568,11 +568,21 @@ TEST(World, ProbeCandidatesGiveTheSameContactsAsAFullPass) {
 // Several bodies: fig4's two tumours step side by side with 2 threads; fig6's kidney (set
 // vibrating, so that it and the tumours it carries are integrated from the first step) steps
 // alone on both threads, then its two attached tumours side by side.
+// fig6 also with both tumours attached two way: they step side by side and each hands its load
+// to the kidney, summed serially after the levels.
 TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
-  for (auto [scene, steps] : {std::pair{"fig4_two_tumours.json", 200}, std::pair{"fig6_kidney_probe.json", 60}}) {
+  struct Case {
+    const char* scene;
+    int steps;
+    bool two_way;
+  };
+  std::vector<uint64_t> hashes;
+  for (auto [scene, steps, two_way] : {Case{"fig4_two_tumours.json", 200, false}, Case{"fig6_kidney_probe.json", 60, false},
+                                       Case{"fig6_kidney_probe.json", 60, true}}) {
     auto run = [&](int threads) {
-      World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/" + scene,
-                                       {"/simulation/solver/threads=" + std::to_string(threads)}));
+      std::vector<std::string> sets = {"/simulation/solver/threads=" + std::to_string(threads)};
+      if (two_way) sets.insert(sets.end(), {"/bodies/1/attach/two_way=true", "/bodies/2/attach/two_way=true"});
+      World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/" + scene, sets));
       if (w.bodies().size() == 3) {
         Body& kidney = w.body(0);
         for (int i = 0; i < kidney.num_vertices(); ++i) kidney.state.v(i, 2) = 0.02 * std::sin(300.0 * kidney.state.x(i, 0));
@@ -584,8 +594,10 @@ TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
       return w.state_hash();
     };
     const uint64_t one = run(1);
-    EXPECT_EQ(run(2), one) << scene;
+    EXPECT_EQ(run(2), one) << scene << (two_way ? " (two-way)" : "");
+    hashes.push_back(one);
   }
+  EXPECT_NE(hashes[2], hashes[1]) << "the two-way hand-over changed nothing";
 }
 
 TEST(World, TwoThreadsGiveBitwiseTheSameStateAsOne) {
