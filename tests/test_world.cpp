@@ -577,8 +577,12 @@ TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
     bool two_way;
   };
   std::vector<uint64_t> hashes;
-  for (auto [scene, steps, two_way] : {Case{"fig4_two_tumours.json", 200, false}, Case{"fig6_kidney_probe.json", 60, false},
-                                       Case{"fig6_kidney_probe.json", 60, true}}) {
+  for (const Case& c : {Case{"fig4_two_tumours.json", 200, false}, Case{"fig6_kidney_probe.json", 60, false},
+                        Case{"fig6_kidney_probe.json", 60, true}}) {
+    // Named members, not a structured binding: Clang 14 cannot capture one in the lambda.
+    const char* scene = c.scene;
+    const int steps = c.steps;
+    const bool two_way = c.two_way;
     auto run = [&](int threads) {
       std::vector<std::string> sets = {"/simulation/solver/threads=" + std::to_string(threads)};
       if (two_way) sets.insert(sets.end(), {"/bodies/1/attach/two_way=true", "/bodies/2/attach/two_way=true"});
