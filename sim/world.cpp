@@ -463,10 +463,10 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   in.dt = dt;
   in.f_ext = has_force ? &B.response : nullptr;
   if (loaded) {
-    B.ext_scratch = has_force ? MatX3(B.response + B.attach_load) : B.attach_load;
+    if (has_force) B.ext_scratch = B.response + B.attach_load;
+    else B.ext_scratch = B.attach_load;
     in.f_ext = &B.ext_scratch;
   }
-  if (B.attach_load.size()) B.load_applied = B.attach_load;
   in.fixed_load = B.cfg.attach_two_way ? &B.attach_reaction : nullptr;
   in.fixed = &B.cfg.fixed;
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
@@ -506,6 +506,7 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   if (!has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity) {
     if (++B.slow_steps >= cfg_.sleep_steps) {
       B.asleep = true;
+      if (B.attach_load.size()) B.load_applied = B.attach_load;  // what this, its last step, had
       B.state.v.setZero();
     }
   } else {

@@ -113,8 +113,8 @@ struct Body {
   // Two-way attachments. On an attached body: #V×3, the force (N) its material and its external
   // forces put on each attached vertex at its last step (0 elsewhere). On a target: #V×3, those
   // forces of every body attached to it two-way, spread over their tets — applied at its next step
-  // (empty when none); load_applied: the load its last step had (a sleeping target wakes once the
-  // load at some vertex differs from it by more than m_i·sleep_velocity/Δt).
+  // (empty when none); load_applied: the load of its last step before it fell asleep (a sleeping
+  // target wakes once the load at some vertex differs from it by more than m_i·sleep_velocity/Δt).
   MatX3 attach_reaction, attach_load, load_applied;
   MatX3 ext_scratch;          // the model's external force when an attachment load is added
   bool asleep = false;

@@ -330,18 +330,16 @@ TEST(World, TwoWayAttachmentNeedsAttachmentsAndTheCorotationalModel) {
   BodyConfig lone = sphere_body("lone", 0.004, 0.0015, Vec3::Zero());
   lone.attach_two_way = true;
   EXPECT_THROW(w.add_body(lone), InputError);
-  WorldConfig cfg;
-  World w2(cfg);
-  BlockAndBump bb;
+  World w2(WorldConfig{});
   BodyConfig blk;
   blk.name = "block";
   blk.mesh = grid_box(Vec3(-0.01, -0.01, -0.005), Vec3(0.01, 0.01, 0.005), 4, 4, 2);
-  bb.block = w2.add_body(blk);
+  const int block = w2.add_body(blk);
   BodyConfig bump = sphere_body("bump", 0.004, 0.0015, Vec3(0, 0, 0.005));
   bump.model = "xpbd";
-  const Body& B = *w2.bodies()[bb.block];
+  const Body& B = *w2.bodies()[block];
   bump.attachments = World::bind_points(B.state.x, B.cfg.mesh.T, {0}, bump.mesh.V);
-  bump.attach_to = bb.block;
+  bump.attach_to = block;
   bump.attach_two_way = true;
   EXPECT_THROW(w2.add_body(bump), InputError);
 }
