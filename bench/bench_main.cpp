@@ -2,8 +2,10 @@
 // Run with `make bench`; README quotes medians of one side-by-side run (--benchmark_repetitions).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 
 #include "sim/mesher.hpp"
 #include "sim/scene.hpp"
@@ -20,9 +22,14 @@ using namespace sim;
 namespace {
 const std::string kScenes = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/";
 
-// One model step of a ball under a probe press, by mesh size (arg = lattice spacing in 0.1 mm).
-void BM_ModelStep(benchmark::State& st) {
+// One step of a ball under a probe press, by mesh size (arg = lattice spacing in 0.1 mm), for
+// the time-per-tet scaling. Every size steps the same simulated window, steps 60–260 (the probe
+// arrives at step 50): a fixed iteration count, and each repetition builds its own ball. (Letting
+// the library choose the count measured the 1k ball over ~10 000 steps, mostly at rest, and the
+// 62k one over the ~80 steps right after the press.)
+void BM_ModelStep(benchmark::State& st, Method m) {
   WorldConfig wc;
+  wc.response.method = m;
   World w(wc);
   BodyConfig b;
   b.name = "ball";
@@ -37,11 +44,32 @@ void BM_ModelStep(benchmark::State& st) {
   w.set_probe(p);
   w.add_pair(id, kProbe);
   for (int i = 0; i < 60; ++i) w.step();  // in contact
-  for (auto _ : st) benchmark::DoNotOptimize(w.step());
+  StageTimes sum;
+  long n = 0, iterations = 0, set_changes = 0;
+  std::vector<int> last = w.bodies()[0]->colliding, diff;
+  for (auto _ : st) {
+    const StepReport r = w.step();
+    sum += r.ms;
+    iterations += r.solver_iterations;
+    ++n;
+    // Points that joined or left the colliding set this step (both lists ascending).
+    const std::vector<int>& now = w.bodies()[0]->colliding;
+    diff.clear();
+    std::set_symmetric_difference(last.begin(), last.end(), now.begin(), now.end(), std::back_inserter(diff));
+    set_changes += static_cast<long>(diff.size());
+    last = now;
+  }
   st.counters["tets"] = double(tets);
+  st.counters["rotate_ms"] = sum.model.rotate / n;
+  st.counters["assemble_ms"] = sum.model.assemble / n;
+  st.counters["solve_ms"] = sum.model.solve / n;
+  st.counters["cg_iterations"] = double(iterations) / n;
+  st.counters["set_changes"] = double(set_changes) / n;
 }
-// Lattice spacings 11, 7, 4.4, 2.8 mm: about 1k, 4k, 16k and 64k tets (the scaling slope in README).
-BENCHMARK(BM_ModelStep)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond);
+// Lattice spacings 11, 7, 4.4, 2.8 mm: about 1k, 4k, 16k and 64k tets (`make bench` prints the
+// log–log slope of each method's four sizes in summary.txt).
+BENCHMARK_CAPTURE(BM_ModelStep, paper, Method::Paper)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
+BENCHMARK_CAPTURE(BM_ModelStep, intersected, Method::Intersected)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 // Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
 // the time the paper's accuracy costs over the baselines, the model integration excluded.

@@ -26,6 +26,30 @@ with open(f"{out}/summary.txt", "w") as f:
     for b in rows:
         extra = ", ".join(f"{k}={b[k]:.4g}" for k in keys if k not in ("real_time", "cpu_time", "time_unit") and isinstance(b.get(k), (int, float)))
         f.write(f"{b['run_name']}: {b['real_time']:.4g} {b['time_unit']} median" + (f" ({extra})" if extra else "") + "\n")
+    # Time per step against tets (BM_ModelStep/<method>/<spacing>): the log–log slope from the
+    # smallest to the largest ball (the README's), by least squares over all sizes, and over each
+    # factor of tets in turn (1 = linear).
+    import math
+    fam = {}
+    for b in rows:
+        parts = b["run_name"].split("/")
+        if parts[0] == "BM_ModelStep" and len(parts) >= 3 and "tets" in b:
+            fam.setdefault(parts[1], []).append((b["tets"], b["real_time"], b.get("cg_iterations", 0)))
+    for method, pts in fam.items():
+        pts.sort()
+        if len(pts) < 2:
+            continue
+        xs = [math.log(t) for t, _, _ in pts]
+        ys = [math.log(ms) for _, ms, _ in pts]
+        mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+        fit = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+        slope = (ys[-1] - ys[0]) / (xs[-1] - xs[0])
+        local = " / ".join(f"{(ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]):.2f}" for i in range(len(pts) - 1))
+        sizes = " / ".join(f"{t / 1000:.1f}k" for t, _, _ in pts)
+        times = " / ".join(f"{ms:.3g}" for _, ms, _ in pts)
+        its = " / ".join(f"{i:.2f}" for _, _, i in pts)
+        f.write(f"scaling ({method}): log-log slope {slope:.2f} from {sizes} tets (least squares {fit:.2f}; "
+                f"{times} ms a step; per factor of tets {local}; CG iterations a step {its})\n")
 print(open(f"{out}/summary.txt").read(), end="")
 PY
 if [ -x "$BUILD/bin/softcontact_bullet_peer" ]; then
