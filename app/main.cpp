@@ -203,7 +203,7 @@ int main(int argc, char** argv) {
   study->add_option("SCENE", so.scene, "scene file (.json)")->required();
   study->add_option("--out", so.out, "output folder")->capture_default_str();
   study->add_option("--set", so.sets, "override a scene value for every configuration: /json/pointer=VALUE (repeatable)");
-  study->add_option("--knobs", knobs_list, "comma-separated subset of: resolution, dt, solver, precond, reuse, model, depth, lambda, mu, theta");
+  study->add_option("--knobs", knobs_list, "comma-separated subset of: resolution, dt, solver, precond, reuse, model, depth, lambda, mu, ramp, theta");
   study->add_option("--values", value_lists, "KNOB=V1,V2,… replaces a knob's values (repeatable), e.g. dt=2,1,0.5");
   study->add_option("--duration", so.duration, "simulated seconds per configuration (default: the scene's)")
       ->check(CLI::PositiveNumber);

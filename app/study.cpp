@@ -207,13 +207,15 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                           "/simulation/response/attenuation"));
     k.push_back(unit_knob("mu", "μ, share of a body's points that respond (stage 4)", {"0.1", "0.3", "0.6"}, rp.mu,
                           "/simulation/response/mu"));
+    k.push_back(unit_knob("ramp", "stage 3's share ramp, × the mean edge (0: eq. 3–4 as printed)", {"0", "0.03", "0.1", "0.3"},
+                          rp.share_ramp, "/simulation/response/share_ramp"));
   }
   if ((rp.method == sim::Method::Paper || rp.method == sim::Method::Intersected) && rp.effective_mass) {
     // θ trades depth for a calmer resting contact (fewer CG iterations): README, speed section.
     k.push_back(unit_knob("theta", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},
                           rp.stiffness_share, "/simulation/response/stiffness_share"));
   }
-  // The finest resolution and time step are the smallest factors swept; λ, μ and θ keep the scene's.
+  // The finest resolution and time step are the smallest factors swept; λ, μ, the ramp and θ keep the scene's.
   for (auto& kn : k)
     if (kn.finest.empty()) kn.finest = kn.name == "resolution" || kn.name == "dt" ? "" : kn.baseline;
   return k;

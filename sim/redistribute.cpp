@@ -7,17 +7,25 @@ namespace sim {
 namespace {
 
 // Splits (1−λ)·F_p over `kids` by ω = 1/‖p_j − p‖² (clamped at (1e-6·ℓ)⁻²), eq. (3)–(4);
-// p keeps the rest exactly, so the sum is conserved.
+// p keeps the rest exactly, so the sum is conserved. With `ramp` (one s_j ∈ [0, 1] per kid, the
+// share ramp of sim/METHOD.md): the weights are ω_j·s_j and the part passed is (1−λ)·max_j s_j,
+// so a kid at s = 0 changes nothing and s = 1 for every kid is eq. (3)–(4) to the bit.
 void pass_on(const MatX3& X, int p, const std::vector<int>& kids, double lambda, double ell, MatX3& F,
-             std::vector<double>& w) {
+             std::vector<double>& w, const std::vector<double>* ramp = nullptr) {
   const double eps2 = (1e-6 * ell) * (1e-6 * ell);
   w.resize(kids.size());
-  double wsum = 0;
+  double wsum = 0, smax = 1;
+  if (ramp) {
+    smax = 0;
+    for (double r : *ramp) smax = std::max(smax, r);
+    if (smax == 0) return;  // no kid is in yet: p keeps its force, as with no kid at all
+  }
   for (size_t k = 0; k < kids.size(); ++k) {
     w[k] = 1.0 / std::max((X.row(kids[k]) - X.row(p)).squaredNorm(), eps2);
+    if (ramp) w[k] *= (*ramp)[k];
     wsum += w[k];
   }
-  const Eigen::RowVector3d pass = (1.0 - lambda) * F.row(p);
+  const Eigen::RowVector3d pass = ((1.0 - lambda) * smax) * F.row(p);
   Eigen::RowVector3d given = Eigen::RowVector3d::Zero();
   for (size_t k = 0; k < kids.size(); ++k) {
     Eigen::RowVector3d share = pass * (w[k] / wsum);
@@ -39,7 +47,7 @@ void border_points(const Adjacency& adj, const std::vector<int>& colliding, Redi
 }
 
 void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<double>& depth,
-            double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots) {
+            double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots, double ramp_depth) {
   roots.clear();
   const int n = adj.num_vertices();
   s.colliding.reset(n);
@@ -89,13 +97,15 @@ void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
       next.clear();
       for (int p : ring) {
         s.kids.clear();
+        s.ramp.clear();
         for (int j : adj.of(p))
           if (s.colliding.get(j) && !mark.get(j)) {
             mark.set(j);
             s.kids.push_back(j);
             next.push_back(j);
+            if (ramp_depth > 0) s.ramp.push_back(std::min(1.0, std::max(0.0, depth_of(j)) / ramp_depth));
           }
-        if (!s.kids.empty()) pass_on(X, p, s.kids, lambda, ell, F, s.w);
+        if (!s.kids.empty()) pass_on(X, p, s.kids, lambda, ell, F, s.w, ramp_depth > 0 ? &s.ramp : nullptr);
       }
       ring.swap(next);
     }

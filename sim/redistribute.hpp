@@ -26,16 +26,19 @@ class Marks {
 struct RedistScratch {
   Marks colliding, mark;
   std::vector<int> queue, next, kids, members, starts;
-  std::vector<double> w;
+  std::vector<double> w, ramp;
 };
 
 // Colliding points with at least one non-colliding neighbour (ascending).
 void border_points(const Adjacency& adj, const std::vector<int>& colliding, RedistScratch& s, std::vector<int>& border);
 
 // Stage 3. One breadth-first pass per connected region of colliding points, rooted at its
-// deepest point (lowest index on ties). roots: the roots used, one per region.
+// deepest point (lowest index on ties). roots: the roots used, one per region. ramp_depth (m):
+// a point's share ramps in with its depth d as min(1, d / ramp_depth), so a point joining or
+// leaving the colliding set at depth 0 changes no force (sim/METHOD.md, Listing 1, 7.); 0 = off,
+// eq. (3)–(4) as printed.
 void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<double>& depth,
-            double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots);
+            double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots, double ramp_depth = 0);
 
 // Stage 4. Breadth-first from the border points into non-colliding points; at most `budget`
 // non-colliding points receive force (budget = max(0, ⌊μN − N_c⌋)). reached: the receivers in

@@ -28,6 +28,11 @@ struct ResponseParams {
   // point's inertia in an implicit step, m_i + Δt²·k_ii (k_ii: its diagonal elastic stiffness).
   bool effective_mass = true;
   double stiffness_share = 1.0;  // θ: effective mass m_i + θ·Δt²·k_ii of the push, [0, 1] (sim/METHOD.md)
+  // Stage 3's share ramp, as a fraction of the body's mean edge ℓ, [0, 1]: a colliding point at
+  // depth d takes part in stage 3's shares with weight min(1, d / (share_ramp·ℓ)), so a grazing
+  // point joining or leaving the colliding set does not move a share of the contact force with
+  // it. 0 = eq. (3)–(4) as printed (sim/METHOD.md, Listing 1, 7.).
+  double share_ramp = 0.0;
   // Effects a scene may switch off (they only matter for the paper's method).
   bool stage3_on = true;     // redistribution among the colliding points
   bool stage4_on = true;     // diffusion into the non-colliding points

@@ -437,6 +437,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rp.depth = depth == "close_features" ? DepthMethod::CloseFeatures : DepthMethod::ClosestSurface;
     rp.effective_mass = r.string("mass", "effective", {"effective", "point"}) == "effective";
     rp.stiffness_share = r.number("stiffness_share", rp.stiffness_share, 0, 1, "θ of the effective mass m + θΔt²k");
+    rp.share_ramp = r.number("share_ramp", rp.share_ramp, 0, 1, "stage 3's share ramp, a fraction of the mean edge");
     r.finish();
   }
   {

@@ -343,7 +343,9 @@ StepReport World::step() {
     double mag = 0;
     for (int v : A.colliding) { before += row3(F, v); mag += F.row(v).norm(); }
     auto t3 = Clock::now();
-    if (rp.stage3()) stage3(A.state.x, A.rest.adj, A.colliding, A.depth, rp.attenuation, A.rest.mean_edge, F, rscratch_, roots_);
+    if (rp.stage3())
+      stage3(A.state.x, A.rest.adj, A.colliding, A.depth, rp.attenuation, A.rest.mean_edge, F, rscratch_, roots_,
+             rp.share_ramp * A.rest.mean_edge);
     border_points(A.rest.adj, A.colliding, rscratch_, A.border);
     rep.ms.stage3 += ms_between(t3);
     auto t4 = Clock::now();

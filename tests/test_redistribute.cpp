@@ -135,3 +135,92 @@ TEST(Stage34, LambdaOneLeavesForcesUntouchedAndRunsAreDeterministic) {
   EXPECT_TRUE((G1.array() == G2.array()).all());
   EXPECT_LT((total(G1) - total(F0)).norm(), 1e-12 * total(F0).norm());
 }
+
+// The share ramp (ResponseParams::share_ramp; sim/METHOD.md, Listing 1, 7.).
+TEST(Stage3, ShareRampLeavesPointsDeeperThanItBitwiseAsPrinted) {
+  TetMesh m = grid_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 6, 6, 6);
+  RestData rd = compute_rest_data(m, 1.0);
+  std::vector<int> col;
+  for (int i = 0; i < m.V.rows(); ++i)
+    if (m.V(i, 2) > 0.6) col.push_back(i);  // the top layers: a region several rings deep
+  MatX3 F0 = MatX3::Zero(m.V.rows(), 3);
+  for (int v : col) F0.row(v) << 0.01 * v, -0.3, -1.0 - 0.02 * v;
+  std::vector<double> depth(col.size());
+  for (size_t k = 0; k < col.size(); ++k) depth[k] = 0.05 + 0.001 * double((col[k] * 7) % 13);
+  RedistScratch s;
+  std::vector<int> roots;
+  MatX3 printed = F0, ramped = F0;
+  stage3(m.V, rd.adj, col, depth, 0.4, rd.mean_edge, printed, s, roots);
+  stage3(m.V, rd.adj, col, depth, 0.4, rd.mean_edge, ramped, s, roots, 0.05);  // every depth ≥ the ramp
+  EXPECT_TRUE((printed.array() == ramped.array()).all());
+  EXPECT_FALSE((printed.array() == F0.array()).all());  // stage 3 did redistribute
+}
+
+TEST(Stage3, ShareRampMakesAGrazingPointsJoiningContinuous) {
+  // Root 0 (deep) with kids 1 (deep) and 2 at depth ε: 2 joining the colliding set should change
+  // no force as ε → 0. As printed it takes half of what the root passes on at once.
+  Adjacency adj = graph(3, {{0, 1}, {0, 2}});
+  MatX3 X(3, 3);
+  X << 0, 0, 0, 1, 0, 0, -1, 0, 0;
+  MatX3 F0 = MatX3::Zero(3, 3);
+  F0.row(0) << 0, 0, 10;
+  F0.row(1) << 0, 0, 2;  // 2's own stage-2 force is 0 at depth 0
+  const double ramp = 0.01;
+  RedistScratch s;
+  std::vector<int> roots;
+  auto run = [&](bool joined, double eps, double ramp_depth) {
+    MatX3 F = F0;
+    if (joined) stage3(X, adj, {0, 1, 2}, {0.5, 0.3, eps}, 0.5, 1.0, F, s, roots, ramp_depth);
+    else stage3(X, adj, {0, 1}, {0.5, 0.3}, 0.5, 1.0, F, s, roots, ramp_depth);
+    return F;
+  };
+  const MatX3 out = run(false, 0, ramp);
+  EXPECT_TRUE(out.isApprox(run(false, 0, 0), 1e-15));  // one kid, deeper than the ramp
+  EXPECT_NEAR(out(0, 2), 5.0, 1e-12);
+  EXPECT_NEAR(out(1, 2), 7.0, 1e-12);
+  // As printed: 2.5 N moves to point 2 the step it joins.
+  EXPECT_NEAR((run(true, 1e-9, 0) - out).cwiseAbs().maxCoeff(), 2.5, 1e-9);
+  for (double eps : {0.0, 1e-12, 1e-9, 1e-6}) {
+    const MatX3 in = run(true, eps, ramp);
+    // Weights ω·s = 1 and s = ε/ramp: point 2 takes 5·s/(1 + s) of the root's 5 N, from point 1.
+    const double sr = eps / ramp;
+    EXPECT_LE((in - out).cwiseAbs().maxCoeff(), 5.0 * sr + 1e-12) << "ε = " << eps;
+    EXPECT_NEAR(in(2, 2), 5.0 * sr / (1 + sr), 1e-12) << "ε = " << eps;
+  }
+  // A root whose only kid is joining: as printed the kid takes (1−λ)·10 = 5 N at once; ramped,
+  // the root passes (1−λ)·s·10.
+  for (double eps : {0.0, 1e-9, 0.005}) {
+    MatX3 alone = F0, joined = F0;
+    alone.row(1).setZero();
+    joined.row(1).setZero();
+    stage3(X, adj, {0}, {0.5}, 0.5, 1.0, alone, s, roots, ramp);
+    stage3(X, adj, {0, 2}, {0.5, eps}, 0.5, 1.0, joined, s, roots, ramp);
+    EXPECT_EQ(alone(0, 2), 10.0);
+    EXPECT_NEAR(joined(2, 2), 5.0 * eps / ramp, 1e-12) << "ε = " << eps;
+    EXPECT_NEAR(joined(0, 2), 10.0 - 5.0 * eps / ramp, 1e-12) << "ε = " << eps;
+  }
+  // Half-way up the ramp: ω·s weights (1 : 0.5) for a pass of (1−λ)·max s = 5 N.
+  const MatX3 half = run(true, ramp / 2, ramp);
+  EXPECT_NEAR(half(1, 2), 2 + 5.0 * (1 / 1.5), 1e-12);
+  EXPECT_NEAR(half(2, 2), 5.0 * (0.5 / 1.5), 1e-12);
+  EXPECT_NEAR(half.col(2).sum(), 12.0, 1e-12);
+}
+
+TEST(Stage3, ShareRampConservesTheTotalWithPointsAtZeroDepth) {
+  TetMesh m = grid_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 5, 5, 5);
+  RestData rd = compute_rest_data(m, 1.0);
+  std::vector<int> col;
+  for (int i = 0; i < m.V.rows(); ++i)
+    if (m.V(i, 2) > 0.5) col.push_back(i);
+  MatX3 F = MatX3::Zero(m.V.rows(), 3);
+  for (int v : col) F.row(v) << 0.2, -0.1 * v, -1.0;
+  // Depths 0 (a third of the points), inside the ramp, and beyond it.
+  std::vector<double> depth(col.size());
+  for (size_t k = 0; k < col.size(); ++k) depth[k] = 0.02 * double(col[k] % 3);
+  const Vec3 before = total(F);
+  RedistScratch s;
+  std::vector<int> roots;
+  stage3(m.V, rd.adj, col, depth, 0.5, rd.mean_edge, F, s, roots, 0.03);
+  EXPECT_TRUE(F.allFinite());
+  EXPECT_LT((total(F) - before).norm(), 1e-12 * before.norm());
+}

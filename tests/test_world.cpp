@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "sim/mesher.hpp"
 #include "sim/scene.hpp"
@@ -202,6 +204,39 @@ TEST(World, Fig5ForceSmoothWithFrictionOne) {
   std::printf("fig5, friction 1: RMS jump / mean %.4f, mean |F| %.4f N\n", c.rms_jump / c.mean_force, c.mean_force);
   EXPECT_GT(c.mean_force, 0.01);  // in contact for most of the run
   EXPECT_LT(c.rms_jump / c.mean_force, 0.05) << "RMS jump / mean";
+}
+
+// Stage 3's share ramp (response.share_ramp): on fig5 as printed, grazing points join and leave
+// the colliding set every few steps, each time moving a share of the contact force with them.
+// Ramped in over 0.1 of the mean edge, far fewer set changes and a smoother feedback force.
+TEST(World, Fig5ShareRampCalmsTheCollidingSetAndTheForce) {
+  struct Out { long changes = 0; double rms_over_mean = 0, mean = 0; };
+  auto run = [](const char* ramp) {
+    const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json",
+                                {std::string("/simulation/response/share_ramp=") + ramp});
+    World w = build_world(sc);
+    std::vector<Vec3> f;
+    std::vector<int> last, diff;
+    Out o;
+    for (int s = 0; s < sc.steps(); ++s) {
+      f.push_back(w.step().probe_force);
+      const std::vector<int>& now = w.bodies()[0]->colliding;
+      diff.clear();
+      std::set_symmetric_difference(last.begin(), last.end(), now.begin(), now.end(), std::back_inserter(diff));
+      o.changes += static_cast<long>(diff.size());
+      last = now;
+    }
+    const Continuity c = force_continuity(f);
+    o.rms_over_mean = c.rms_jump / c.mean_force;
+    o.mean = c.mean_force;
+    return o;
+  };
+  const Out printed = run("0"), ramped = run("0.1");
+  std::printf("fig5 set changes %ld -> %ld, RMS jump / mean %.4f -> %.4f, mean |F| %.4f -> %.4f N\n", printed.changes,
+              ramped.changes, printed.rms_over_mean, ramped.rms_over_mean, printed.mean, ramped.mean);
+  EXPECT_LT(2 * ramped.changes, printed.changes);
+  EXPECT_LT(ramped.rms_over_mean, 0.85 * printed.rms_over_mean);
+  EXPECT_NEAR(ramped.mean, printed.mean, 0.05 * printed.mean);  // the same contact, pressed as hard
 }
 
 TEST(World, OnlyDeclaredPairsCollide) {
