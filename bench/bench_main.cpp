@@ -27,9 +27,10 @@ const std::string kScenes = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/";
 // arrives at step 50): a fixed iteration count, and each repetition builds its own ball. (Letting
 // the library choose the count measured the 1k ball over ~10 000 steps, mostly at rest, and the
 // 62k one over the ~80 steps right after the press.)
-void BM_ModelStep(benchmark::State& st, Method m) {
+void BM_ModelStep(benchmark::State& st, Method m, double share_ramp) {
   WorldConfig wc;
   wc.response.method = m;
+  wc.response.share_ramp = share_ramp;
   World w(wc);
   BodyConfig b;
   b.name = "ball";
@@ -68,8 +69,10 @@ void BM_ModelStep(benchmark::State& st, Method m) {
 }
 // Lattice spacings 11, 7, 4.4, 2.8 mm: about 1k, 4k, 16k and 64k tets (`make bench` prints the
 // log–log slope of each method's four sizes in summary.txt).
-BENCHMARK_CAPTURE(BM_ModelStep, paper, Method::Paper)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
-BENCHMARK_CAPTURE(BM_ModelStep, intersected, Method::Intersected)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
+// paper_ramp: stage 3's share ramp at 0.1 of the mean edge (sim/METHOD.md, Listing 1, 7.).
+BENCHMARK_CAPTURE(BM_ModelStep, paper, Method::Paper, 0.0)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
+BENCHMARK_CAPTURE(BM_ModelStep, paper_ramp, Method::Paper, 0.1)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
+BENCHMARK_CAPTURE(BM_ModelStep, intersected, Method::Intersected, 0.0)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 // Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
 // the time the paper's accuracy costs over the baselines, the model integration excluded.
@@ -108,6 +111,9 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig4_intersected, "fig4_two_tumours.json", Metho
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_linear, "fig4_two_tumours.json", Method::Linear, 50)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper, "fig6_kidney_probe.json", Method::Paper, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_intersected, "fig6_kidney_probe.json", Method::Intersected, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
+// Stage 3's share ramp (an option, sim/METHOD.md Listing 1, 7.): the same window with fewer colliding-set changes.
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_ramp, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/response/share_ramp=0.1")->Unit(benchmark::kMillisecond)->Iterations(50);
 // Both cores (solver.threads = 2): the same state bit for bit, wall time side by side.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_2threads, "fig6_kidney_probe.json", Method::Paper, 1450,
                   "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
