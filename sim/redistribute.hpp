@@ -1,8 +1,9 @@
 // Stages 3 and 4: breadth-first redistribution of the stage-2 forces over a body's mesh graph.
 // In: positions X, edge adjacency, the colliding points (ascending) with depths, forces F (#V×3,
-// non-zero only at colliding points), attenuation λ, stage-4 budget. Out: F redistributed; the
-// border points; the stage-4 ("blue") points. Invariants: Σ F is unchanged (to round-off);
-// λ = 1 leaves F untouched; at most budget points receive in stage 4; deterministic order.
+// non-zero only at colliding points), attenuation λ, stage 3's share ramp, stage-4 budget.
+// Out: F redistributed; the border points; the stage-4 ("blue") points. Invariants: Σ F is
+// unchanged (to round-off); λ = 1 leaves F untouched; at most budget points receive in stage 4;
+// deterministic order.
 #pragma once
 #include "mesh.hpp"
 
@@ -34,9 +35,9 @@ void border_points(const Adjacency& adj, const std::vector<int>& colliding, Redi
 
 // Stage 3. One breadth-first pass per connected region of colliding points, rooted at its
 // deepest point (lowest index on ties). roots: the roots used, one per region. ramp_depth (m):
-// a point's share ramps in with its depth d as min(1, d / ramp_depth), so a point joining or
-// leaving the colliding set at depth 0 changes no force (sim/METHOD.md, Listing 1, 7.); 0 = off,
-// eq. (3)–(4) as printed.
+// a kid at depth d weighs ω·s with s = min(1, d / ramp_depth), and a point passes on
+// (1−λ)·max s of its force, so a point joining or leaving the colliding set at depth 0 changes
+// no force (sim/METHOD.md, Listing 1, 7.); 0 = off, eq. (3)–(4) as printed.
 void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<double>& depth,
             double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots, double ramp_depth = 0);
 
