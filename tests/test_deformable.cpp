@@ -101,21 +101,50 @@ TEST_P(Models, ForcesAreNegativeEnergyGradient) {
   EXPECT_LT(max_err, 1e-5 * max_f) << "max |f| " << max_f;
 }
 
-TEST_P(Models, EnergyDecreasesWithDamping) {
-  Fixture f(GetParam(), small_sphere());
+// A stretched, squashed ball, free, no gravity, with Rayleigh damping, stepped 300 times at Δt = 1 ms:
+// elastic + kinetic energy after each step (the first entry: before the first).
+static std::vector<double> damped_ball_energies(const std::string& kind, const std::function<void(SolverOptions&)>& set) {
+  Fixture f(kind, small_sphere());
+  set(f.opt);
+  f.model = make_model(kind, f.mesh, f.rd, f.mat, f.opt);
   BodyState s{f.mesh.V * 1.2, MatX3::Zero(f.mesh.V.rows(), 3)};
   s.x.col(2) *= 0.7;
   StepInputs in;
   in.dt = 1e-3;
-  double prev = f.model->elastic_energy(s.x) + kinetic(s, f.rd);
-  const double e0 = prev;
+  std::vector<double> e{f.model->elastic_energy(s.x) + kinetic(s, f.rd)};
   for (int n = 0; n < 300; ++n) {
     f.model->step(s, in);
-    double e = f.model->elastic_energy(s.x) + kinetic(s, f.rd);
-    EXPECT_LE(e, prev * (1 + 1e-9) + 1e-15) << "step " << n;
-    prev = e;
+    e.push_back(f.model->elastic_energy(s.x) + kinetic(s, f.rd));
   }
-  EXPECT_LT(prev, 0.5 * e0);
+  return e;
+}
+
+// At the model's defaults the energy falls to a ten-thousandth and no step adds more than a
+// billionth of the initial energy. Not "no step adds any": a co-rotational solve stops inside its
+// tolerance (1e-3), and near rest that error is larger than what a step dissipates — measured,
+// with the stiffness rebuilt every step (stiffness_reuse 0), 12 of the 300 steps rose, by up to
+// 5e-8 of their energy (2e-15 of the initial); with the 1e-2 rad lag one step rose, by 1.2e-5 of its
+// energy (1.8e-12 of the initial). That the step itself never adds energy is the converged test below.
+TEST_P(Models, EnergyDecreasesWithDamping) {
+  const std::vector<double> e = damped_ball_energies(GetParam(), [](SolverOptions&) {});
+  for (size_t n = 1; n < e.size(); ++n) EXPECT_LE(e[n], e[n - 1] + 1e-9 * e[0]) << "step " << n;
+  EXPECT_LT(e.back(), 1e-4 * e[0]);
+}
+
+// The implicit step with its damping never adds energy, with the stiffness exact (rebuilt every
+// step) or lagged (the rotation it was built with up to 1e-3, 1e-2 or 0.1 rad old; the elastic force
+// always uses the current one): with CG converged (1e-9), every step of the damped ball loses energy
+// (measured: at least 0.1 % a step, for each lag).
+TEST(Corotational, ConvergedStepNeverAddsEnergyWithOrWithoutLaggedStiffness) {
+  for (double reuse : {0.0, 1e-3, 1e-2, 0.1}) {
+    const std::vector<double> e = damped_ball_energies("corotational", [&](SolverOptions& o) {
+      o.cg_tolerance = 1e-9;
+      o.cg_max_iterations = 2000;
+      o.stiffness_reuse = reuse;
+    });
+    for (size_t n = 1; n < e.size(); ++n) EXPECT_LT(e[n], e[n - 1]) << "reuse " << reuse << ", step " << n;
+    EXPECT_LT(e.back(), 1e-4 * e[0]) << "reuse " << reuse;
+  }
 }
 
 TEST_P(Models, InvertedConfigurationRecovers) {
