@@ -180,7 +180,7 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                             so.preconditioner == sim::Preconditioner::Ssor ? "ssor" : "block_jacobi", "",
                             "/simulation/solver/preconditioner"));
     k.push_back(bounded_knob("reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
-                             {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2)}, short_num(so.stiffness_reuse),
+                             {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2), short_num(0.1)}, short_num(so.stiffness_reuse),
                              "0", "/simulation/solver/stiffness_reuse", 0, 0.1, "an angle in [0, 0.1] rad"));
   }
   const int nb = static_cast<int>(base.bodies.size());

@@ -33,8 +33,8 @@ struct SolverOptions {
   double rotation_tolerance = 1e-7; // rad: a tet's rotation update smaller than this ends its iterations
   // rad: a tet's stiffness blocks R·K·Rᵀ are rebuilt only once its rotation has turned more than
   // this since they were last built (the elastic force always uses the current rotation); 0 =
-  // rebuild every step (sim/METHOD.md, "Lagged stiffness", for the measured choice of 1e-3).
-  double stiffness_reuse = 1e-3;
+  // rebuild every step (sim/METHOD.md, "Lagged stiffness", for the measured choice of 1e-2).
+  double stiffness_reuse = 1e-2;
   // A row where fewer than half its tets turned is updated by those tets' changes only; false
   // sums every such row afresh (the same matrix up to round-off; the reference it is tested
   // against — not a scene key).

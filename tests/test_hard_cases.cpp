@@ -199,5 +199,5 @@ TEST(HardCases, Fig4StateHashIsPinned) {
   EXPECT_EQ(w1.state_hash(), w2.state_hash());
   char hex[24];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(w1.state_hash()));
-  EXPECT_STREQ(hex, "2492e365999d6825");
+  EXPECT_STREQ(hex, "62c9b8dbe8a2927d");
 }
