@@ -114,6 +114,9 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig6_intersected, "fig6_kidney_probe.json", Meth
 // Stage 3's share ramp (an option, sim/METHOD.md Listing 1, 7.): the same window with fewer colliding-set changes.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_ramp, "fig6_kidney_probe.json", Method::Paper, 1450,
                   "/simulation/response/share_ramp=0.1")->Unit(benchmark::kMillisecond)->Iterations(50);
+// The ramp at 0.03 of the mean edge, which the study finds as accurate as the printed stage 3 on fig5.
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_ramp0.03, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/response/share_ramp=0.03")->Unit(benchmark::kMillisecond)->Iterations(50);
 // The lagged stiffness at the previous default, 1e-3 rad (the default is 1e-2 since 2026-12-16,
 // README history item 21): what the longer lag buys on the same window.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_reuse1e-3, "fig6_kidney_probe.json", Method::Paper, 1450,
