@@ -167,9 +167,11 @@ void BM_ContactScaling(benchmark::State& st, Method m) {
   double haptic = 0;
   long n = 0;
   int contacts = 0;
+  long colliding = 0;
   for (auto _ : st) {
     const StepReport r = w.step();
     sum += r.ms;
+    colliding += r.n_colliding;
     const HapticSample h = w.probe_feedback(w.time() + 5e-4);
     haptic += h.ms;
     contacts = h.n_contacts;
@@ -178,7 +180,11 @@ void BM_ContactScaling(benchmark::State& st, Method m) {
   st.counters["tets"] = double(tets);
   st.counters["probe_contacts"] = contacts;
   st.counters["contact_us"] = 1e3 * sum.contact() / n;
+  st.counters["detect_us"] = 1e3 * sum.detect / n;
+  st.counters["penalty_us"] = 1e3 * sum.penalty / n;
+  st.counters["stage3_us"] = 1e3 * sum.stage3 / n;
   st.counters["stage4_us"] = 1e3 * sum.stage4 / n;
+  st.counters["colliding"] = double(colliding) / n;
   st.counters["haptic_us"] = 1e3 * haptic / n;
 }
 BENCHMARK_CAPTURE(BM_ContactScaling, paper, Method::Paper)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond)->Iterations(10);

@@ -50,6 +50,25 @@ with open(f"{out}/summary.txt", "w") as f:
         its = " / ".join(f"{i:.2f}" for _, _, i in pts)
         f.write(f"scaling ({method}): log-log slope {slope:.2f} from {sizes} tets (least squares {fit:.2f}; "
                 f"{times} ms a step; per factor of tets {local}; CG iterations a step {its})\n")
+    # The contact pipeline against the body (BM_ContactScaling/<method>/<spacing>): the largest
+    # kidney's contact time over the smallest's, and per colliding point (a finer mesh puts more
+    # points into the same pressed region).
+    cs = {}
+    for b in rows:
+        parts = b["run_name"].split("/")
+        if parts[0] == "BM_ContactScaling" and len(parts) >= 3 and "tets" in b:
+            cs.setdefault(parts[1], []).append(b)
+    for method, bs in cs.items():
+        bs.sort(key=lambda b: b["tets"])
+        if len(bs) < 2 or not all(b.get("colliding", 0) > 0 for b in (bs[0], bs[-1])):
+            continue
+        s, l = bs[0], bs[-1]
+        per = lambda b: b["contact_us"] / b["colliding"]
+        f.write(f"contact scaling ({method}): {l['contact_us'] / s['contact_us']:.2f}x the contact time for "
+                f"{l['tets'] / s['tets']:.1f}x the tets ({s['tets'] / 1000:.1f}k -> {l['tets'] / 1000:.1f}k; "
+                f"{s['contact_us']:.3g} -> {l['contact_us']:.3g} us; stage 4 {s['stage4_us']:.3g} -> "
+                f"{l['stage4_us']:.3g} us); colliding points {s['colliding']:.3g} -> {l['colliding']:.3g}, "
+                f"{per(s):.3g} -> {per(l):.3g} us per colliding point\n")
 print(open(f"{out}/summary.txt").read(), end="")
 PY
 if [ -x "$BUILD/bin/softcontact_bullet_peer" ]; then
