@@ -140,7 +140,9 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_self, "fig6_kidney_probe.json", Metho
 
 // Does the contact pipeline grow with the contact region or with the body? A kidney meshed at
 // spacing arg (0.1 mm), hilum fixed, the fig6 probe (r = 6 mm) held 2 mm into its top: per step,
-// stages 1-4 (contact_us), stage 4 alone, and one haptic evaluation (stage 1 + 2 for the probe).
+// stages 1-4 (contact_us), detection, penalty, stages 3 and 4, the colliding points (a finer
+// mesh holds more in the same region; make bench prints the cost per point), and one haptic
+// evaluation (stage 1 + 2 for the probe).
 void BM_ContactScaling(benchmark::State& st, Method m) {
   WorldConfig wc;
   wc.response.method = m;
