@@ -30,13 +30,16 @@ with open(f"{out}/summary.txt", "w") as f:
     # smallest to the largest ball (the README's), by least squares over all sizes, and over each
     # factor of tets in turn (1 = linear).
     import math
-    fam = {}
-    for b in rows:
-        parts = b["run_name"].split("/")
-        if parts[0] == "BM_ModelStep" and len(parts) >= 3 and "tets" in b:
-            fam.setdefault(parts[1], []).append((b["tets"], b["real_time"], b.get("cg_iterations", 0)))
-    for method, pts in fam.items():
-        pts.sort()
+    # A size-sweep family's rows (<family>/<method>/<spacing>) by method, smallest body first.
+    def by_method(family):
+        out = {}
+        for b in rows:
+            parts = b["run_name"].split("/")
+            if parts[0] == family and len(parts) >= 3 and "tets" in b:
+                out.setdefault(parts[1], []).append(b)
+        return {m: sorted(bs, key=lambda b: b["tets"]) for m, bs in out.items()}
+    for method, bs in by_method("BM_ModelStep").items():
+        pts = [(b["tets"], b["real_time"], b.get("cg_iterations", 0)) for b in bs]
         if len(pts) < 2:
             continue
         xs = [math.log(t) for t, _, _ in pts]
@@ -53,16 +56,10 @@ with open(f"{out}/summary.txt", "w") as f:
     # The contact pipeline against the body (BM_ContactScaling/<method>/<spacing>): the largest
     # kidney's contact time over the smallest's, and per colliding point (a finer mesh puts more
     # points into the same pressed region).
-    cs = {}
-    for b in rows:
-        parts = b["run_name"].split("/")
-        if parts[0] == "BM_ContactScaling" and len(parts) >= 3 and "tets" in b:
-            cs.setdefault(parts[1], []).append(b)
-    for method, bs in cs.items():
-        bs.sort(key=lambda b: b["tets"])
-        if len(bs) < 2 or not all(b.get("colliding", 0) > 0 for b in (bs[0], bs[-1])):
-            continue
+    for method, bs in by_method("BM_ContactScaling").items():
         s, l = bs[0], bs[-1]
+        if len(bs) < 2 or min(s.get("colliding", 0), l.get("colliding", 0)) <= 0:
+            continue
         per = lambda b: b["contact_us"] / b["colliding"]
         f.write(f"contact scaling ({method}): {l['contact_us'] / s['contact_us']:.2f}x the contact time for "
                 f"{l['tets'] / s['tets']:.1f}x the tets ({s['tets'] / 1000:.1f}k -> {l['tets'] / 1000:.1f}k; "
