@@ -8,8 +8,8 @@
 
 #include "runner.hpp"
 #include "study.hpp"
-#include "sim/mesh_io.hpp"
-#include "sim/mesher.hpp"
+#include "sim/mesh/mesh_io.hpp"
+#include "sim/mesh/mesher.hpp"
 #include "sim/scene.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/image.hpp"

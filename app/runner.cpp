@@ -14,8 +14,9 @@
 #include <memory>
 #include <sstream>
 
-#include "sim/atomic_file.hpp"
-#include "sim/mesh_io.hpp"
+#include "sim/base/atomic_file.hpp"
+#include "sim/base/read_file.hpp"
+#include "sim/mesh/mesh_io.hpp"
 #include "sim/snapshot.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "sim/scene.hpp"
-#include "sim/validation.hpp"
+#include "app/analysis/validation.hpp"
 
 namespace app {
 

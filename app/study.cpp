@@ -16,8 +16,8 @@
 #include <sstream>
 
 #include "runner.hpp"
-#include "sim/atomic_file.hpp"
-#include "sim/validation.hpp"
+#include "sim/base/atomic_file.hpp"
+#include "app/analysis/validation.hpp"
 #include "sim/world.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
@@ -288,7 +288,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
   std::vector<std::vector<sim::Attachment>> emb(nb);
   if (region)
     for (int b = 0; b < nb; ++b)
-      emb[b] = sim::World::bind_points(w.bodies()[b]->cfg.mesh.V, w.bodies()[b]->cfg.mesh.T, region->verts[b], region->rest[b]);
+      emb[b] = sim::embed_points(w.bodies()[b]->cfg.mesh.V, w.bodies()[b]->cfg.mesh.T, region->verts[b], region->rest[b]);
   else
     for (int b = 0; b < nb; ++b) d.ever.emplace_back(w.bodies()[b]->num_vertices(), 0);
   std::vector<long long> sample_step;
@@ -310,7 +310,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
     }
     total += r.ms.total();
     Vec3 F = r.probe_force;
-    if (!s.probe) F = w.bodies()[0]->response.colwise().sum().transpose();
+    if (!s.probe) F = w.bodies()[0]->contact.response.colwise().sum().transpose();
     d.t.push_back(r.t);
     d.F.push_back(F);
     d.max_depth = std::max(d.max_depth, r.max_depth);
@@ -319,7 +319,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
     times.push_back(r.ms);
     if (!region)
       for (int b = 0; b < nb; ++b)
-        for (int vtx : w.bodies()[b]->colliding) d.ever[b][vtx] = 1;
+        for (int vtx : w.bodies()[b]->contact.colliding) d.ever[b][vtx] = 1;
     while (next < sample_step.size() && sample_step[next] <= k + 1) {
       if (sample_step[next] == k + 1) {
         if (!region) {

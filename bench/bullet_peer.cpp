@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "sim/atomic_file.hpp"
-#include "sim/deformable.hpp"
+#include "sim/base/atomic_file.hpp"
+#include "sim/models/model_factory.hpp"
 #include "sim/scene.hpp"
-#include "sim/validation.hpp"
+#include "app/analysis/validation.hpp"
 
 using namespace sim;
 using Clock = std::chrono::steady_clock;

@@ -7,8 +7,8 @@
 #include <memory>
 #include <stdexcept>
 
-#include "sim/atomic_file.hpp"
-#include "sim/mesh_io.hpp"
+#include "sim/base/atomic_file.hpp"
+#include "sim/base/read_file.hpp"
 
 namespace render {
 namespace {

@@ -1,6 +1,6 @@
 #include "png_writer.hpp"
 
-#include "sim/types.hpp"
+#include "sim/base/types.hpp"
 
 namespace render {
 

@@ -1,4 +1,4 @@
-#include "scene.hpp"
+#include "sim/scene.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,9 +8,11 @@
 #include <cstdlib>
 #include <sstream>
 
-#include "geometry.hpp"
-#include "mesh_io.hpp"
-#include "mesher.hpp"
+#include "sim/base/read_file.hpp"
+#include "sim/mesh/embedding.hpp"
+#include "sim/mesh/geometry.hpp"
+#include "sim/mesh/mesh_io.hpp"
+#include "sim/mesh/mesher.hpp"
 
 namespace sim {
 namespace {
@@ -297,21 +299,14 @@ std::vector<Attachment> bind_attachments(const BodyConfig& target, const BodyCon
   const auto faces = boundary_faces(target.mesh.T);
   std::vector<int> verts;
   const Aabb box = bounds(target.mesh.V);
+  const double ray = 1.0 + (box.hi - box.lo).norm() * 4;
   for (int v = 0; v < b.mesh.V.rows(); ++v) {
     const Vec3 p = b.mesh.V.row(v).transpose();
     if (((p.array() < box.lo.array() - within) || (p.array() > box.hi.array() + within)).any()) continue;
-    // Inside test: a ray cast along +x counts boundary crossings (odd = inside); near test: distance.
-    double d2 = std::numeric_limits<double>::infinity();
-    int crossings = 0;
-    const Vec3 q = p + Vec3(1.0 + (box.hi - box.lo).norm() * 4, 1.234567e-7, 2.345678e-7);
-    for (int f = 0; f < faces.rows(); ++f) {
-      const Vec3 a = target.mesh.V.row(faces(f, 0)), bb = target.mesh.V.row(faces(f, 1)), c = target.mesh.V.row(faces(f, 2));
-      d2 = std::min(d2, (closest_point_triangle(p, a, bb, c) - p).squaredNorm());
-      if (segment_triangle(p, q, a, bb, c)) ++crossings;
-    }
-    if ((crossings % 2) == 1 || d2 <= within * within) verts.push_back(v);
+    const SurfaceSide side = point_vs_surface(p, target.mesh.V, faces, ray);
+    if (side.inside || side.dist2 <= within * within) verts.push_back(v);
   }
-  return World::bind_points(target.mesh.V, target.mesh.T, verts, b.mesh.V);
+  return embed_points(target.mesh.V, target.mesh.T, verts, b.mesh.V);
 }
 
 Probe read_probe(Obj& o, const std::string& base_dir) {

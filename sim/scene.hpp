@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "world.hpp"
+#include "sim/world.hpp"
 
 namespace sim {
 

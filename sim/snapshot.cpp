@@ -1,4 +1,4 @@
-#include "snapshot.hpp"
+#include "sim/snapshot.hpp"
 
 namespace sim {
 
@@ -11,10 +11,10 @@ FrameSnapshot make_snapshot(const World& w, const StepReport& r) {
     bs.name = b->cfg.name;
     bs.x = b->state.x;
     bs.faces = b->faces;
-    bs.colliding = b->colliding;
-    bs.border = b->border;
-    bs.stage4 = b->stage4;
-    bs.force = b->response;
+    bs.colliding = b->contact.colliding;
+    bs.border = b->contact.border;
+    bs.stage4 = b->contact.stage4;
+    bs.force = b->contact.response;
     s.bodies.push_back(std::move(bs));
   }
   s.has_probe = w.has_probe();

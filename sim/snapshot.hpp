@@ -4,7 +4,7 @@
 #pragma once
 #include <memory>
 
-#include "world.hpp"
+#include "sim/world.hpp"
 
 namespace sim {
 

@@ -1,4 +1,4 @@
-#include "world.hpp"
+#include "sim/world.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -51,45 +51,42 @@ int World::add_body(BodyConfig bc) {
   if (!cfg_.effects.damping) mat.rayleigh_alpha = mat.rayleigh_beta = 0;
   b->rest = compute_rest_data(bc.mesh, mat.density);
   b->faces = std::make_shared<const MatX3i>(b->rest.faces);
-  b->k_diag = Eigen::VectorXd::Zero(nv);
+  b->derived.k_diag = Eigen::VectorXd::Zero(nv);
   for (int t = 0; t < bc.mesh.T.rows(); ++t) {
-    const Mat3& Di = b->rest.Dm_inv[t];
-    Vec3 g[4];
-    for (int a = 1; a < 4; ++a) g[a] = Di.row(a - 1).transpose();
-    g[0] = -(g[1] + g[2] + g[3]);
+    const std::array<Vec3, 4>& g = b->rest.grads[t];
     for (int a = 0; a < 4; ++a)
-      b->k_diag[bc.mesh.T(t, a)] += b->rest.volume[t] * g[a].squaredNorm() * (mat.lame_lambda() + 4 * mat.lame_mu()) / 3.0;
+      b->derived.k_diag[bc.mesh.T(t, a)] += b->rest.volume[t] * g[a].squaredNorm() * (mat.lame_lambda() + 4 * mat.lame_mu()) / 3.0;
   }
   {
     const Aabb bb = bounds(bc.mesh.V);
-    b->rest_diag = (bb.hi - bb.lo).norm();
+    b->derived.rest_diag = (bb.hi - bb.lo).norm();
   }
   b->state.x = bc.mesh.V;
   b->state.v = MatX3::Zero(nv, 3);
   b->cfg = std::move(bc);
   b->model = make_model(b->cfg.model, b->cfg.mesh, b->rest, mat, cfg_.solver);
-  b->response = MatX3::Zero(nv, 3);
+  b->contact.response = MatX3::Zero(nv, 3);
   if (b->cfg.attach_two_way) {
     // The attached vertices move with the target, so the target carries their mass (and with it
     // their inertia and weight), spread over each attachment's tet by its barycentric weights
     // (clamped at 0 and renormalised: a vertex bound just outside its tet has one slightly < 0).
     // The target's model reads its masses from target.rest (it holds a reference) at every step.
-    b->attach_reaction = MatX3::Zero(nv, 3);
+    b->scratch.attach_reaction = MatX3::Zero(nv, 3);
     Body& target = *bodies_[b->cfg.attach_to];
-    if (target.attach_load.size() == 0)
-      target.attach_load = target.load_applied = MatX3::Zero(target.num_vertices(), 3);
+    if (target.scratch.attach_load.size() == 0)
+      target.scratch.attach_load = target.scratch.load_applied = MatX3::Zero(target.num_vertices(), 3);
     for (const Attachment& a : b->cfg.attachments) {
       const Vec4 w = a.bary.cwiseMax(0.0);
       const double m = b->rest.mass[a.vertex];
       for (int k = 0; k < 4; ++k) target.rest.mass[target.cfg.mesh.T(a.tet, k)] += m * w[k] / w.sum();
-      target.total_mass += m;
+      target.derived.total_mass += m;
     }
   }
-  b->total_mass = b->rest.mass.sum();
-  b->free_body = std::none_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
-  b->all_fixed = std::all_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
+  b->derived.total_mass = b->rest.mass.sum();
+  b->derived.free_body = std::none_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
+  b->derived.all_fixed = std::all_of(b->cfg.fixed.begin(), b->cfg.fixed.end(), [](uint8_t f) { return f != 0; });
   // A body starts in its rest shape at rest: with no gravity that is an equilibrium.
-  b->asleep = !cfg_.effects.gravity;
+  b->scratch.asleep = !cfg_.effects.gravity;
   bodies_.push_back(std::move(b));
   {
     const Body& nb = *bodies_.back();
@@ -122,25 +119,6 @@ void World::add_pair(int a, int b) {
   pairs_.emplace_back(a, b);
 }
 
-std::vector<Attachment> World::bind_points(const MatX3& XT, const MatX4i& TT, const std::vector<int>& verts,
-                                           const MatX3& XP) {
-  std::vector<Attachment> out;
-  const double ell = mean_edge_length(XT, TT);
-  for (int v : verts) {
-    Vec3 p = row3(XP, v);
-    double best = -1e300;
-    Attachment a{v, -1, Vec4::Zero()};
-    for (int t = 0; t < TT.rows(); ++t) {
-      auto w = barycentric(p, row3(XT, TT(t, 0)), row3(XT, TT(t, 1)), row3(XT, TT(t, 2)), row3(XT, TT(t, 3)), 1e-12 * ell * ell * ell);
-      if (!w) continue;
-      double m = w->minCoeff();
-      if (m > best) { best = m; a.tet = t; a.bary = *w; }
-    }
-    if (a.tet >= 0) out.push_back(a);
-  }
-  return out;
-}
-
 // Stage 2 for one body's contacts (one per vertex, ascending): the penalty force of each into
 // cf_, and the momentum cap's scale (1 when it does not bind). Reads the state, changes nothing
 // else, so the haptic feedback (probe_feedback) can call it between steps.
@@ -148,7 +126,7 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
                             const ResponseParams& params, bool& capped) {
   const ResponseParams& rp = cfg_.response;
   const bool momentum = rp.method == Method::Paper || rp.method == Method::Intersected;
-  const bool cap_on = momentum && A.free_body;
+  const bool cap_on = momentum && A.derived.free_body;
   double v_need = 0;
   cf_.clear();
   // Effective mass m_i + θ·Δt²·k_ii against the push, the bare m_i for the approach momentum
@@ -161,7 +139,7 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
     in.dir = c.d.dir;
     in.v_point = row3(A.state.v, c.vertex);
     in.momentum_mass = A.rest.mass[c.vertex];
-    in.mass = in.momentum_mass + keff * A.k_diag[c.vertex];
+    in.mass = in.momentum_mass + keff * A.derived.k_diag[c.vertex];
     in.friction_i = A.cfg.material.friction;
     if (c.other == kProbe) {
       in.v_contact = v_probe;
@@ -175,7 +153,7 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
         const int u = B.cfg.mesh.T(c.tet, k);
         in.v_contact += c.bary[k] * row3(B.state.v, u);
         in.momentum_mass_other += c.bary[k] * B.rest.mass[u];
-        in.mass_other += c.bary[k] * (B.rest.mass[u] + keff * B.k_diag[u]);
+        in.mass_other += c.bary[k] * (B.rest.mass[u] + keff * B.derived.k_diag[u]);
       }
       in.friction_j = B.cfg.material.friction;
       // A fixed or attached contact point cannot take momentum: treat it as kinematic.
@@ -197,37 +175,65 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
   if (cap_on) {
     Vec3 sum = Vec3::Zero();
     for (const Vec3& F : cf_) sum += F;
-    const double cap = A.total_mass * std::max(v_need, 0.0) / dt;
+    const double cap = A.derived.total_mass * std::max(v_need, 0.0) / dt;
     if (sum.norm() > cap) scale = cap / sum.norm();
     capped = scale < 1.0;
   }
   return scale;
 }
 
+// One step of the paper's section 3: stage 1 finds the colliding points and their depths, stage 2
+// gives each a penalty force from the momentum it must lose, stages 3 and 4 spread those forces
+// over the body, and the models step under them.
 StepReport World::step() {
   StepReport rep;
-  const double dt = cfg_.dt;
-  const ResponseParams& rp = cfg_.response;
-  ResponseParams params = rp;
-  params.friction = rp.friction && cfg_.effects.friction;
-  const int nb = static_cast<int>(bodies_.size());
-  Vec3 v_probe = Vec3::Zero();
-  if (has_probe_) {
-    probe_prev_ = probe_pos_;
-    probe_pos_ = probe_.path.position(t_ + dt);
-    v_probe = probe_.path.velocity(t_ + dt);
-    rep.probe_tunnelling = (probe_pos_ - probe_prev_).norm() > probe_.radius;
-  }
-  for (auto& c : contacts_) c.clear();
-  std::vector<char> normals_ready(nb, 0);
+  const Vec3 v_probe = advance_probe(rep);  // the probe to its position at t + Δt
+  detect(rep, v_probe);                     // stage 1: points inside the other body's tets or the probe
+  compute_depths(rep);                      // stage 1: consistent penetration depths and directions
+  penalty(rep, v_probe);                    // stage 2: momentum-based penalty with friction, eqs. (1)–(2)
+  redistribute_colliding(rep);              // stage 3: breadth-first from the deepest, Listing 1
+  redistribute_border(rep);                 // stage 4: from the border into μN − N_c points, Listing 2
+  integrate_bodies(rep);                    // the deformable models step under the response forces
+  t_ += cfg_.dt;
+  ++step_;
+  rep.t = t_;
+  rep.step = step_;
+  if (!rep.probe_force.allFinite()) throw NumericalError("non-finite probe feedback force");
+  return rep;
+}
 
-  // Stage 1: detection and depths, only for the declared pairs whose boxes overlap.
-  // Each body's box once per step, on demand (timed as detection).
+ResponseParams World::step_params() const {
+  ResponseParams params = cfg_.response;
+  params.friction = params.friction && cfg_.effects.friction;
+  return params;
+}
+
+Vec3 World::advance_probe(StepReport& rep) {
+  if (!has_probe_) return Vec3::Zero();
+  probe_prev_ = probe_pos_;
+  probe_pos_ = probe_.path.position(t_ + cfg_.dt);
+  rep.probe_tunnelling = (probe_pos_ - probe_prev_).norm() > probe_.radius;
+  return probe_.path.velocity(t_ + cfg_.dt);
+}
+
+// Each body's box once per step, on demand (timed as detection).
+const Aabb& World::box_of(int i) {
+  if (!box_ready_[i]) {
+    boxes_[i] = bounds(bodies_[i]->state.x);
+    box_ready_[i] = 1;
+  }
+  return boxes_[i];
+}
+
+// Stage 1 for the declared pairs whose boxes overlap, each direction a query in pair order.
+void World::detect(StepReport& rep, const Vec3& v_probe) {
+  const int nb = static_cast<int>(bodies_.size());
   boxes_.resize(nb);
-  std::vector<char> box_ready(nb, 0);
-  auto box_of = [&](int i) -> const Aabb& {
-    if (!box_ready[i]) { boxes_[i] = bounds(bodies_[i]->state.x); box_ready[i] = 1; }
-    return boxes_[i];
+  box_ready_.assign(nb, 0);
+  n_queries_ = 0;
+  auto next_query = [&]() -> Query& {
+    if (queries_.size() <= n_queries_) queries_.resize(n_queries_ + 1);
+    return queries_[n_queries_++];
   };
   for (auto [a, b] : pairs_) {
     Body& A = *bodies_[a];
@@ -237,7 +243,7 @@ StepReport World::step() {
       auto t0 = Clock::now();
       const std::vector<int>* subset = nullptr;
       if (cfg_.probe_candidates) {
-        auto& pc = A.probe_cand;
+        auto& pc = A.scratch.probe_cand;
         if (!pc.covers(probe_pos_, probe_.radius)) {
           pc.centre = probe_pos_;
           pc.reach = 2 * probe_.radius;
@@ -248,7 +254,11 @@ StepReport World::step() {
         subset = &pc.verts;
       }
       probe_contacts(A.state.x, probe_pos_, probe_.radius, -v_probe, sphere_hits_, subset);
-      for (auto& h : sphere_hits_) contacts_[a].push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
+      Query& q = next_query();
+      q.body = a, q.other = kProbe, q.self = false;
+      q.hits.clear();
+      q.probe.clear();
+      for (auto& h : sphere_hits_) q.probe.push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
       rep.ms.detect += ms_between(t0);
       continue;
     }
@@ -256,63 +266,87 @@ StepReport World::step() {
     const Aabb boxA = box_of(a);
     const Aabb boxB = box_of(b);
     rep.ms.detect += ms_between(tb);
-    // A self pair (b == a) is one direction: A's vertices in A's own tets away from their 1-ring,
-    // depths against A's own surface away from each point's 1-ring (see sim/METHOD.md).
+    // A self pair (b == a) is one direction: A's vertices in A's own tets away from their 1-ring
+    // (see sim/METHOD.md).
     const bool self = b == a;
     const Aabb region = self ? boxA : boxA.intersect(boxB);
     if (region.empty()) continue;
     for (int dir = 0; dir < (self ? 1 : 2); ++dir) {
       const int ia = dir ? b : a, ib = dir ? a : b;
-      Body& P = *bodies_[ia];
-      Body& Q = *bodies_[ib];
+      const Body& P = *bodies_[ia];
+      const Body& Q = *bodies_[ib];
       auto t0 = Clock::now();
+      Query& q = next_query();
+      q.body = ia, q.other = ib, q.self = self, q.region = region;
+      q.probe.clear();
       const double cell = self ? P.rest.mean_edge : 0.5 * (P.rest.mean_edge + Q.rest.mean_edge);
       const double ellq = Q.rest.mean_edge;
-      const Adjacency* self_adj = self ? &P.rest.adj : nullptr;
       detect_points_in_tets(P.state.x, Q.state.x, Q.cfg.mesh.T, region, cell, 1e-12 * ellq * ellq * ellq, hash_,
-                            scratch_, hits_, self_adj);
+                            scratch_, q.hits, self ? &P.rest.adj : nullptr);
+      if (self) rep.n_self += static_cast<int>(q.hits.size());
       rep.ms.detect += ms_between(t0);
-      if (hits_.empty()) continue;
-      t0 = Clock::now();
-      if (!normals_ready[ib]) {
-        normals_[ib] = vertex_normals(Q.state.x, Q.rest.faces);
-        normals_ready[ib] = 1;
-      }
-      SurfaceView sv{&Q.state.x, &Q.rest.faces, &normals_[ib]};
-      if (rp.depth == DepthMethod::CloseFeatures) {
-        close_feature_depths(P.state.x, P.rest.adj, P.rest.mean_edge, hits_, sv, region, tri_hash_, depths_, self);
-      } else {
-        depths_.resize(hits_.size());
-        for (size_t k = 0; k < hits_.size(); ++k)
-          depths_[k] = closest_surface_depth(row3(P.state.x, hits_[k].vertex), sv, P.rest.mean_edge,
-                                             self ? hits_[k].vertex : -1, self_adj);
-      }
-      for (size_t k = 0; k < hits_.size(); ++k) {
-        contacts_[ia].push_back({hits_[k].vertex, ib, hits_[k].tet, hits_[k].bary, depths_[k]});
-        rep.depth_fallbacks += depths_[k].fallback;
-      }
-      if (self) rep.n_self += static_cast<int>(hits_.size());
-      rep.ms.depth += ms_between(t0);
     }
   }
+}
 
-  // Stage 2: one contact per colliding point (the deepest), its force and the reaction.
-  auto t2 = Clock::now();
-  std::vector<char> touched(nb, 0);
+// Stage 1's depths: each point inside a tet gets its depth and direction against the other body's
+// surface (against its own away from its 1-ring for self-collision); the contacts in query order.
+void World::compute_depths(StepReport& rep) {
+  const ResponseParams& rp = cfg_.response;
+  for (auto& c : contacts_) c.clear();
+  normals_ready_.assign(bodies_.size(), 0);
+  for (size_t qi = 0; qi < n_queries_; ++qi) {
+    Query& q = queries_[qi];
+    if (q.other == kProbe) {
+      contacts_[q.body].insert(contacts_[q.body].end(), q.probe.begin(), q.probe.end());
+      continue;
+    }
+    if (q.hits.empty()) continue;
+    const auto t0 = Clock::now();
+    const Body& P = *bodies_[q.body];
+    const Body& Q = *bodies_[q.other];
+    if (!normals_ready_[q.other]) {
+      normals_[q.other] = vertex_normals(Q.state.x, Q.rest.faces);
+      normals_ready_[q.other] = 1;
+    }
+    SurfaceView sv{&Q.state.x, &Q.rest.faces, &normals_[q.other]};
+    if (rp.depth == DepthMethod::CloseFeatures) {
+      close_feature_depths(P.state.x, P.rest.adj, P.rest.mean_edge, q.hits, sv, q.region, tri_hash_, depths_, q.self);
+    } else {
+      depths_.resize(q.hits.size());
+      for (size_t k = 0; k < q.hits.size(); ++k)
+        depths_[k] = closest_surface_depth(row3(P.state.x, q.hits[k].vertex), sv, P.rest.mean_edge,
+                                           q.self ? q.hits[k].vertex : -1, q.self ? &P.rest.adj : nullptr);
+    }
+    for (size_t k = 0; k < q.hits.size(); ++k) {
+      contacts_[q.body].push_back({q.hits[k].vertex, q.other, q.hits[k].tet, q.hits[k].bary, depths_[k]});
+      rep.depth_fallbacks += depths_[k].fallback;
+    }
+    rep.ms.depth += ms_between(t0);
+  }
+}
+
+// Stage 2: one contact per colliding point (the deepest), its force and the reaction on the other
+// body (spread over the tet it is in) or on the probe.
+void World::penalty(StepReport& rep, const Vec3& v_probe) {
+  const auto t0 = Clock::now();
+  const int nb = static_cast<int>(bodies_.size());
+  const ResponseParams params = step_params();
+  touched_.assign(nb, 0);
   for (int i = 0; i < nb; ++i) {
     auto& cs = contacts_[i];
     Body& A = *bodies_[i];
-    A.colliding.clear();
-    A.depth.clear();
+    A.contact.colliding.clear();
+    A.contact.depth.clear();
     if (cs.empty()) continue;
     std::stable_sort(cs.begin(), cs.end(), [](const Contact& x, const Contact& y) {
       return x.vertex != y.vertex ? x.vertex < y.vertex : x.d.depth > y.d.depth;
     });
     cs.erase(std::unique(cs.begin(), cs.end(), [](const Contact& x, const Contact& y) { return x.vertex == y.vertex; }),
              cs.end());
-    touched[i] = 1;
+    touched_[i] = 1;
     bool capped = false;
-    const double scale = stage2_forces(A, cs, dt, v_probe, params, capped);
+    const double scale = stage2_forces(A, cs, cfg_.dt, v_probe, params, capped);
     rep.momentum_capped += capped;
     for (size_t k = 0; k < cs.size(); ++k) {
       const Contact& c = cs[k];
@@ -321,52 +355,74 @@ StepReport World::step() {
       if (c.other == kProbe) {
         rep.probe_force -= F;
       } else {
-        touched[c.other] = 1;
+        touched_[c.other] = 1;
         for (int q = 0; q < 4; ++q)
           reaction_[c.other].row(bodies_[c.other]->cfg.mesh.T(c.tet, q)) -= c.bary[q] * F.transpose();
       }
-      A.colliding.push_back(c.vertex);
-      A.depth.push_back(c.d.depth);
+      A.contact.colliding.push_back(c.vertex);
+      A.contact.depth.push_back(c.d.depth);
       rep.max_depth = std::max(rep.max_depth, c.d.depth);
     }
   }
-  rep.ms.penalty += ms_between(t2);
+  rep.ms.penalty += ms_between(t0);
+}
 
-  // Stages 3 and 4 on each body's own penalty forces.
+// Stage 3 on each body's own penalty forces, then its border points (colliding points with a
+// non-colliding neighbour), where stage 4 starts.
+void World::redistribute_colliding(StepReport& rep) {
+  const ResponseParams& rp = cfg_.response;
+  const int nb = static_cast<int>(bodies_.size());
+  redist_before_.assign(nb, Vec3::Zero());
+  redist_mag_.assign(nb, 0.0);
   for (int i = 0; i < nb; ++i) {
     Body& A = *bodies_[i];
-    A.border.clear();
-    A.stage4.clear();
-    if (A.colliding.empty()) continue;
+    BodyContact& c = A.contact;
+    c.border.clear();
+    if (c.colliding.empty()) continue;
     MatX3& F = own_force_[i];
-    Vec3 before = Vec3::Zero();
-    double mag = 0;
-    for (int v : A.colliding) { before += row3(F, v); mag += F.row(v).norm(); }
-    auto t3 = Clock::now();
+    for (int v : c.colliding) redist_before_[i] += row3(F, v), redist_mag_[i] += F.row(v).norm();
+    const auto t0 = Clock::now();
     if (rp.stage3())
-      stage3(A.state.x, A.rest.adj, A.colliding, A.depth, rp.attenuation, A.rest.mean_edge, F, rscratch_, roots_,
+      stage3(A.state.x, A.rest.adj, c.colliding, c.depth, rp.attenuation, A.rest.mean_edge, F, rscratch_, roots_,
              rp.share_ramp * A.rest.mean_edge);
-    border_points(A.rest.adj, A.colliding, rscratch_, A.border);
-    rep.ms.stage3 += ms_between(t3);
-    auto t4 = Clock::now();
-    if (rp.stage4())
-      stage4(A.state.x, A.rest.adj, A.colliding, A.border, rp.attenuation,
-             stage4_budget(rp.mu, A.num_vertices(), static_cast<int>(A.colliding.size())), A.rest.mean_edge, F,
-             rscratch_, A.stage4);
-    Vec3 after = Vec3::Zero();
-    for (int v : A.colliding) after += row3(F, v);
-    for (int v : A.stage4) after += row3(F, v);
-    rep.ms.stage4 += ms_between(t4);
-    if (mag > 0) rep.conservation_error = std::max(rep.conservation_error, (after - before).norm() / mag);
-    rep.n_colliding += static_cast<int>(A.colliding.size());
-    rep.n_border += static_cast<int>(A.border.size());
-    rep.n_stage4 += static_cast<int>(A.stage4.size());
+    border_points(A.rest.adj, c.colliding, rscratch_, c.border);
+    rep.ms.stage3 += ms_between(t0);
   }
+}
 
-  // Integrate, level by level (attachment targets first). Each body's step reads only its own
-  // forces and its (already stepped) target, so the bodies of a level may run side by side; an
-  // exception in one is re-thrown here, the first in body order.
-  auto t5 = Clock::now();
+// Stage 4 from each body's border into at most ⌊μN − N_c⌋ non-colliding points (N the body's
+// point count); then the conservation check of stages 3 and 4 together and the set sizes.
+void World::redistribute_border(StepReport& rep) {
+  const ResponseParams& rp = cfg_.response;
+  for (size_t i = 0; i < bodies_.size(); ++i) {
+    Body& A = *bodies_[i];
+    BodyContact& c = A.contact;
+    c.stage4.clear();
+    if (c.colliding.empty()) continue;
+    MatX3& F = own_force_[i];
+    const auto t0 = Clock::now();
+    if (rp.stage4())
+      stage4(A.state.x, A.rest.adj, c.colliding, c.border, rp.attenuation,
+             stage4_budget(rp.mu, A.num_vertices(), static_cast<int>(c.colliding.size())), A.rest.mean_edge, F,
+             rscratch_, c.stage4);
+    Vec3 after = Vec3::Zero();
+    for (int v : c.colliding) after += row3(F, v);
+    for (int v : c.stage4) after += row3(F, v);
+    rep.ms.stage4 += ms_between(t0);
+    if (redist_mag_[i] > 0)
+      rep.conservation_error = std::max(rep.conservation_error, (after - redist_before_[i]).norm() / redist_mag_[i]);
+    rep.n_colliding += static_cast<int>(c.colliding.size());
+    rep.n_border += static_cast<int>(c.border.size());
+    rep.n_stage4 += static_cast<int>(c.stage4.size());
+  }
+}
+
+// Integrate, level by level (attachment targets first). Each body's step reads only its own
+// forces and its (already stepped) target, so the bodies of a level may run side by side; an
+// exception in one is re-thrown here, the first in body order.
+void World::integrate_bodies(StepReport& rep) {
+  const auto t0 = Clock::now();
+  const int nb = static_cast<int>(bodies_.size());
   integrated_.assign(nb, Integrated{});
   errors_.assign(nb, nullptr);
   for (const auto& level : levels_) {
@@ -375,11 +431,12 @@ StepReport World::step() {
       for (int k = k0; k < k1; ++k) {
         const int i = level[k];
         Body& B = *bodies_[i];
+        MatX3& response = B.contact.response;
         try {
-          if (touched[i]) B.response = own_force_[i] + reaction_[i];
-          else if (B.response.size() && B.response.cwiseAbs().maxCoeff() > 0) B.response.setZero();
+          if (touched_[i]) response = own_force_[i] + reaction_[i];
+          else if (response.size() && response.cwiseAbs().maxCoeff() > 0) response.setZero();
           integrated_[i] = integrate(B, !side_by_side);
-          if (touched[i]) {
+          if (touched_[i]) {
             own_force_[i].setZero();
             reaction_[i].setZero();
           }
@@ -401,13 +458,7 @@ StepReport World::step() {
     rep.max_residual = std::max(rep.max_residual, r.residual);
     rep.ms.model += r.ms;
   }
-  rep.ms.integrate += ms_between(t5);
-  t_ += dt;
-  ++step_;
-  rep.t = t_;
-  rep.step = step_;
-  if (!rep.probe_force.allFinite()) throw NumericalError("non-finite probe feedback force");
-  return rep;
+  rep.ms.integrate += ms_between(t0);
 }
 
 // Each target's attachment load for its next step: every two-way attached body's last forces on
@@ -419,7 +470,7 @@ void World::gather_attachment_loads() {
   const int nb = static_cast<int>(bodies_.size());
   for (int ti = 0; ti < nb; ++ti) {
     Body& T = *bodies_[ti];
-    if (T.attach_load.size() == 0) continue;
+    if (T.scratch.attach_load.size() == 0) continue;
     auto attached = [&](int bi) { return bodies_[bi]->cfg.attach_two_way && bodies_[bi]->cfg.attach_to == ti; };
     bool any = false;
     for (int bi = ti + 1; bi < nb; ++bi) any |= attached(bi) && integrated_[bi].stepped;
@@ -430,24 +481,24 @@ void World::gather_attachment_loads() {
       const Body& B = *bodies_[bi];
       for (const Attachment& a : B.cfg.attachments)
         for (int k = 0; k < 4; ++k)
-          load_scratch_.row(T.cfg.mesh.T(a.tet, k)) += a.bary[k] * B.attach_reaction.row(a.vertex);
+          load_scratch_.row(T.cfg.mesh.T(a.tet, k)) += a.bary[k] * B.scratch.attach_reaction.row(a.vertex);
     }
-    T.attach_load.swap(load_scratch_);
+    T.scratch.attach_load.swap(load_scratch_);
   }
 }
 
 World::Integrated World::integrate(Body& B, bool own_threads) {
   Integrated out;
-  if (B.all_fixed) return out;
+  if (B.derived.all_fixed) return out;
   const double dt = cfg_.dt;
-  const bool has_force = !B.colliding.empty() || B.response.cwiseAbs().maxCoeff() > 0;
+  const bool has_force = !B.contact.colliding.empty() || B.contact.response.cwiseAbs().maxCoeff() > 0;
   // A steady attachment load is like gravity: it keeps no body awake. One that has changed since
   // the body's last step by more than could move a vertex at the sleep velocity in a step wakes it.
-  const bool loaded = B.attach_load.size() && B.attach_load.cwiseAbs().maxCoeff() > 0;
+  const bool loaded = B.scratch.attach_load.size() && B.scratch.attach_load.cwiseAbs().maxCoeff() > 0;
   bool load_wakes = false;
-  if (B.asleep && B.attach_load.size())
+  if (B.scratch.asleep && B.scratch.attach_load.size())
     for (int i = 0; i < B.num_vertices() && !load_wakes; ++i)
-      load_wakes = (B.attach_load.row(i) - B.load_applied.row(i)).norm() > B.rest.mass[i] * cfg_.sleep_velocity / dt;
+      load_wakes = (B.scratch.attach_load.row(i) - B.scratch.load_applied.row(i)).norm() > B.rest.mass[i] * cfg_.sleep_velocity / dt;
   MatX3 v_fixed;
   bool moving_attach = false;
   if (!B.cfg.attachments.empty()) {
@@ -459,17 +510,17 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
       moving_attach |= v.squaredNorm() > 0;
     }
   }
-  if (B.asleep && !has_force && !moving_attach && !load_wakes) return out;
-  B.asleep = false;
+  if (B.scratch.asleep && !has_force && !moving_attach && !load_wakes) return out;
+  B.scratch.asleep = false;
   StepInputs in;
   in.dt = dt;
-  in.f_ext = has_force ? &B.response : nullptr;
+  in.f_ext = has_force ? &B.contact.response : nullptr;
   if (loaded) {
-    if (has_force) B.ext_scratch = B.response + B.attach_load;
-    else B.ext_scratch = B.attach_load;
-    in.f_ext = &B.ext_scratch;
+    if (has_force) B.scratch.ext_scratch = B.contact.response + B.scratch.attach_load;
+    else B.scratch.ext_scratch = B.scratch.attach_load;
+    in.f_ext = &B.scratch.ext_scratch;
   }
-  in.fixed_load = B.cfg.attach_two_way ? &B.attach_reaction : nullptr;
+  in.fixed_load = B.cfg.attach_two_way ? &B.scratch.attach_reaction : nullptr;
   in.fixed = &B.cfg.fixed;
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
   in.gravity = cfg_.effects.g;
@@ -477,16 +528,16 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   in.own_threads = own_threads;
   const StepStats ss = B.model->step(B.state, in);
   if (B.cfg.attach_two_way && has_force)  // and the external forces on the attached vertices
-    for (const Attachment& a : B.cfg.attachments) B.attach_reaction.row(a.vertex) += B.response.row(a.vertex);
+    for (const Attachment& a : B.cfg.attachments) B.scratch.attach_reaction.row(a.vertex) += B.contact.response.row(a.vertex);
   out = {true, ss.iterations, ss.residual, ss.ms};
   {
     // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
     // too stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.
     const Aabb bb = bounds(B.state.x);
-    if (!((bb.hi - bb.lo).norm() <= 10.0 * B.rest_diag))
+    if (!((bb.hi - bb.lo).norm() <= 10.0 * B.derived.rest_diag))
       throw NumericalError("body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
                            " s: it grew to more than 10x its rest size (the response is too stiff for this time step" +
-                           (B.cfg.attach_two_way || B.attach_load.size()
+                           (B.cfg.attach_two_way || B.scratch.attach_load.size()
                                 ? "; or its two-way attachment: the target feels the attached body a step late, "
                                   "which a stiff attached body on light target vertices needs a smaller dt for — or attach one way)"
                                 : ")"));
@@ -504,15 +555,15 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
     }
     moved += std::sqrt(snap2);
   }
-  if (B.probe_cand.valid) B.probe_cand.moved += moved;
+  if (B.scratch.probe_cand.valid) B.scratch.probe_cand.moved += moved;
   if (!has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity) {
-    if (++B.slow_steps >= cfg_.sleep_steps) {
-      B.asleep = true;
-      if (B.attach_load.size()) B.load_applied = B.attach_load;  // what this, its last step, had
+    if (++B.scratch.slow_steps >= cfg_.sleep_steps) {
+      B.scratch.asleep = true;
+      if (B.scratch.attach_load.size()) B.scratch.load_applied = B.scratch.attach_load;  // what this, its last step, had
       B.state.v.setZero();
     }
   } else {
-    B.slow_steps = 0;
+    B.scratch.slow_steps = 0;
   }
   return out;
 }
@@ -522,15 +573,14 @@ HapticSample World::probe_feedback(double t) {
   if (!has_probe_) return hs;
   const auto t0 = Clock::now();
   const double dt = cfg_.dt;
-  ResponseParams params = cfg_.response;
-  params.friction = params.friction && cfg_.effects.friction;
+  const ResponseParams params = step_params();
   const Vec3 pos = probe_.path.position(t), v_probe = probe_.path.velocity(t);
   std::vector<Contact> cs;
   for (auto [a, b] : pairs_) {
     if (b != kProbe) continue;
     const Body& A = *bodies_[a];
-    const bool cached = cfg_.probe_candidates && A.probe_cand.covers(pos, probe_.radius);
-    probe_contacts(A.state.x, pos, probe_.radius, -v_probe, sphere_hits_, cached ? &A.probe_cand.verts : nullptr);
+    const bool cached = cfg_.probe_candidates && A.scratch.probe_cand.covers(pos, probe_.radius);
+    probe_contacts(A.state.x, pos, probe_.radius, -v_probe, sphere_hits_, cached ? &A.scratch.probe_cand.verts : nullptr);
     cs.clear();
     for (auto& h : sphere_hits_) cs.push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
     if (cs.empty()) continue;

@@ -9,22 +9,20 @@
 #include <exception>
 #include <memory>
 
-#include "deformable.hpp"
-#include "parallel.hpp"
-#include "penalty.hpp"
-#include "probe.hpp"
-#include "redistribute.hpp"
-#include "response.hpp"
+#include "sim/models/model_factory.hpp"
+#include "sim/base/parallel.hpp"
+#include "sim/contact/penalty.hpp"
+#include "sim/contact/probe.hpp"
+#include "sim/contact/redistribute.hpp"
+#include "sim/contact/response.hpp"
+#include "sim/mesh/embedding.hpp"
 
 namespace sim {
 
 constexpr int kProbe = -1;
 
-struct Attachment {
-  int vertex;  // vertex of the attached body
-  int tet;     // tet of the target body
-  Vec4 bary;
-};
+// An attached vertex bound into a tet of its target body.
+using Attachment = PointEmbedding;
 
 struct BodyConfig {
   std::string name;
@@ -98,41 +96,59 @@ struct HapticSample {
   double ms = 0;              // wall time of the evaluation
 };
 
-// One body's state and its contact output of the last step.
-struct Body {
-  BodyConfig cfg;
-  RestData rest;
-  std::shared_ptr<const MatX3i> faces;  // = rest.faces, shared with frame snapshots
-  Eigen::VectorXd k_diag;     // #V diagonal elastic stiffness (N/m), trace(K_ii)/3 at rest
-  std::unique_ptr<DeformableModel> model;
-  BodyState state;
-  // Last step's contact output (ascending vertex lists).
-  std::vector<int> colliding, border, stage4;
-  std::vector<double> depth;  // per colliding point
-  MatX3 response;             // #V×3 total response force of the last step (N)
+// A body's contact output of its last step (what a frame shows).
+struct BodyContact {
+  std::vector<int> colliding, border, stage4;  // ascending vertex lists
+  std::vector<double> depth;                   // per colliding point (m)
+  MatX3 response;                              // #V×3 total response force (N)
+};
+
+// Constants the World derives from a body's configuration once, in add_body.
+struct BodyDerived {
+  Eigen::VectorXd k_diag;   // #V diagonal elastic stiffness (N/m), trace(K_ii)/3 at rest
+  double rest_diag = 0;     // rest bounding-box diagonal (m), for the divergence guard
+  double total_mass = 0;    // kg (with the mass of the bodies attached two way)
+  bool free_body = true;    // no fixed or attached vertex
+  bool all_fixed = false;
+};
+
+// Probe-detection candidates (WorldConfig::probe_candidates): every vertex within `reach` of
+// `centre` when built; `moved` bounds every vertex's displacement since. Valid for a probe at c
+// of radius R while |c − centre| + moved + R < reach.
+struct ProbeCandidates {
+  std::vector<int> verts;
+  Vec3 centre = Vec3::Zero();
+  double reach = 0, moved = 0;
+  bool valid = false;
+  bool covers(const Vec3& c, double R) const { return valid && (c - centre).norm() + moved + R < reach * (1 - 1e-9); }
+};
+
+// What the World keeps of a body between steps for its own use: sleep, two-way attachment loads,
+// probe candidates. Readable for tests; only the World writes it.
+struct BodyScratch {
+  bool asleep = false;
+  int slow_steps = 0;
   // Two-way attachments. On an attached body: #V×3, the force (N) its material and its external
   // forces put on each attached vertex at its last step (0 elsewhere). On a target: #V×3, those
   // forces of every body attached to it two-way, spread over their tets — applied at its next step
   // (empty when none); load_applied: the load of its last step before it fell asleep (a sleeping
   // target wakes once the load at some vertex differs from it by more than m_i·sleep_velocity/Δt).
   MatX3 attach_reaction, attach_load, load_applied;
-  MatX3 ext_scratch;          // the model's external force when an attachment load is added
-  bool asleep = false;
-  int slow_steps = 0;
-  bool all_fixed = false;
-  double rest_diag = 0;       // rest bounding-box diagonal (m), for the divergence guard
-  double total_mass = 0;      // kg
-  bool free_body = true;      // no fixed or attached vertex
-  // Probe-detection candidates (WorldConfig::probe_candidates): every vertex within `reach` of
-  // `centre` when built; `moved` bounds every vertex's displacement since. Valid for a probe at c
-  // of radius R while |c − centre| + moved + R < reach.
-  struct ProbeCandidates {
-    std::vector<int> verts;
-    Vec3 centre = Vec3::Zero();
-    double reach = 0, moved = 0;
-    bool valid = false;
-    bool covers(const Vec3& c, double R) const { return valid && (c - centre).norm() + moved + R < reach * (1 - 1e-9); }
-  } probe_cand;
+  MatX3 ext_scratch;  // the model's external force when an attachment load is added
+  ProbeCandidates probe_cand;
+};
+
+// One body: its configuration, rest data and model, its state, its last step's contact output and
+// the World's bookkeeping.
+struct Body {
+  BodyConfig cfg;
+  RestData rest;
+  std::shared_ptr<const MatX3i> faces;  // = rest.faces, shared with frame snapshots
+  BodyDerived derived;
+  std::unique_ptr<DeformableModel> model;
+  BodyState state;
+  BodyContact contact;
+  BodyScratch scratch;
   int num_vertices() const { return static_cast<int>(state.x.rows()); }
 };
 
@@ -147,7 +163,7 @@ class World {
   const std::vector<std::unique_ptr<Body>>& bodies() const { return bodies_; }
   // Mutable access: the caller may move vertices, so the probe candidates are dropped.
   Body& body(int i) {
-    for (auto& b : bodies_) b->probe_cand.valid = false;
+    for (auto& b : bodies_) b->scratch.probe_cand.valid = false;
     return *bodies_[i];
   }
   const WorldConfig& config() const { return cfg_; }
@@ -162,17 +178,20 @@ class World {
   // full step would report for the same state and probe position (World.HapticFeedback… tests).
   HapticSample probe_feedback(double t);
 
-  // For attachments: the tet of `target` that best contains each point (largest minimum
-  // barycentric coordinate), with its barycentric coordinates. X_points is the attached body's
-  // full #V×3 position matrix, indexed by the entries of `vertices`.
-  static std::vector<Attachment> bind_points(const MatX3& X_target, const MatX4i& T_target,
-                                             const std::vector<int>& vertices, const MatX3& X_points);
-
  private:
   struct Contact {
     int vertex, other, tet;
     Vec4 bary;
     DepthResult d;
+  };
+  // One direction of a declared pair that detection tests this step, in pair order: body's
+  // vertices against other's tets (or the probe, other = kProbe), within region.
+  struct Query {
+    int body = 0, other = 0;
+    bool self = false;
+    Aabb region;
+    std::vector<PointInTet> hits;  // stage 1: body's vertices inside other's tets
+    std::vector<Contact> probe;    // stage 1 with the probe: contacts with their sphere depths
   };
   struct Integrated {
     bool stepped = false;
@@ -180,10 +199,21 @@ class World {
     double residual = 0;
     PhaseTimes ms;
   };
+  // The stages of step(), in order (each adds its time to rep.ms).
+  Vec3 advance_probe(StepReport& rep);
+  void detect(StepReport& rep, const Vec3& v_probe);
+  void compute_depths(StepReport& rep);
+  void penalty(StepReport& rep, const Vec3& v_probe);
+  void redistribute_colliding(StepReport& rep);
+  void redistribute_border(StepReport& rep);
+  void integrate_bodies(StepReport& rep);
+
+  const Aabb& box_of(int i);
   Integrated integrate(Body& b, bool own_threads);
   void gather_attachment_loads();
   double stage2_forces(const Body& A, const std::vector<Contact>& cs, double dt, const Vec3& v_probe,
                        const ResponseParams& params, bool& capped);
+  ResponseParams step_params() const;  // the response parameters with the scene's effects applied
 
   WorldConfig cfg_;
   std::vector<std::unique_ptr<Body>> bodies_;
@@ -198,18 +228,23 @@ class World {
   std::vector<std::vector<int>> levels_;
   std::vector<size_t> body_level_;
   std::unique_ptr<ThreadPool> body_pool_;
+  // Per step, reused across steps.
+  std::vector<Query> queries_;
+  size_t n_queries_ = 0;
+  std::vector<std::vector<Contact>> contacts_;  // per body: its colliding points' contacts (stage 2 keeps one each)
+  std::vector<char> touched_;                   // per body: it has a response force this step
+  std::vector<Vec3> redist_before_;             // per body: Σ F over its colliding points before stage 3
+  std::vector<double> redist_mag_;              // per body: Σ |F| over them
   std::vector<Integrated> integrated_;
   std::vector<std::exception_ptr> errors_;
-  // Scratch reused across steps.
   SpatialHash hash_, tri_hash_;
   std::vector<int> scratch_;
-  std::vector<PointInTet> hits_;
   std::vector<SphereHit> sphere_hits_;
   std::vector<DepthResult> depths_;
-  std::vector<std::vector<Contact>> contacts_;
   std::vector<MatX3> own_force_, reaction_;
   MatX3 load_scratch_;  // a target's next attachment load, while it is summed
   std::vector<MatX3> normals_;
+  std::vector<char> normals_ready_, box_ready_;
   RedistScratch rscratch_;
   std::vector<int> roots_;
   std::vector<Aabb> boxes_;

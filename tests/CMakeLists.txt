@@ -1,7 +1,7 @@
 add_executable(sim_tests test_main.cpp test_hard_cases.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp
   test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp
   test_scene.cpp test_validation.cpp test_rotation.cpp test_parallel.cpp test_atomic_file.cpp test_snapshot.cpp)
-target_link_libraries(sim_tests PRIVATE sim GTest::gtest softcontact_warnings)
+target_link_libraries(sim_tests PRIVATE sim analysis GTest::gtest softcontact_warnings)
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(sim_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
@@ -29,7 +29,7 @@ gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
 # The 100 000-step run: its own binary and ctest entry (LongRun.*), run by `make test` and CI,
 # not by the sanitizer run (`make asan` excludes it: hours under ASan).
 add_executable(long_tests test_main.cpp test_long_run.cpp)
-target_link_libraries(long_tests PRIVATE sim GTest::gtest softcontact_warnings)
+target_link_libraries(long_tests PRIVATE sim analysis GTest::gtest softcontact_warnings)
 target_include_directories(long_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(long_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(long_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 5400 LABELS long)

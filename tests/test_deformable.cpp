@@ -4,10 +4,10 @@
 #include <functional>
 #include <random>
 
-#include "sim/deformable.hpp"
-#include "sim/parallel.hpp"
-#include "sim/rotation.hpp"
-#include "sim/mesher.hpp"
+#include "sim/models/model_factory.hpp"
+#include "sim/base/parallel.hpp"
+#include "sim/models/fem_kernel.hpp"
+#include "sim/mesh/mesher.hpp"
 
 using namespace sim;
 

@@ -3,7 +3,7 @@
 // the operation that makes it. Each case runs to its end; "sane" checks run after every step.
 #include <gtest/gtest.h>
 
-#include "sim/mesher.hpp"
+#include "sim/mesh/mesher.hpp"
 #include "sim/scene.hpp"
 
 using namespace sim;
@@ -35,9 +35,9 @@ Watch run(World& w, int n) {
     const StepReport r = w.step();
     EXPECT_TRUE(r.probe_force.allFinite());
     for (auto& b : w.bodies()) {
-      EXPECT_TRUE(b->state.x.allFinite() && b->state.v.allFinite() && b->response.allFinite()) << b->cfg.name;
+      EXPECT_TRUE(b->state.x.allFinite() && b->state.v.allFinite() && b->contact.response.allFinite()) << b->cfg.name;
       const Aabb bb = bounds(b->state.x);
-      s.max_growth = std::max(s.max_growth, (bb.hi - bb.lo).norm() / b->rest_diag);
+      s.max_growth = std::max(s.max_growth, (bb.hi - bb.lo).norm() / b->derived.rest_diag);
       s.max_speed = std::max(s.max_speed, b->state.v.rowwise().norm().maxCoeff());
     }
     if (::testing::Test::HasFailure()) break;
@@ -89,9 +89,9 @@ TEST(HardCases, TotalContainmentPushesOutWithoutNaN) {
   w.add_pair(big, small);
   const StepReport first = w.step();
   const Body& S = w.body(small);
-  EXPECT_EQ(static_cast<int>(S.colliding.size()), S.num_vertices());  // wholly inside
-  EXPECT_TRUE(S.border.empty());
-  EXPECT_TRUE(S.stage4.empty());
+  EXPECT_EQ(static_cast<int>(S.contact.colliding.size()), S.num_vertices());  // wholly inside
+  EXPECT_TRUE(S.contact.border.empty());
+  EXPECT_TRUE(S.contact.stage4.empty());
   EXPECT_GT(first.depth_fallbacks, 0);
   const double r0 = centroid(S).norm();
   const Watch s = run(w, 600);

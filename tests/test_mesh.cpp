@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "sim/mesh.hpp"
-#include "sim/mesher.hpp"
+#include "sim/mesh/mesh.hpp"
+#include "sim/mesh/mesher.hpp"
 
 using namespace sim;
 

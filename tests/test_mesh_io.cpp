@@ -2,8 +2,8 @@
 
 #include <sstream>
 
-#include "sim/mesh_io.hpp"
-#include "sim/mesher.hpp"
+#include "sim/mesh/mesh_io.hpp"
+#include "sim/mesh/mesher.hpp"
 #include "test_util.hpp"
 
 using namespace sim;

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "sim/mesher.hpp"
+#include "sim/mesh/mesher.hpp"
 
 using namespace sim;
 

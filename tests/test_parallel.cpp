@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "sim/parallel.hpp"
+#include "sim/base/parallel.hpp"
 
 using sim::ThreadPool;
 

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "sim/penalty.hpp"
+#include "sim/contact/penalty.hpp"
 
 using namespace sim;
 

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "sim/mesher.hpp"
-#include "sim/penetration.hpp"
+#include "sim/mesh/mesher.hpp"
+#include "sim/contact/penetration.hpp"
 
 using namespace sim;
 

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "sim/probe.hpp"
+#include "sim/contact/probe.hpp"
 #include "test_util.hpp"
 
 using namespace sim;

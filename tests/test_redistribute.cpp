@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "sim/mesher.hpp"
-#include "sim/redistribute.hpp"
+#include "sim/mesh/mesher.hpp"
+#include "sim/contact/redistribute.hpp"
 
 using namespace sim;
 

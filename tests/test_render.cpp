@@ -13,7 +13,7 @@
 #include "render_test_util.hpp"
 #include "sim/scene.hpp"
 #include "sim/snapshot.hpp"
-#include "sim/types.hpp"
+#include "sim/base/types.hpp"
 
 using namespace render;
 namespace fs = std::filesystem;

@@ -5,7 +5,7 @@
 #include <Eigen/SVD>
 #include <random>
 
-#include "sim/rotation.hpp"
+#include "sim/models/fem_kernel.hpp"
 
 using namespace sim;
 

@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include "sim/mesher.hpp"
-#include "sim/spatial_hash.hpp"
+#include "sim/mesh/mesher.hpp"
+#include "sim/contact/spatial_hash.hpp"
 
 using namespace sim;
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "sim/validation.hpp"
+#include "app/analysis/validation.hpp"
 
 using namespace sim;
 

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <iterator>
 
-#include "sim/mesher.hpp"
+#include "sim/mesh/mesher.hpp"
 #include "sim/scene.hpp"
-#include "sim/validation.hpp"
+#include "app/analysis/validation.hpp"
 #include "sim/world.hpp"
 
 using namespace sim;
@@ -68,7 +68,7 @@ TEST(World, TwoTumoursWithLargeInitialPenetrationSeparate) {
     // Separated, not blown apart: each body keeps about its rest size.
     for (int i : {a, b}) {
       const Aabb bb = bounds(w.body(i).state.x);
-      EXPECT_LT((bb.hi - bb.lo).norm(), 1.5 * w.body(i).rest_diag) << method_name(m);
+      EXPECT_LT((bb.hi - bb.lo).norm(), 1.5 * w.body(i).derived.rest_diag) << method_name(m);
     }
   }
 }
@@ -120,8 +120,8 @@ TEST(World, ForcesOverAllBodiesAndTheProbeSumToZero) {
     Vec3 sum = r.probe_force;
     double mag = r.probe_force.norm();
     for (auto& body : w.bodies()) {
-      sum += body->response.colwise().sum().transpose();
-      mag += body->response.rowwise().norm().sum();
+      sum += body->contact.response.colwise().sum().transpose();
+      mag += body->contact.response.rowwise().norm().sum();
     }
     if (r.probe_force.norm() > 0) probed = true;
     EXPECT_LE(sum.norm(), 1e-12 * std::max(mag, 1e-300)) << "step " << s;
@@ -143,7 +143,7 @@ TEST(World, ProbePushesAndFeelsTheReaction) {
   // term stops it without the share — sim/METHOD.md).
   EXPECT_LT(r.max_depth, 0.0015);
   const Body& B = w.body(t);
-  EXPECT_FALSE(B.stage4.empty());
+  EXPECT_FALSE(B.contact.stage4.empty());
 }
 
 // The step's integrate time split by the model's phases: summed over the integrated bodies, and,
@@ -220,7 +220,7 @@ TEST(World, Fig5ShareRampCalmsTheCollidingSetAndTheForce) {
     Out o;
     for (int s = 0; s < sc.steps(); ++s) {
       f.push_back(w.step().probe_force);
-      const std::vector<int>& now = w.bodies()[0]->colliding;
+      const std::vector<int>& now = w.bodies()[0]->contact.colliding;
       diff.clear();
       std::set_symmetric_difference(last.begin(), last.end(), now.begin(), now.end(), std::back_inserter(diff));
       o.changes += static_cast<long>(diff.size());
@@ -316,7 +316,7 @@ BlockAndBump block_and_bump(World& w, bool two_way, bool hold_base, double alpha
   for (int i = 0; i < bump.mesh.V.rows(); ++i)
     if (bump.mesh.V(i, 2) <= 0.005) inside.push_back(i);
   const Body& B = *w.bodies()[r.block];
-  bump.attachments = World::bind_points(B.state.x, B.cfg.mesh.T, inside, bump.mesh.V);
+  bump.attachments = embed_points(B.state.x, B.cfg.mesh.T, inside, bump.mesh.V);
   bump.attach_to = r.block;
   bump.attach_two_way = two_way;
   r.bump = w.add_body(bump);
@@ -345,15 +345,15 @@ TEST(World, TwoWayAttachmentCarriesTheAttachedBodysWeight) {
       if ((row3(blk.cfg.mesh.V, i) - Vec3(0, 0, 0.005)).norm() < (row3(blk.cfg.mesh.V, top) - Vec3(0, 0, 0.005)).norm()) top = i;
     top_z[two_way] = blk.state.x(top, 2);
     if (!two_way) {
-      EXPECT_EQ(blk.attach_load.size(), 0);
-      EXPECT_NEAR(blk.total_mass, own_mass, 1e-12 * own_mass);
+      EXPECT_EQ(blk.scratch.attach_load.size(), 0);
+      EXPECT_NEAR(blk.derived.total_mass, own_mass, 1e-12 * own_mass);
       continue;
     }
-    const Vec3 load = blk.attach_load.colwise().sum().transpose();
+    const Vec3 load = blk.scratch.attach_load.colwise().sum().transpose();
     const Vec3 weight = bb.free_mass * cfg.effects.g;
     std::printf("two-way: load on the block %.9g N, weight of the ball's free part %.9g N\n", load.z(), weight.z());
     EXPECT_LT((load - weight).norm(), 1e-6 * weight.norm());
-    EXPECT_NEAR(blk.total_mass, own_mass + bb.attached_mass, 1e-12 * own_mass);
+    EXPECT_NEAR(blk.derived.total_mass, own_mass + bb.attached_mass, 1e-12 * own_mass);
     EXPECT_NEAR(blk.rest.mass.sum(), own_mass + bb.attached_mass, 1e-12 * own_mass);  // spread over its vertices
   }
   std::printf("the block's top under the ball: z = %.6f mm one way, %.6f mm two way\n", 1e3 * top_z[0], 1e3 * top_z[1]);
@@ -373,7 +373,7 @@ TEST(World, TwoWayAttachmentNeedsAttachmentsAndTheCorotationalModel) {
   BodyConfig bump = sphere_body("bump", 0.004, 0.0015, Vec3(0, 0, 0.005));
   bump.model = "xpbd";
   const Body& B = *w2.bodies()[block];
-  bump.attachments = World::bind_points(B.state.x, B.cfg.mesh.T, {0}, bump.mesh.V);
+  bump.attachments = embed_points(B.state.x, B.cfg.mesh.T, {0}, bump.mesh.V);
   bump.attach_to = block;
   bump.attach_two_way = true;
   EXPECT_THROW(w2.add_body(bump), InputError);
@@ -435,12 +435,12 @@ TEST(World, TwoWayAttachmentConservesMomentumWithTheLoadInTransit) {
     w.step();
     const Body& blk = *w.bodies()[bb.block];
     const Body& bump = *w.bodies()[bb.bump];
-    impulse += h * bump.response.colwise().sum().transpose();
+    impulse += h * bump.contact.response.colwise().sum().transpose();
     Vec3 P = Vec3::Zero();
     for (int i = 0; i < blk.num_vertices(); ++i) P += own[i] * row3(blk.state.v, i);
     for (int i = 0; i < bump.num_vertices(); ++i) P += bump.rest.mass[i] * row3(bump.state.v, i);
     pmax = std::max(pmax, P.norm());
-    worst = std::max(worst, (P + h * Vec3(blk.attach_load.colwise().sum().transpose()) - impulse).norm());
+    worst = std::max(worst, (P + h * Vec3(blk.scratch.attach_load.colwise().sum().transpose()) - impulse).norm());
   }
   std::printf("momentum with the load in transit, less the probe's impulse: worst %.3g (largest momentum %.3g kg m/s)\n",
               worst, pmax);
@@ -489,7 +489,7 @@ TEST(World, SelfCollisionPushesTwoPartsOfOneBodyApartAndConservesForce) {
       StepReport r = w.step();
       contacts += r.n_self;
       if (s >= 20) late += r.n_self;
-      const MatX3& F = w.bodies()[0]->response;
+      const MatX3& F = w.bodies()[0]->contact.response;
       ASSERT_TRUE(w.bodies()[0]->state.x.allFinite());
       EXPECT_LE(F.colwise().sum().norm(), 1e-12 * std::max(F.rowwise().norm().sum(), 1e-300));
       EXPECT_LT(r.conservation_error, 1e-12);
@@ -575,7 +575,7 @@ TEST(World, ProbeCandidatesGiveTheSameContactsAsAFullPass) {
     ASSERT_EQ(a.n_colliding, b.n_colliding) << "step " << k;
     ASSERT_EQ(a.probe_force, b.probe_force) << "step " << k;
     in_contact += a.n_colliding > 0;
-    const auto& pc = w.bodies()[0]->probe_cand;
+    const auto& pc = w.bodies()[0]->scratch.probe_cand;
     narrowed += pc.valid && static_cast<int>(pc.verts.size()) < nv / 4;
   }
   EXPECT_GT(in_contact, 300);
@@ -588,7 +588,7 @@ TEST(World, ProbeCandidatesGiveTheSameContactsAsAFullPass) {
   for (int i = 0; i < nv; ++i)
     if ((row3(w.bodies()[0]->state.x, i) - c).norm() > (row3(w.bodies()[0]->state.x, far) - c).norm()) far = i;
   for (World* x : {&w, &full}) x->body(0).state.x.row(far) = (c + Vec3(0, 0, 0.5 * s.probe->radius)).transpose();
-  EXPECT_FALSE(w.bodies()[0]->probe_cand.valid);
+  EXPECT_FALSE(w.bodies()[0]->scratch.probe_cand.valid);
   const HapticSample hw = w.probe_feedback(w.time()), hf = full.probe_feedback(full.time());
   EXPECT_EQ(hw.n_contacts, hf.n_contacts);
   EXPECT_EQ(hw.force, hf.force);
@@ -623,7 +623,7 @@ TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
       if (w.bodies().size() == 3) {
         Body& kidney = w.body(0);
         for (int i = 0; i < kidney.num_vertices(); ++i) kidney.state.v(i, 2) = 0.02 * std::sin(300.0 * kidney.state.x(i, 0));
-        kidney.asleep = false;
+        kidney.scratch.asleep = false;
       }
       int stepped = 0;
       for (int k = 0; k < steps; ++k) stepped += w.step().bodies_integrated;

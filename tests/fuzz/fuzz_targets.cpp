@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "sim/mesh_io.hpp"
+#include "sim/mesh/mesh_io.hpp"
 #include "sim/scene.hpp"
 
 #ifndef FUZZ_TARGET

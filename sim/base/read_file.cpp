@@ -1,0 +1,35 @@
+#include "sim/base/read_file.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include "sim/base/types.hpp"
+
+namespace sim {
+
+std::string read_text_file(const std::string& path, size_t max_bytes) {
+  std::string s = read_binary_file(path, max_bytes);
+  if (s.find('\0') != std::string::npos) throw InputError(path + ":1: expected a text file, found binary data");
+  return s;
+}
+
+std::string read_binary_file(const std::string& path, size_t max_bytes) {
+  std::error_code ec;
+  auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) throw InputError(path + ": expected an existing file, found none");
+  if (std::filesystem::is_directory(st)) throw InputError(path + ": expected a file, found a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": expected a readable file");
+  in.seekg(0, std::ios::end);
+  auto size = static_cast<long long>(in.tellg());
+  if (size < 0) throw InputError(path + ": expected a regular, readable file");
+  if (static_cast<size_t>(size) > max_bytes)
+    throw InputError(path + ": expected a file of at most " + std::to_string(max_bytes) + " bytes");
+  in.seekg(0);
+  std::string s(static_cast<size_t>(size), '\0');
+  in.read(s.data(), size);
+  if (!in) throw InputError(path + ": expected a readable file (read failed)");
+  return s;
+}
+
+}  // namespace sim

@@ -1,0 +1,55 @@
+// Stages 3 and 4: breadth-first redistribution of the stage-2 forces over a body's mesh graph.
+// In: positions X, edge adjacency, the colliding points (ascending) with depths, forces F (#V×3,
+// non-zero only at colliding points), attenuation λ, stage 3's share ramp, stage-4 budget.
+// Out: F redistributed; the border points; the stage-4 ("blue") points. Invariants: Σ F is
+// unchanged (to round-off); λ = 1 leaves F untouched; at most budget points receive in stage 4;
+// deterministic order.
+#pragma once
+#include "sim/mesh/mesh.hpp"
+
+namespace sim {
+
+// Generation-stamped marks: O(1) reset, so a step costs O(contact region), not O(body).
+class Marks {
+ public:
+  void reset(size_t n) {
+    if (s_.size() < n) s_.resize(n, 0);
+    if (++gen_ == 0) { std::fill(s_.begin(), s_.end(), 0u); gen_ = 1; }
+  }
+  bool get(int i) const { return s_[i] == gen_; }
+  void set(int i) { s_[i] = gen_; }
+
+ private:
+  std::vector<uint32_t> s_;
+  uint32_t gen_ = 0;
+};
+
+struct RedistScratch {
+  Marks colliding, mark;
+  std::vector<int> queue, next, kids, members, starts;
+  std::vector<double> w, ramp;
+};
+
+// Colliding points with at least one non-colliding neighbour (ascending).
+void border_points(const Adjacency& adj, const std::vector<int>& colliding, RedistScratch& s, std::vector<int>& border);
+
+// Stage 3. One breadth-first pass per connected region of colliding points, rooted at its
+// deepest point (lowest index on ties). roots: the roots used, one per region. ramp_depth (m):
+// a kid at depth d weighs ω·s with s = min(1, d / ramp_depth), and a point passes on
+// (1−λ)·max s of its force, so a point joining or leaving the colliding set at depth 0 changes
+// no force (sim/METHOD.md, Listing 1, 7.); 0 = off, eq. (3)–(4) as printed.
+void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<double>& depth,
+            double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots, double ramp_depth = 0);
+
+// Stage 4. Breadth-first from the border points into non-colliding points; at most `budget`
+// non-colliding points receive force (budget = max(0, ⌊μN − N_c⌋)). reached: the receivers in
+// the order reached.
+void stage4(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<int>& border,
+            double lambda, long long budget, double ell, MatX3& F, RedistScratch& s, std::vector<int>& reached);
+
+inline long long stage4_budget(double mu, int n_points, int n_colliding) {
+  double b = std::floor(mu * n_points - n_colliding);
+  return b > 0 ? static_cast<long long>(b) : 0;
+}
+
+}  // namespace sim
