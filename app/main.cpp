@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "runner.hpp"
+#include "hertz.hpp"
 #include "study.hpp"
 #include "sim/mesh/mesh_io.hpp"
 #include "sim/mesh/mesher.hpp"

@@ -133,341 +133,388 @@ void install_interrupt_handler() {
 }
 bool interrupted() { return g_interrupted != 0; }
 
-int run_scene(const sim::Scene& scene, const RunOptions& opt) {
-  if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
-  if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
-  const fs::path out(opt.out);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec || !fs::is_directory(out))
-    throw OutputError("--out " + opt.out + ": cannot create the output folder" + (ec ? " (" + ec.message() + ")" : ""));
-  // The run's signature: scene (with every override and default), methods, outputs. --resume
-  // continues only a run with the same signature.
-  json sig_doc = {{"scene", scene.normalized}, {"methods", json::array()}, {"images", opt.images},
-                  {"backend", opt.backend}, {"compare", opt.compare}};
-  for (auto m : opt.methods) sig_doc["methods"].push_back(sim::method_name(m));
-  if (opt.haptic_rate > 0) sig_doc["haptic_rate"] = opt.haptic_rate;
-  const std::string sig_text = sig_doc.dump();
-  const std::string signature = hex64(sim::fnv1a(sig_text.data(), sig_text.size()));
-  const fs::path marker = out / "resume.json";
-  int resume_from = 0;
-  if (opt.resume) {
-    json mk;
+namespace {
+
+// One `run` or `compare`, in phases: the output folder (and the frames --resume keeps), each
+// frame's steps for every method, the frame drawn on the render thread, the outputs written.
+class Run {
+ public:
+  Run(const sim::Scene& s, const RunOptions& o) : scene(s), opt(o), out(o.out) {}
+
+  int execute() {
+    if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
+    if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
+    prepare_output();
+    start_tracks();
+    start_frames();
+    progress.emplace(opt.quiet, frames);
+    t_start = Clock::now();
     try {
-      mk = json::parse(sim::read_text_file(marker.string(), 1 << 20));
-    } catch (const std::exception&) {
-      throw sim::InputError(marker.string() + ": expected the marker of an earlier run in this folder (start it without --resume)");
+      for (int f = 0; f < frames && !stopped; ++f) {
+        const bool replay = f < resume_from;  // --resume: this frame is on disk already
+        for (int k = 0; k < spf; ++k) {
+          step_all();
+          ++steps_done;
+        }
+        draw_frame(f, replay);
+        ++frames_done;
+        progress->update(frames_done, tracks[0]->world.time());
+        if (interrupted()) stopped = true;
+      }
+    } catch (const sim::NumericalError& e) {
+      error = std::string("numerical failure: ") + e.what();
+    } catch (const std::runtime_error& e) {  // a frame could not be written (full disk, I/O error)
+      error = std::string("output: ") + e.what();
     }
-    if (!mk.is_object() || mk.value("signature", std::string()) != signature)
-      throw sim::InputError(marker.string() + ": the run in this folder was made with another scene, overrides or methods; expected the same command line");
-    if (opt.images)
-      while (resume_from < scene.frames() && fs::is_regular_file(out / frame_name(resume_from), ec)) ++resume_from;
-  } else {
-    // Stale frames of an earlier run would mix with this one's.
-    for (const auto& e : fs::directory_iterator(out, ec))
-      if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png") fs::remove(e.path(), ec);
-  }
-  // Also proves the folder is writable before any work is done.
-  try {
-    sim::write_file_atomic(marker.string(), json({{"signature", signature}, {"scene", scene.file}, {"methods", sig_doc["methods"]},
-                                                  {"frames_planned", scene.frames()}}).dump(2) + "\n");
-  } catch (const std::runtime_error& e) {
-    throw OutputError(std::string("cannot write to the output folder: ") + e.what());
+    finish_frames();
+    total_ms = ms_between(t_start, Clock::now());
+    if (stopped || !error.empty()) progress->abort_line();
+    return write_outputs();
   }
 
-  std::vector<std::unique_ptr<Track>> tracks;
-  for (auto m : opt.methods) tracks.push_back(std::make_unique<Track>(scene, m));
-  const double dt = scene.world.dt;
-  const int frames = scene.frames();
-  const int spf = scene.steps_per_frame();
-  const int steps = frames * spf;
-  const size_t hist_len = static_cast<size_t>(std::max(1.0, std::round(2.0 / dt)));  // HUD plot: last 2 s
-  const bool haptic = opt.haptic_rate > 0;
-  for (auto& tr : tracks) {
-    if (haptic) {
-      tr->csv << "t,fx,fy,fz,f_mag,n_probe_contacts,max_depth,deformation_t\n";
-      tr->steps_csv << csv_header();
+ private:
+  // The folder, the run's signature and the resume marker; with --resume, how many frames are kept.
+  void prepare_output() {
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    if (ec || !fs::is_directory(out))
+      throw OutputError("--out " + opt.out + ": cannot create the output folder" + (ec ? " (" + ec.message() + ")" : ""));
+    // The run's signature: scene (with every override and default), methods, outputs. --resume
+    // continues only a run with the same signature.
+    json sig_doc = {{"scene", scene.normalized}, {"methods", json::array()}, {"images", opt.images},
+                    {"backend", opt.backend}, {"compare", opt.compare}};
+    for (auto m : opt.methods) sig_doc["methods"].push_back(sim::method_name(m));
+    if (opt.haptic_rate > 0) sig_doc["haptic_rate"] = opt.haptic_rate;
+    const std::string sig_text = sig_doc.dump();
+    signature = hex64(sim::fnv1a(sig_text.data(), sig_text.size()));
+    const fs::path marker = out / "resume.json";
+    if (opt.resume) {
+      json mk;
+      try {
+        mk = json::parse(sim::read_text_file(marker.string(), 1 << 20));
+      } catch (const std::exception&) {
+        throw sim::InputError(marker.string() + ": expected the marker of an earlier run in this folder (start it without --resume)");
+      }
+      if (!mk.is_object() || mk.value("signature", std::string()) != signature)
+        throw sim::InputError(marker.string() + ": the run in this folder was made with another scene, overrides or methods; expected the same command line");
+      if (opt.images)
+        while (resume_from < scene.frames() && fs::is_regular_file(out / frame_name(resume_from), ec)) ++resume_from;
     } else {
-      tr->csv << csv_header();
+      // Stale frames of an earlier run would mix with this one's.
+      for (const auto& e : fs::directory_iterator(out, ec))
+        if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png") fs::remove(e.path(), ec);
+    }
+    // Also proves the folder is writable before any work is done.
+    try {
+      sim::write_file_atomic(marker.string(), json({{"signature", signature}, {"scene", scene.file}, {"methods", sig_doc["methods"]},
+                                                    {"frames_planned", scene.frames()}}).dump(2) + "\n");
+    } catch (const std::runtime_error& e) {
+      throw OutputError(std::string("cannot write to the output folder: ") + e.what());
+    }
+
+  }
+
+  // One track a method, and the forces CSVs' headers.
+  void start_tracks() {
+    for (auto m : opt.methods) tracks.push_back(std::make_unique<Track>(scene, m));
+    dt = scene.world.dt;
+    frames = scene.frames();
+    spf = scene.steps_per_frame();
+    steps = frames * spf;
+    hist_len = static_cast<size_t>(std::max(1.0, std::round(2.0 / dt)));  // HUD plot: last 2 s
+    haptic = opt.haptic_rate > 0;
+    for (auto& tr : tracks) {
+      if (haptic) {
+        tr->csv << "t,fx,fy,fz,f_mag,n_probe_contacts,max_depth,deformation_t\n";
+        tr->steps_csv << csv_header();
+      } else {
+        tr->csv << csv_header();
+      }
+    }
+
+  }
+
+  // Frames are drawn on a thread of their own (the next frame's steps run meanwhile) and encoded
+  // on the writer's.
+  void start_frames() {
+#ifdef SOFTCONTACT_HAVE_RENDER
+    if (opt.images) {
+      writer = std::make_unique<render::PngWriter>(4);
+      renderer = std::make_unique<render::RenderThread>(opt.backend);
+      static_cast<sim::DrawOptions&>(ro) = scene.render;
+      // Comparisons: a near-square grid, so each panel keeps the scene's aspect ratio (2×2 for four).
+      const int n = static_cast<int>(opt.methods.size());
+      ro.columns = n <= 2 ? n : static_cast<int>(std::ceil(std::sqrt(double(n))));
+    }
+#else
+    if (opt.images) throw sim::InputError("this build has no renderer: use --no-images");
+#endif
+
+  }
+
+  // One time step of every method still running (and, in haptic mode, its ticks up to the step's end).
+  void step_all() {
+    for (auto& tr : tracks) {
+      if (!tr->failed.empty()) continue;
+      try {
+        // Haptic loop: every tick up to the end of this step, against the latest deformation.
+        const double t_end = tr->world.time() + dt;
+        while (haptic && static_cast<double>(tr->next_tick) / opt.haptic_rate <= t_end + 1e-9 * dt) {
+          const double th = static_cast<double>(tr->next_tick++) / opt.haptic_rate;
+          const sim::HapticSample hs = tr->world.probe_feedback(th);
+          tr->haptic_ms.push_back(hs.ms);
+          tr->haptic_f.push_back(hs.force);
+          char hl[256];
+          std::snprintf(hl, sizeof hl, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.6f\n", th, hs.force.x(), hs.force.y(),
+                        hs.force.z(), hs.force.norm(), hs.n_contacts, hs.max_depth, tr->world.time());
+          tr->csv << hl;
+        }
+        tr->last = tr->world.step();
+      } catch (const sim::NumericalError& e) {
+        tr->failed = e.what();
+        if (!opt.quiet) std::cerr << "\nsoftcontact: method " << tr->name << " stopped: " << e.what() << "\n";
+        if (!opt.compare) throw;
+        continue;
+      }
+      const sim::StepReport& r = tr->last;
+      tr->ms += r.ms;
+      const sim::Vec3& F = r.probe_force;
+      if (!F.allFinite()) ++tr->nan_count;
+      tr->max_depth = std::max(tr->max_depth, r.max_depth);
+      tr->last_depth = r.max_depth;
+      tr->conservation = std::max(tr->conservation, r.conservation_error);
+      tr->tunnelling += r.probe_tunnelling;
+      tr->fallbacks += r.depth_fallbacks;
+      tr->capped += r.momentum_capped;
+      tr->t.push_back(r.t);
+      tr->f.push_back(F);
+      tr->fmag.push_back(F.norm());
+      char line[256];
+      std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
+                    r.n_colliding, r.n_border, r.n_stage4, r.max_depth);
+      (haptic ? tr->steps_csv : tr->csv) << line;
+      tr->history.push_back(static_cast<float>(tr->fmag.back()));
+      if (tr->history.size() > hist_len) tr->history.pop_front();
     }
   }
 
+  // The frame's snapshots and its render job; a replayed frame (--resume) only fixes the camera.
+  void draw_frame(int f, bool replay) {
+#ifndef SOFTCONTACT_HAVE_RENDER
+    (void)f, (void)replay;
+#else
+    if (opt.images && !(replay && camera)) {
+      std::vector<sim::FrameSnapshot> snaps;  // the render job's own copy of the state
+      for (auto& tr : tracks) {
+        snaps.push_back(sim::make_snapshot(tr->world, tr->last));
+        for (const auto& b : snaps.back().bodies) tr->nan_count += (!b.x.array().isFinite()).count();
+      }
+      const int cols = std::max(1, ro.columns), rows = (static_cast<int>(tracks.size()) + cols - 1) / cols;
+      const double aspect = (double(ro.width) / cols) / (double(ro.height) / rows);
+      if (!camera) {
+        camera = scene.render.camera ? *scene.render.camera : render::frame_all(snaps[0], 35, aspect);
+      }
+      if (!replay) {  // a replayed frame only needed the camera
+        std::vector<render::Panel> panels(tracks.size());
+        for (size_t i = 0; i < tracks.size(); ++i) {
+          panels[i].camera = *camera;
+          if (opt.compare)
+            panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
+          panels[i].hud.scene = scene.name;
+          panels[i].hud.method = tracks[i]->name;
+          panels[i].hud.history_seconds = hist_len * dt;
+          // At most ~300 plot samples: the max over each bucket keeps the spikes visible.
+          const auto& h = tracks[i]->history;
+          const size_t bucket = std::max<size_t>(1, (h.size() + 299) / 300);
+          for (size_t a = 0; a < h.size(); a += bucket) {
+            float m = 0;
+            for (size_t b = a; b < std::min(h.size(), a + bucket); ++b) m = std::max(m, h[b]);
+            panels[i].hud.force_history.push_back(m);
+          }
+        }
+        // render_ms is written by the render thread only, and read after its finish().
+        renderer->post([snaps = std::move(snaps), panels = std::move(panels), path = (out / frame_name(f)).string(),
+                        ro = &ro, writer = writer.get(), render_ms = &render_ms](render::Renderer& R) mutable {
+          for (size_t i = 0; i < panels.size(); ++i) panels[i].frame = &snaps[i];
+          const auto r0 = Clock::now();
+          render::Image img = writer->spare();
+          R.render_into(panels, *ro, img);
+          *render_ms += ms_between(r0, Clock::now());
+          writer->push(path, std::move(img));
+        });
+      }
+    }
+#endif
+  }
+
+  // Every frame drawn (and pushed), then every frame written.
+  void finish_frames() {
 #ifdef SOFTCONTACT_HAVE_RENDER
-  // Frames are drawn on a thread of their own (the next frame's steps run meanwhile) and encoded
-  // on the writer's; the render thread goes first (declared last), as its jobs push to the writer.
+    if (writer) {
+      try {
+        renderer->finish();  // every frame drawn (and pushed), then every frame written
+      } catch (const std::runtime_error& e) {
+        if (error.empty()) error = std::string("output: ") + e.what();
+      }
+      try {
+        writer->finish();
+      } catch (const std::runtime_error& e) {
+        if (error.empty()) error = std::string("output: ") + e.what();
+      }
+      encode_ms = writer->encode_ms();
+    }
+#endif
+  }
+
+  // Per-method outputs and run.json; the exit code. A write that fails (full disk) is reported
+  // like any run failure.
+  int write_outputs() {
+    try {
+    json methods = json::array();
+    std::vector<Continuity> cont;
+    for (auto& tr : tracks) {
+      cont.push_back(force_continuity(tr->f));
+      const Continuity& c = cont.back();
+      const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
+      sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
+      json hj = nullptr;
+      if (haptic) {
+        const std::string steps_name = opt.compare ? "forces_steps_" + tr->name + ".csv" : "forces_steps.csv";
+        sim::write_file_atomic((out / steps_name).string(), tr->steps_csv.str());
+        double mx = 0;
+        for (double v : tr->haptic_ms) mx = std::max(mx, v);
+        const Continuity hc = force_continuity(tr->haptic_f);
+        hj = {{"rate_hz", opt.haptic_rate},
+              {"samples", tr->haptic_ms.size()},
+              {"forces_csv", csv_name},
+              {"steps_csv", steps_name},
+              {"ms_median", analysis::median(tr->haptic_ms)},
+              {"ms_max", mx},
+              {"force_continuity", {{"max_jump_N", hc.max_jump}, {"rms_jump_N", hc.rms_jump}, {"mean_force_N", hc.mean_force}}}};
+      }
+      methods.push_back({{"method", tr->name},
+                         {"haptic", hj},
+                         {"forces_csv", csv_name},
+                         {"steps", tr->world.steps()},
+                         {"sim_time_s", tr->world.time()},
+                         {"wall_ms", times_json(tr->ms, render_ms / tracks.size(), encode_ms / tracks.size(), tr->ms.total())},
+                         {"max_residual_penetration_m", tr->last_depth},
+                         {"max_penetration_m", tr->max_depth},
+                         {"force_conservation_error", tr->conservation},
+                         {"nan_count", tr->nan_count},
+                         {"probe_tunnelling_steps", tr->tunnelling},
+                         {"depth_fallbacks", tr->fallbacks},
+                         {"momentum_capped", tr->capped},
+                         {"state_hash", hex64(tr->world.state_hash())},
+                         {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
+                         {"force_continuity",
+                          {{"max_jump_N", c.max_jump}, {"rms_jump_N", c.rms_jump}, {"mean_force_N", c.mean_force}}}});
+    }
+    sim::StageTimes sum;
+    for (auto& tr : tracks) sum += tr->ms;
+    json j;
+    const Track& first = *tracks[0];
+    std::string mnames;
+    for (auto& tr : tracks) mnames += (mnames.empty() ? "" : ",") + tr->name;
+    j["scene"] = scene.file;
+    j["scene_name"] = scene.name;
+    j["method"] = mnames;
+    j["params"] = {{"simulation", scene.normalized["simulation"]}, {"render", scene.normalized["render"]}};
+    j["steps"] = first.world.steps();
+    j["sim_time_s"] = first.world.time();
+    j["wall_ms"] = times_json(sum, render_ms, encode_ms, total_ms);
+    double resid = 0, cons = 0;
+    long long nans = 0;
+    for (auto& tr : tracks) resid = std::max(resid, tr->last_depth), cons = std::max(cons, tr->conservation), nans += tr->nan_count;
+    j["max_residual_penetration_m"] = resid;
+    j["force_conservation_error"] = cons;
+    j["nan_count"] = nans;
+    j["probe_tunnelling_steps"] = first.tunnelling;
+    j["depth_fallbacks"] = first.fallbacks;
+    j["momentum_capped"] = first.capped;
+    if (first.tunnelling > 0 && !opt.quiet)
+      std::cerr << "softcontact: warning: the probe moved more than its radius in " << first.tunnelling
+                << " steps (contacts can be missed; use a smaller dt or a slower path)\n";
+    j["state_hash"] = hex64(first.world.state_hash());
+    j["interrupted"] = stopped;
+    j["frames_written"] = opt.images ? frames_done : 0;
+    j["frames_planned"] = frames;
+    j["steps_planned"] = steps;
+    j["backend"] = opt.images ? opt.backend : "none";
+    if (!error.empty()) j["error"] = error;
+    if (opt.compare || tracks.size() > 1) j["methods"] = methods;
+    if (haptic) j["haptic"] = methods[0]["haptic"];
+
+    if (opt.compare && scene.probe) {
+      write_continuity(tracks, cont, out);
+#ifdef SOFTCONTACT_HAVE_RENDER
+      if (renderer) {
+        render::Plot pl;
+        pl.title = scene.name + ": probe feedback force |F| per time step (dt = " + std::to_string(dt * 1e3).substr(0, 5) + " ms)";
+        pl.xlabel = "t (s)";
+        pl.ylabel = "|F| (N)";
+        const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f}};
+        for (size_t i = 0; i < tracks.size(); ++i) {
+          render::Plot::Series se;
+          se.name = tracks[i]->name;
+          se.color = palette[i % 4];
+          se.x = tracks[i]->t;
+          se.y = tracks[i]->fmag;
+          pl.series.push_back(std::move(se));
+        }
+        render::write_png((out / "force_continuity.png").string(),
+                          renderer->call([&](render::Renderer& R) { return R.plot(pl, 1200, 600); }));
+      }
+#endif
+    }
+    j["resumed_from_frame"] = resume_from;
+    sim::write_file_atomic((out / "run.json").string(), j.dump(2) + "\n");
+    } catch (const std::runtime_error& e) {
+      std::cerr << "softcontact: run failed: " << (error.empty() ? "" : error + "; ") << "output: " << e.what() << "\n";
+      return 1;
+    }
+    if (!error.empty()) {
+      std::cerr << "softcontact: run failed: " << error << " (" << (out / "run.json").string() << ")\n";
+      return 1;
+    }
+    if (stopped) {
+      std::cerr << "softcontact: interrupted after " << frames_done << " frames; " << (out / "run.json").string()
+                << " says so\n";
+      return 1;
+    }
+    if (!opt.quiet)
+      std::cerr << "softcontact: " << frames_done << " frames, " << steps_done << " steps in " << static_cast<long>(total_ms)
+                << " ms → " << out.string() << "\n";
+    return 0;
+  }
+
+  const sim::Scene& scene;
+  const RunOptions& opt;
+  const fs::path out;
+  std::string signature;
+  int resume_from = 0;
+  std::vector<std::unique_ptr<Track>> tracks;
+  double dt = 0;
+  int frames = 0, spf = 0, steps = 0;
+  size_t hist_len = 0;  // HUD plot: the steps of its last 2 s
+  bool haptic = false;
+#ifdef SOFTCONTACT_HAVE_RENDER
+  // The render thread is destroyed first (declared last), as its jobs push to the writer.
   std::unique_ptr<render::PngWriter> writer;
   std::unique_ptr<render::RenderThread> renderer;
   render::RenderOptions ro;
-  if (opt.images) {
-    writer = std::make_unique<render::PngWriter>(4);
-    renderer = std::make_unique<render::RenderThread>(opt.backend);
-    ro.width = scene.render.width;
-    ro.height = scene.render.height;
-    ro.hud = scene.render.hud;
-    ro.point_size = static_cast<float>(scene.render.point_size);
-    ro.show_colliding = scene.render.show_colliding;
-    ro.show_stage4 = scene.render.show_stage4;
-    ro.show_border = scene.render.show_border;
-    ro.wireframe = scene.render.wireframe;
-    ro.force_arrows = scene.render.force_arrows;
-    ro.force_arrow_scale = scene.render.force_arrow_scale;
-    // Comparisons: a near-square grid, so each panel keeps the scene's aspect ratio (2×2 for four).
-    const int n = static_cast<int>(opt.methods.size());
-    ro.columns = n <= 2 ? n : static_cast<int>(std::ceil(std::sqrt(double(n))));
-  }
   std::optional<render::Camera> camera;
-#else
-  if (opt.images) throw sim::InputError("this build has no renderer: use --no-images");
 #endif
-
-  Progress progress(opt.quiet, frames);
-  const auto t_start = Clock::now();
-  double render_ms = 0;
+  std::optional<Progress> progress;
+  Clock::time_point t_start;
+  double render_ms = 0, encode_ms = 0, total_ms = 0;
   int frames_done = 0, steps_done = 0;
   std::string error;
   bool stopped = false;
-  try {
-    for (int f = 0; f < frames && !stopped; ++f) {
-      const bool replay = f < resume_from;  // --resume: this frame is on disk already
-      for (int k = 0; k < spf; ++k) {
-        for (auto& tr : tracks) {
-          if (!tr->failed.empty()) continue;
-          try {
-            // Haptic loop: every tick up to the end of this step, against the latest deformation.
-            const double t_end = tr->world.time() + dt;
-            while (haptic && static_cast<double>(tr->next_tick) / opt.haptic_rate <= t_end + 1e-9 * dt) {
-              const double th = static_cast<double>(tr->next_tick++) / opt.haptic_rate;
-              const sim::HapticSample hs = tr->world.probe_feedback(th);
-              tr->haptic_ms.push_back(hs.ms);
-              tr->haptic_f.push_back(hs.force);
-              char hl[256];
-              std::snprintf(hl, sizeof hl, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.6f\n", th, hs.force.x(), hs.force.y(),
-                            hs.force.z(), hs.force.norm(), hs.n_contacts, hs.max_depth, tr->world.time());
-              tr->csv << hl;
-            }
-            tr->last = tr->world.step();
-          } catch (const sim::NumericalError& e) {
-            tr->failed = e.what();
-            if (!opt.quiet) std::cerr << "\nsoftcontact: method " << tr->name << " stopped: " << e.what() << "\n";
-            if (!opt.compare) throw;
-            continue;
-          }
-          const sim::StepReport& r = tr->last;
-          tr->ms += r.ms;
-          const sim::Vec3& F = r.probe_force;
-          if (!F.allFinite()) ++tr->nan_count;
-          tr->max_depth = std::max(tr->max_depth, r.max_depth);
-          tr->last_depth = r.max_depth;
-          tr->conservation = std::max(tr->conservation, r.conservation_error);
-          tr->tunnelling += r.probe_tunnelling;
-          tr->fallbacks += r.depth_fallbacks;
-          tr->capped += r.momentum_capped;
-          tr->t.push_back(r.t);
-          tr->f.push_back(F);
-          tr->fmag.push_back(F.norm());
-          char line[256];
-          std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
-                        r.n_colliding, r.n_border, r.n_stage4, r.max_depth);
-          (haptic ? tr->steps_csv : tr->csv) << line;
-          tr->history.push_back(static_cast<float>(tr->fmag.back()));
-          if (tr->history.size() > hist_len) tr->history.pop_front();
-        }
-        ++steps_done;
-      }
-#ifdef SOFTCONTACT_HAVE_RENDER
-      if (opt.images && !(replay && camera)) {
-        std::vector<sim::FrameSnapshot> snaps;  // the render job's own copy of the state
-        for (auto& tr : tracks) {
-          snaps.push_back(sim::make_snapshot(tr->world, tr->last));
-          for (const auto& b : snaps.back().bodies) tr->nan_count += (!b.x.array().isFinite()).count();
-        }
-        const int cols = std::max(1, ro.columns), rows = (static_cast<int>(tracks.size()) + cols - 1) / cols;
-        const double aspect = (double(ro.width) / cols) / (double(ro.height) / rows);
-        if (!camera) {
-          if (scene.render.camera.set) {
-            camera = render::Camera{scene.render.camera.position, scene.render.camera.target, scene.render.camera.up,
-                                    scene.render.camera.fov_deg};
-          } else {
-            camera = render::frame_all(snaps[0], 35, aspect);
-          }
-        }
-        if (!replay) {  // a replayed frame only needed the camera
-          std::vector<render::Panel> panels(tracks.size());
-          for (size_t i = 0; i < tracks.size(); ++i) {
-            panels[i].camera = *camera;
-            if (opt.compare)
-              panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
-            panels[i].hud.scene = scene.name;
-            panels[i].hud.method = tracks[i]->name;
-            panels[i].hud.history_seconds = hist_len * dt;
-            // At most ~300 plot samples: the max over each bucket keeps the spikes visible.
-            const auto& h = tracks[i]->history;
-            const size_t bucket = std::max<size_t>(1, (h.size() + 299) / 300);
-            for (size_t a = 0; a < h.size(); a += bucket) {
-              float m = 0;
-              for (size_t b = a; b < std::min(h.size(), a + bucket); ++b) m = std::max(m, h[b]);
-              panels[i].hud.force_history.push_back(m);
-            }
-          }
-          // render_ms is written by the render thread only, and read after its finish().
-          renderer->post([snaps = std::move(snaps), panels = std::move(panels), path = (out / frame_name(f)).string(),
-                          &ro, &writer, &render_ms](render::Renderer& R) mutable {
-            for (size_t i = 0; i < panels.size(); ++i) panels[i].frame = &snaps[i];
-            const auto r0 = Clock::now();
-            render::Image img = writer->spare();
-            R.render_into(panels, ro, img);
-            render_ms += ms_between(r0, Clock::now());
-            writer->push(path, std::move(img));
-          });
-        }
-      }
-#endif
-      ++frames_done;
-      progress.update(frames_done, tracks[0]->world.time());
-      if (interrupted()) stopped = true;
-    }
-  } catch (const sim::NumericalError& e) {
-    error = std::string("numerical failure: ") + e.what();
-  } catch (const std::runtime_error& e) {  // a frame could not be written (full disk, I/O error)
-    error = std::string("output: ") + e.what();
-  }
-  double encode_ms = 0;
-#ifdef SOFTCONTACT_HAVE_RENDER
-  if (writer) {
-    try {
-      renderer->finish();  // every frame drawn (and pushed), then every frame written
-    } catch (const std::runtime_error& e) {
-      if (error.empty()) error = std::string("output: ") + e.what();
-    }
-    try {
-      writer->finish();
-    } catch (const std::runtime_error& e) {
-      if (error.empty()) error = std::string("output: ") + e.what();
-    }
-    encode_ms = writer->encode_ms();
-  }
-#endif
-  const double total_ms = ms_between(t_start, Clock::now());
-  if (stopped || !error.empty()) progress.abort_line();
+};
 
-  // Per-method outputs. A write that fails (full disk) is reported like any run failure.
-  try {
-  json methods = json::array();
-  std::vector<Continuity> cont;
-  for (auto& tr : tracks) {
-    cont.push_back(force_continuity(tr->f));
-    const Continuity& c = cont.back();
-    const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
-    sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
-    json hj = nullptr;
-    if (haptic) {
-      const std::string steps_name = opt.compare ? "forces_steps_" + tr->name + ".csv" : "forces_steps.csv";
-      sim::write_file_atomic((out / steps_name).string(), tr->steps_csv.str());
-      double mx = 0;
-      for (double v : tr->haptic_ms) mx = std::max(mx, v);
-      const Continuity hc = force_continuity(tr->haptic_f);
-      hj = {{"rate_hz", opt.haptic_rate},
-            {"samples", tr->haptic_ms.size()},
-            {"forces_csv", csv_name},
-            {"steps_csv", steps_name},
-            {"ms_median", sim::median(tr->haptic_ms)},
-            {"ms_max", mx},
-            {"force_continuity", {{"max_jump_N", hc.max_jump}, {"rms_jump_N", hc.rms_jump}, {"mean_force_N", hc.mean_force}}}};
-    }
-    methods.push_back({{"method", tr->name},
-                       {"haptic", hj},
-                       {"forces_csv", csv_name},
-                       {"steps", tr->world.steps()},
-                       {"sim_time_s", tr->world.time()},
-                       {"wall_ms", times_json(tr->ms, render_ms / tracks.size(), encode_ms / tracks.size(), tr->ms.total())},
-                       {"max_residual_penetration_m", tr->last_depth},
-                       {"max_penetration_m", tr->max_depth},
-                       {"force_conservation_error", tr->conservation},
-                       {"nan_count", tr->nan_count},
-                       {"probe_tunnelling_steps", tr->tunnelling},
-                       {"depth_fallbacks", tr->fallbacks},
-                       {"momentum_capped", tr->capped},
-                       {"state_hash", hex64(tr->world.state_hash())},
-                       {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
-                       {"force_continuity",
-                        {{"max_jump_N", c.max_jump}, {"rms_jump_N", c.rms_jump}, {"mean_force_N", c.mean_force}}}});
-  }
-  sim::StageTimes sum;
-  for (auto& tr : tracks) sum += tr->ms;
-  json j;
-  const Track& first = *tracks[0];
-  std::string mnames;
-  for (auto& tr : tracks) mnames += (mnames.empty() ? "" : ",") + tr->name;
-  j["scene"] = scene.file;
-  j["scene_name"] = scene.name;
-  j["method"] = mnames;
-  j["params"] = {{"simulation", scene.normalized["simulation"]}, {"render", scene.normalized["render"]}};
-  j["steps"] = first.world.steps();
-  j["sim_time_s"] = first.world.time();
-  j["wall_ms"] = times_json(sum, render_ms, encode_ms, total_ms);
-  double resid = 0, cons = 0;
-  long long nans = 0;
-  for (auto& tr : tracks) resid = std::max(resid, tr->last_depth), cons = std::max(cons, tr->conservation), nans += tr->nan_count;
-  j["max_residual_penetration_m"] = resid;
-  j["force_conservation_error"] = cons;
-  j["nan_count"] = nans;
-  j["probe_tunnelling_steps"] = first.tunnelling;
-  j["depth_fallbacks"] = first.fallbacks;
-  j["momentum_capped"] = first.capped;
-  if (first.tunnelling > 0 && !opt.quiet)
-    std::cerr << "softcontact: warning: the probe moved more than its radius in " << first.tunnelling
-              << " steps (contacts can be missed; use a smaller dt or a slower path)\n";
-  j["state_hash"] = hex64(first.world.state_hash());
-  j["interrupted"] = stopped;
-  j["frames_written"] = opt.images ? frames_done : 0;
-  j["frames_planned"] = frames;
-  j["steps_planned"] = steps;
-  j["backend"] = opt.images ? opt.backend : "none";
-  if (!error.empty()) j["error"] = error;
-  if (opt.compare || tracks.size() > 1) j["methods"] = methods;
-  if (haptic) j["haptic"] = methods[0]["haptic"];
+}  // namespace
 
-  if (opt.compare && scene.probe) {
-    write_continuity(tracks, cont, out);
-#ifdef SOFTCONTACT_HAVE_RENDER
-    if (renderer) {
-      render::Plot pl;
-      pl.title = scene.name + ": probe feedback force |F| per time step (dt = " + std::to_string(dt * 1e3).substr(0, 5) + " ms)";
-      pl.xlabel = "t (s)";
-      pl.ylabel = "|F| (N)";
-      const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f}};
-      for (size_t i = 0; i < tracks.size(); ++i) {
-        render::Plot::Series se;
-        se.name = tracks[i]->name;
-        se.color = palette[i % 4];
-        se.x = tracks[i]->t;
-        se.y = tracks[i]->fmag;
-        pl.series.push_back(std::move(se));
-      }
-      render::write_png((out / "force_continuity.png").string(),
-                        renderer->call([&](render::Renderer& R) { return R.plot(pl, 1200, 600); }));
-    }
-#endif
-  }
-  j["resumed_from_frame"] = resume_from;
-  sim::write_file_atomic((out / "run.json").string(), j.dump(2) + "\n");
-  } catch (const std::runtime_error& e) {
-    std::cerr << "softcontact: run failed: " << (error.empty() ? "" : error + "; ") << "output: " << e.what() << "\n";
-    return 1;
-  }
-  if (!error.empty()) {
-    std::cerr << "softcontact: run failed: " << error << " (" << (out / "run.json").string() << ")\n";
-    return 1;
-  }
-  if (stopped) {
-    std::cerr << "softcontact: interrupted after " << frames_done << " frames; " << (out / "run.json").string()
-              << " says so\n";
-    return 1;
-  }
-  if (!opt.quiet)
-    std::cerr << "softcontact: " << frames_done << " frames, " << steps_done << " steps in " << static_cast<long>(total_ms)
-              << " ms → " << out.string() << "\n";
-  return 0;
-}
+int run_scene(const sim::Scene& scene, const RunOptions& opt) { return Run(scene, opt).execute(); }
 
 }  // namespace app

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "sim/scene.hpp"
-#include "app/analysis/validation.hpp"
+#include "app/analysis/metrics.hpp"
 
 namespace app {
 
@@ -34,8 +34,8 @@ struct OutputError : std::runtime_error {
 // Returns the process exit code: 0 done, 1 run failed or interrupted.
 int run_scene(const sim::Scene& scene, const RunOptions& opt);
 
-using sim::Continuity;
-using sim::force_continuity;
+using analysis::Continuity;
+using analysis::force_continuity;
 
 void install_interrupt_handler();
 bool interrupted();

@@ -1,7 +1,7 @@
-// `study`: what accuracy costs in time. `hertz`: the feedback force against Hertz's solution.
+// `study`: what accuracy costs in time.
 // In: a scene, the knobs to sweep (one at a time from the scene's own settings) and a reference
 // run at the finest setting of every knob. Out: DIR/study.csv, study.md (Pareto-optimal rows
-// marked), accuracy_vs_time.png; `hertz`: hertz.csv, hertz_curves.csv, hertz.md, hertz.png.
+// marked), accuracy_vs_time.png.
 // Invariants: every file is written atomically; study.csv is rewritten after each configuration,
 // so an interrupted study keeps the rows it finished.
 #pragma once
@@ -26,16 +26,5 @@ struct StudyOptions {
 
 // Returns the exit code (0 done, 1 failed or interrupted). Throws sim::InputError on bad options.
 int run_study(const StudyOptions& opt);
-
-struct HertzOptions {
-  std::string scene;                  // one body, a probe moving down onto it
-  std::string out = "out/hertz";
-  std::vector<std::string> sets;
-  std::vector<double> h;              // mesh spacings (m); empty: 5, 4, 3.2, 2.5 mm
-  std::string backend = "osmesa";
-  bool images = true;
-  bool quiet = false;
-};
-int run_hertz(const HertzOptions& opt);
 
 }  // namespace app

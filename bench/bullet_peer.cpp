@@ -26,9 +26,10 @@
 #include "sim/base/atomic_file.hpp"
 #include "sim/models/model_factory.hpp"
 #include "sim/scene.hpp"
-#include "app/analysis/validation.hpp"
+#include "app/analysis/metrics.hpp"
 
 using namespace sim;
+using namespace analysis;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -38,7 +39,7 @@ struct Result {
   std::vector<double> ms;       // per step
   std::vector<Vec3> force;      // probe force per step
   double max_pen = 0;           // m
-  double median() const { return sim::median(ms); }
+  double median() const { return analysis::median(ms); }
   double mean() const {
     double s = 0;
     for (double x : ms) s += x;

@@ -9,38 +9,26 @@
 #include <vector>
 
 #include "image.hpp"
+#include "plot.hpp"
 #include "sim/snapshot.hpp"
+#include "sim/view.hpp"
 
 namespace render {
 
 class GlContext;
 
-struct Camera {
-  sim::Vec3 position = sim::Vec3(0, -0.3, 0.2);
-  sim::Vec3 target = sim::Vec3::Zero();
-  sim::Vec3 up = sim::Vec3::UnitZ();
-  double fov_deg = 35;
-};
+using Camera = sim::Camera;
 // A camera that frames every body and the probe from `view_dir` (from the target toward the eye).
 Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect,
                  const sim::Vec3& view_dir = sim::Vec3(0.35, -1.0, 0.75), const sim::Vec3& up = sim::Vec3::UnitZ());
 
-using Rgb = std::array<float, 3>;
 // Default colours by body name: "kidney" kidney-red-brown, "tumour"/"tumor" pale, others grey-blue.
 Rgb default_body_color(const std::string& name);
 
-struct RenderOptions {
-  int width = 1280, height = 720;
-  int msaa_samples = 4;                  // 0 or 1 = off
-  int columns = 0;                       // panels per row; 0 = all in one row
-  bool hud = true;
-  float point_size = 7.0f;               // px
-  bool show_colliding = true;            // red
-  bool show_stage4 = true;               // blue
-  bool show_border = false;              // green
-  bool wireframe = false;                // boundary edges over the surface
-  bool force_arrows = false;
-  double force_arrow_scale = 0.02;       // m per N
+// The scene's drawing options (sim::DrawOptions: size, HUD, point sets, arrows) and the renderer's own.
+struct RenderOptions : sim::DrawOptions {
+  int msaa_samples = 4;  // 0 or 1 = off
+  int columns = 0;       // panels per row; 0 = all in one row
   Rgb background = {0.93f, 0.93f, 0.94f};
   Rgb colliding_color = {0.86f, 0.08f, 0.08f};
   Rgb stage4_color = {0.10f, 0.25f, 0.92f};
@@ -60,20 +48,6 @@ struct Panel {
   std::vector<Rgb> colors;  // per body; empty = default_body_color
   std::string label;        // drawn at the panel's top-left (comparisons)
   HudInfo hud;
-};
-
-// A line plot (the force-continuity figure), drawn by the renderer's own ImGui pass.
-struct Plot {
-  struct Series {
-    std::string name;
-    Rgb color = {0, 0, 0};
-    std::vector<double> x, y;
-    bool line = true;      // join the points in order
-    bool markers = false;  // a dot at each point
-  };
-  std::string title, xlabel, ylabel;
-  bool log_x = false, log_y = false;  // logarithmic axes (points <= 0 are left out)
-  std::vector<Series> series;
 };
 
 class Renderer {

@@ -4,9 +4,6 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
-#include <set>
-#include <cstdlib>
-#include <sstream>
 
 #include "sim/base/read_file.hpp"
 #include "sim/mesh/embedding.hpp"
@@ -16,182 +13,11 @@
 
 namespace sim {
 namespace {
+
 long long g_mesh_limit = 20000000;  // set_procedural_mesh_limit
-}  // namespace
-
-using nlohmann::json;
-namespace {
-
-std::string type_name(const json& v) {
-  if (v.is_null()) return "null";
-  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
-  if (v.is_number()) {
-    std::ostringstream os;
-    os << v.get<double>();
-    return os.str();
-  }
-  if (v.is_string()) return "\"" + v.get<std::string>() + "\"";
-  if (v.is_array()) return "an array";
-  return "an object";
-}
-
-std::string escape_key(const std::string& k) {
-  std::string r;
-  for (char c : k) {
-    if (c == '~') r += "~0";
-    else if (c == '/') r += "~1";
-    else r += c;
-  }
-  return r;
-}
-
-// A validating view of one JSON object: reads keys with defaults and ranges, writes what it read
-// into the normalized output, and rejects keys it never read (finish()).
-class Obj {
- public:
-  Obj(const json* j, std::string ptr, json* out, const std::string* file)
-      : j_(j), ptr_(std::move(ptr)), out_(out), file_(file) {
-    if (!j_->is_object()) fail_at(ptr_, "expected an object, found " + type_name(*j_));
-    *out_ = json::object();
-  }
-  [[noreturn]] void fail_at(const std::string& ptr, const std::string& what) const {
-    throw InputError(*file_ + ": " + (ptr.empty() ? "/" : ptr) + ": " + what);
-  }
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const { fail_at(at(key), what); }
-  std::string at(const std::string& key) const { return ptr_ + "/" + escape_key(key); }
-  const std::string& ptr() const { return ptr_; }
-  bool has(const std::string& key) const { return j_->contains(key); }
-  const json* raw(const std::string& key) {
-    used_.insert(key);
-    auto it = j_->find(key);
-    return it == j_->end() ? nullptr : &*it;
-  }
-
-  double number(const std::string& key, double def, double lo, double hi, const std::string& unit, bool lo_open = false) {
-    const json* v = raw(key);
-    double x = def;
-    if (v) {
-      if (!v->is_number()) fail(key, "expected a number" + unit_text(unit) + ", found " + type_name(*v));
-      x = v->get<double>();
-    }
-    const bool ok = std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi;
-    if (!ok) {
-      std::ostringstream os;
-      os << "expected a number in " << (lo_open ? "(" : "[") << lo << ", " << hi << "]" << unit_text(unit)
-         << ", found " << (v ? type_name(*v) : std::to_string(x));
-      fail(key, os.str());
-    }
-    (*out_)[key] = x;
-    return x;
-  }
-  int integer(const std::string& key, int def, int lo, int hi) {
-    const json* v = raw(key);
-    long long x = def;
-    if (v) {
-      if (!v->is_number_integer() && !(v->is_number_float() && std::floor(v->get<double>()) == v->get<double>() &&
-                                        std::abs(v->get<double>()) < 1e15))
-        fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " + type_name(*v));
-      x = v->is_number_integer() ? v->get<long long>() : static_cast<long long>(v->get<double>());
-    }
-    if (x < lo || x > hi)
-      fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " + std::to_string(x));
-    (*out_)[key] = x;
-    return static_cast<int>(x);
-  }
-  bool boolean(const std::string& key, bool def) {
-    const json* v = raw(key);
-    bool b = def;
-    if (v) {
-      if (!v->is_boolean()) fail(key, "expected true or false, found " + type_name(*v));
-      b = v->get<bool>();
-    }
-    (*out_)[key] = b;
-    return b;
-  }
-  std::string string(const std::string& key, const std::string& def, const std::vector<std::string>& allowed = {}) {
-    const json* v = raw(key);
-    std::string s = def;
-    if (v) {
-      if (!v->is_string()) fail(key, "expected a string" + choices(allowed) + ", found " + type_name(*v));
-      s = v->get<std::string>();
-    }
-    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end())
-      fail(key, "expected" + choices(allowed) + ", found \"" + s + "\"");
-    (*out_)[key] = s;
-    return s;
-  }
-  std::string required_string(const std::string& key) {
-    if (!has(key)) fail(key, "expected a string (required)");
-    return string(key, "");
-  }
-  Vec3 vec3(const std::string& key, const Vec3& def, const std::string& unit = "") {
-    const json* v = raw(key);
-    Vec3 r = def;
-    if (v) r = to_vec3(*v, at(key), unit);
-    (*out_)[key] = json::array({r.x(), r.y(), r.z()});
-    return r;
-  }
-  Vec3 to_vec3(const json& v, const std::string& ptr, const std::string& unit) const {
-    if (!v.is_array() || v.size() != 3) fail_at(ptr, "expected an array of 3 numbers" + unit_text(unit) + ", found " + type_name(v));
-    Vec3 r;
-    for (int i = 0; i < 3; ++i) {
-      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
-        fail_at(ptr + "/" + std::to_string(i), "expected a finite number" + unit_text(unit) + ", found " + type_name(v[i]));
-      r[i] = v[i].get<double>();
-    }
-    return r;
-  }
-  // A nested object (an empty one when absent).
-  Obj child(const std::string& key) {
-    const json* v = raw(key);
-    static const json empty = json::object();
-    return Obj(v ? v : &empty, at(key), &(*out_)[key], file_);
-  }
-  // An array (empty when absent); elements are handed out by index.
-  const json& array(const std::string& key) {
-    const json* v = raw(key);
-    static const json empty = json::array();
-    if (!v) {
-      (*out_)[key] = json::array();
-      return empty;
-    }
-    if (!v->is_array()) fail(key, "expected an array, found " + type_name(*v));
-    (*out_)[key] = json::array();
-    return *v;
-  }
-  Obj element(const std::string& key, const json& arr, size_t i) {
-    json& slot = (*out_)[key];
-    while (slot.size() <= i) slot.push_back(json::object());
-    return Obj(&arr[i], at(key) + "/" + std::to_string(i), &slot[i], file_);
-  }
-  void put(const std::string& key, json v) { (*out_)[key] = std::move(v); }
-  void finish() const {
-    for (auto it = j_->begin(); it != j_->end(); ++it)
-      if (!used_.count(it.key())) {
-        std::string known;
-        for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
-        fail_at(at(it.key()), "unknown key (expected one of: " + known + ")");
-      }
-  }
-  const std::string& file() const { return *file_; }
-
- private:
-  static std::string unit_text(const std::string& u) { return u.empty() ? "" : " (" + u + ")"; }
-  static std::string choices(const std::vector<std::string>& a) {
-    if (a.empty()) return "";
-    std::string s = " one of";
-    for (size_t i = 0; i < a.size(); ++i) s += (i ? ", \"" : " \"") + a[i] + "\"";
-    return s;
-  }
-  const json* j_;
-  std::string ptr_;
-  json* out_;
-  const std::string* file_;
-  std::set<std::string> used_;
-};
 
 // A required file path relative to the scene's folder, which must exist.
-std::string existing_file(Obj& o, const std::string& key, const std::string& base_dir, const std::string& what) {
+std::string existing_file(JsonObject& o, const std::string& key, const std::string& base_dir, const std::string& what) {
   std::filesystem::path p(o.required_string(key));
   if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
   std::error_code ec;
@@ -199,7 +25,7 @@ std::string existing_file(Obj& o, const std::string& key, const std::string& bas
   return p.string();
 }
 
-Eigen::Affine3d read_transform(Obj& o) {
+Eigen::Affine3d read_transform(JsonObject& o) {
   const Vec3 t = o.vec3("translation", Vec3::Zero(), "m");
   const Vec3 r = o.vec3("rotation_deg", Vec3::Zero(), "degrees about x, then y, then z");
   const Vec3 s = o.vec3("scale", Vec3::Ones());
@@ -214,11 +40,11 @@ Eigen::Affine3d read_transform(Obj& o) {
   return A;
 }
 
-void read_nodes(Obj& parent_obj, const std::string& key, int parent, std::vector<SceneNode>& nodes,
+void read_nodes(JsonObject& parent_obj, const std::string& key, int parent, std::vector<SceneNode>& nodes,
                 std::map<std::string, int>& by_name) {
   const json& arr = parent_obj.array(key);
   for (size_t i = 0; i < arr.size(); ++i) {
-    Obj n = parent_obj.element(key, arr, i);
+    JsonObject n = parent_obj.element(key, arr, i);
     SceneNode sn;
     sn.name = n.required_string("name");
     if (sn.name.empty() || sn.name == "probe") n.fail("name", "expected a non-empty name other than \"probe\"");
@@ -234,7 +60,7 @@ void read_nodes(Obj& parent_obj, const std::string& key, int parent, std::vector
   }
 }
 
-TetMesh read_body_mesh(Obj& m, const std::string& base_dir) {
+TetMesh read_body_mesh(JsonObject& m, const std::string& base_dir) {
   const bool has_file = m.has("file"), has_shape = m.has("shape");
   if (has_file && has_shape) m.fail_at(m.ptr(), "expected exactly one of \"file\" or \"shape\", found both");
   if (has_file) return read_mesh(existing_file(m, "file", base_dir, "mesh file")).mesh;
@@ -253,7 +79,7 @@ TetMesh read_body_mesh(Obj& m, const std::string& base_dir) {
   }
 }
 
-Material read_material(Obj& o) {
+Material read_material(JsonObject& o) {
   Material d, m;
   m.young_modulus = o.number("young_modulus", d.young_modulus, 0, 1e10, "Pa", true);
   m.poisson_ratio = o.number("poisson_ratio", d.poisson_ratio, 0, 0.49, "");
@@ -266,10 +92,10 @@ Material read_material(Obj& o) {
 }
 
 // Fixed regions in the body's local (mesh) coordinates, before the node transform.
-void read_fixed(Obj& body, const MatX3& V_local, std::vector<uint8_t>& fixed) {
+void read_fixed(JsonObject& body, const MatX3& V_local, std::vector<uint8_t>& fixed) {
   const json& arr = body.array("fixed");
   for (size_t i = 0; i < arr.size(); ++i) {
-    Obj f = body.element("fixed", arr, i);
+    JsonObject f = body.element("fixed", arr, i);
     const std::string kind = f.string("region", "box", {"box", "plane", "all"});
     int count = 0;
     if (kind == "all") {
@@ -309,11 +135,11 @@ std::vector<Attachment> bind_attachments(const BodyConfig& target, const BodyCon
   return embed_points(target.mesh.V, target.mesh.T, verts, b.mesh.V);
 }
 
-Probe read_probe(Obj& o, const std::string& base_dir) {
+Probe read_probe(JsonObject& o, const std::string& base_dir) {
   Probe p;
   p.radius = o.number("radius", 0.01, 0, 10, "m", true);
   p.friction = o.number("friction", 1.0, 0, 1e3, "λ of eq. 2");
-  Obj path = o.child("path");
+  JsonObject path = o.child("path");
   const std::string interp = path.string("interp", "catmull_rom", {"linear", "catmull_rom"});
   const bool loop = path.boolean("loop", false);
   std::vector<Keyframe> keys;
@@ -324,7 +150,7 @@ Probe read_probe(Obj& o, const std::string& base_dir) {
   } else {
     const json& arr = path.array("keys");
     for (size_t i = 0; i < arr.size(); ++i) {
-      Obj k = path.element("keys", arr, i);
+      JsonObject k = path.element("keys", arr, i);
       if (!k.has("t")) k.fail("t", "expected a time in s (required)");
       if (!k.has("p")) k.fail("p", "expected a position [x, y, z] in m (required)");
       Keyframe kf;
@@ -355,57 +181,10 @@ int Scene::frames() const {
 
 int Scene::steps_per_frame() const { return std::max(1, static_cast<int>(std::llround(1.0 / (render.fps * world.dt)))); }
 
-void apply_override(json& doc, const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw InputError("--set " + assignment + ": expected POINTER=VALUE, e.g. /simulation/dt=0.0005");
-  std::string key = assignment.substr(0, eq), value = assignment.substr(eq + 1);
-  if (key[0] != '/') {
-    std::string p = "/";
-    for (char c : key) p += (c == '.') ? '/' : c;
-    key = p;
-  }
-  json v;
-  try {
-    v = json::parse(value);
-  } catch (const json::exception&) {
-    v = value;  // a bare word is a string
-  }
-  try {
-    json::json_pointer ptr(key);
-    // Missing object keys are created (unknown ones are then rejected by validation); array
-    // indices must exist, so "/bodies/7/…" on a two-body scene is an error, not a new body.
-    const json* cur = &doc;
-    std::string walked;
-    std::stringstream parts(key.substr(1));
-    std::string part;
-    while (cur && std::getline(parts, part, '/')) {
-      if (cur->is_array()) {
-        char* end = nullptr;
-        const long idx = std::strtol(part.c_str(), &end, 10);
-        if (part.empty() || *end || idx < 0 || static_cast<size_t>(idx) >= cur->size())
-          throw InputError("--set " + assignment + ": " + (walked.empty() ? "/" : walked) + " has " +
-                           std::to_string(cur->size()) + " elements, expected an index below that");
-        cur = &(*cur)[idx];
-      } else if (cur->is_object()) {
-        auto it = cur->find(part);
-        cur = it == cur->end() ? nullptr : &*it;
-      } else {
-        throw InputError("--set " + assignment + ": " + walked + " is not an object or array");
-      }
-      walked += "/" + part;
-    }
-    doc[ptr] = v;
-  } catch (const json::exception& e) {
-    throw InputError("--set " + assignment + ": expected a JSON pointer such as /bodies/0/material/young_modulus (" +
-                     std::string(e.what()) + ")");
-  }
-}
-
 Scene parse_scene(const json& doc, const std::string& file, const std::string& base_dir) {
   Scene s;
   s.file = file;
-  Obj root(&doc, "", &s.normalized, &s.file);
+  JsonObject root(&doc, "", &s.normalized, &s.file);
   s.name = root.string("name", std::filesystem::path(file).stem().string());
   s.description = root.string("description", "");
 
@@ -414,7 +193,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
   read_nodes(root, "nodes", -1, s.nodes, node_by_name);
 
   // Simulation first (effects shape how bodies are built).
-  Obj sim = root.child("simulation");
+  JsonObject sim = root.child("simulation");
   WorldConfig& wc = s.world;
   wc.dt = sim.number("dt", 1e-3, 0, 0.1, "s", true);
   s.duration = sim.number("duration", 1.0, 0, 1e5, "s", true);
@@ -422,7 +201,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
   ResponseParams& rp = wc.response;
   rp.method = parse_method(sim.string("method", "paper", {"paper", "intersected", "linear", "exponential"}));
   {
-    Obj r = sim.child("response");
+    JsonObject r = sim.child("response");
     rp.attenuation = r.number("attenuation", rp.attenuation, 0, 1, "λ of eq. 4");
     rp.mu = r.number("mu", rp.mu, 0, 1, "μ of stage 4");
     rp.depth_steps = r.number("depth_steps", rp.depth_steps, 1, 1e4, "n_s, steps to remove a penetration");
@@ -436,7 +215,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     r.finish();
   }
   {
-    Obj e = sim.child("effects");
+    JsonObject e = sim.child("effects");
     wc.effects.gravity = e.boolean("gravity", false);
     wc.effects.g = e.vec3("gravity_vector", wc.effects.g, "m/s²");
     wc.effects.damping = e.boolean("damping", true);
@@ -448,7 +227,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     e.finish();
   }
   {
-    Obj so = sim.child("solver");
+    JsonObject so = sim.child("solver");
     wc.solver.preconditioner = so.string("preconditioner", "ssor", {"ssor", "block_jacobi"}) == "ssor"
                                    ? Preconditioner::Ssor
                                    : Preconditioner::BlockJacobi;
@@ -470,7 +249,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
   const json& barr = root.array("bodies");
   if (barr.empty()) root.fail("bodies", "expected at least one body");
   for (size_t i = 0; i < barr.size(); ++i) {
-    Obj b = root.element("bodies", barr, i);
+    JsonObject b = root.element("bodies", barr, i);
     BodyConfig bc;
     bc.name = b.required_string("name");
     if (bc.name.empty() || bc.name == "probe") b.fail("name", "expected a non-empty name other than \"probe\"");
@@ -482,10 +261,10 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
       if (it == node_by_name.end()) b.fail("node", "expected the name of a node in /nodes, found \"" + node_name + "\"");
       node = it->second;
     }
-    Obj m = b.child("mesh");
+    JsonObject m = b.child("mesh");
     TetMesh local = read_body_mesh(m, base_dir);
     m.finish();
-    Obj mat = b.child("material");
+    JsonObject mat = b.child("material");
     bc.material = read_material(mat);
     bc.model = b.string("model", "corotational", {"corotational", "xpbd"});
     bc.fixed.assign(local.V.rows(), 0);
@@ -498,7 +277,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     }
     validate_mesh(bc.mesh, file + ": /bodies/" + std::to_string(i) + "/mesh");
     if (b.has("attach")) {
-      Obj a = b.child("attach");
+      JsonObject a = b.child("attach");
       const std::string to = a.required_string("to");
       auto it = body_by_name.find(to);
       if (it == body_by_name.end()) a.fail("to", "expected the name of a body listed before this one, found \"" + to + "\"");
@@ -518,7 +297,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
   }
 
   if (root.has("probe")) {
-    Obj p = root.child("probe");
+    JsonObject p = root.child("probe");
     s.probe = read_probe(p, base_dir);
   }
 
@@ -529,7 +308,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     const std::string ptr = sim.at("pairs") + "/" + std::to_string(i);
     const json& pr = parr[i];
     if (!pr.is_array() || pr.size() != 2 || !pr[0].is_string() || !pr[1].is_string())
-      sim.fail_at(ptr, "expected a pair of names [\"a\", \"b\"], found " + type_name(pr));
+      sim.fail_at(ptr, "expected a pair of names [\"a\", \"b\"], found " + json_type_name(pr));
     int idx[2];
     for (int k = 0; k < 2; ++k) {
       const std::string nm = pr[k].get<std::string>();
@@ -552,7 +331,7 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
 
   // Rendering.
   {
-    Obj r = root.child("render");
+    JsonObject r = root.child("render");
     RenderSpec& rs = s.render;
     rs.width = r.integer("width", rs.width, 16, 8192);
     rs.height = r.integer("height", rs.height, 16, 8192);
@@ -575,15 +354,16 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rs.force_arrows = r.boolean("force_arrows", rs.force_arrows);
     rs.force_arrow_scale = r.number("force_arrow_scale", rs.force_arrow_scale, 0, 1e3, "m per N", true);
     if (r.has("camera")) {
-      Obj c = r.child("camera");
-      rs.camera.set = true;
-      rs.camera.position = c.vec3("position", rs.camera.position, "m");
-      rs.camera.target = c.vec3("target", rs.camera.target, "m");
-      rs.camera.up = c.vec3("up", rs.camera.up);
-      rs.camera.fov_deg = c.number("fov_deg", rs.camera.fov_deg, 1, 170, "degrees");
-      if (!((rs.camera.position - rs.camera.target).norm() > 1e-9)) c.fail("target", "expected a target away from the position");
-      if (!(rs.camera.up.cross(rs.camera.position - rs.camera.target).norm() > 1e-12))
+      JsonObject c = r.child("camera");
+      Camera cam;
+      cam.position = c.vec3("position", cam.position, "m");
+      cam.target = c.vec3("target", cam.target, "m");
+      cam.up = c.vec3("up", cam.up);
+      cam.fov_deg = c.number("fov_deg", cam.fov_deg, 1, 170, "degrees");
+      if (!((cam.position - cam.target).norm() > 1e-9)) c.fail("target", "expected a target away from the position");
+      if (!(cam.up.cross(cam.position - cam.target).norm() > 1e-12))
         c.fail("up", "expected an up vector not parallel to the view direction");
+      rs.camera = cam;
       c.finish();
     }
     r.finish();
@@ -592,8 +372,6 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
   return s;
 }
 
-constexpr int kMaxJsonDepth = 64;
-
 void set_procedural_mesh_limit(long long max_tets) { g_mesh_limit = std::max(1LL, max_tets); }
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
@@ -601,59 +379,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 }
 
 Scene parse_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
-  {
-    // Nesting deeper than any scene needs is refused before parsing (bounded memory and stack).
-    int depth = 0, line = 1;
-    size_t col = 0;
-    bool in_str = false, esc = false;
-    for (char c : text) {
-      ++col;
-      if (c == '\n') { ++line; col = 0; }
-      if (in_str) {
-        if (esc) esc = false;
-        else if (c == '\\') esc = true;
-        else if (c == '"') in_str = false;
-        continue;
-      }
-      if (c == '"') in_str = true;
-      else if (c == '[' || c == '{') {
-        if (++depth > kMaxJsonDepth)
-          throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected at most " +
-                           std::to_string(kMaxJsonDepth) + " levels of nesting");
-      } else if (c == ']' || c == '}') {
-        --depth;
-      }
-    }
-  }
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // Byte offset → line and column.
-    const size_t off = std::min<size_t>(e.byte, text.size());
-    int line = 1;
-    size_t col = 1;
-    for (size_t i = 0; i + 1 < off; ++i) {
-      if (text[i] == '\n') ++line, col = 1;
-      else ++col;
-    }
-    std::string what = e.what();
-    const auto p = what.find("syntax error");
-    throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected valid JSON (" +
-                     (p == std::string::npos ? what : what.substr(p)) + ")");
-  } catch (const json::exception& e) {
-    // A number out of double range ("1e999"): name it and where it first occurs.
-    std::string what = e.what(), lit;
-    const auto q = what.find('\'');
-    if (q != std::string::npos) lit = what.substr(q + 1, what.find('\'', q + 1) - q - 1);
-    std::string where;
-    if (const size_t off = lit.empty() ? std::string::npos : text.find(lit); off != std::string::npos) {
-      const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'));
-      const size_t nl = text.rfind('\n', off);
-      where = ":" + std::to_string(line) + ":" + std::to_string(off - (nl == std::string::npos ? 0 : nl + 1) + 1);
-    }
-    throw InputError(path + where + ": expected a number within double range" + (lit.empty() ? "" : ", found " + lit));
-  }
+  json doc = parse_json_text(text, path);
   for (const auto& o : overrides) apply_override(doc, o);
   std::string base = std::filesystem::path(path).parent_path().string();
   if (base.empty()) base = ".";

@@ -7,27 +7,17 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "sim/json_reader.hpp"
+#include "sim/view.hpp"
 #include "sim/world.hpp"
 
 namespace sim {
 
-struct CameraSpec {
-  bool set = false;  // false: frame all bodies and the probe
-  Vec3 position = Vec3(0, -0.3, 0.2), target = Vec3::Zero(), up = Vec3::UnitZ();
-  double fov_deg = 35;
-};
-
-// Render settings are plain data here (sim/ has no GL); render/ consumes them.
-struct RenderSpec {
-  int width = 1280, height = 720;
-  double fps = 30;       // frames per simulated second
-  int frames = 0;        // 0 = duration · fps
-  bool hud = true;
-  double point_size = 7;  // px
-  bool show_colliding = true, show_stage4 = true, show_border = false;
-  bool wireframe = false, force_arrows = false;
-  double force_arrow_scale = 0.02;  // m per N
-  CameraSpec camera;
+// The scene's render settings: how frames are drawn, how many, and from where.
+struct RenderSpec : DrawOptions {
+  double fps = 30;  // frames per simulated second
+  int frames = 0;   // 0 = duration · fps
+  std::optional<Camera> camera;  // none: frame all bodies and the probe
 };
 
 struct SceneNode {
@@ -53,10 +43,6 @@ struct Scene {
   // frames() · steps_per_frame() at 5e7, so the product fits an int.
   int steps_per_frame() const;
 };
-
-// Applies one override "POINTER=VALUE" (or "a.b.0.c=VALUE") to a scene document. VALUE is JSON
-// when it parses as JSON, else a string. Throws InputError naming the override.
-void apply_override(nlohmann::json& doc, const std::string& assignment);
 
 // Parses a scene document. `file` names it in errors; relative paths resolve against base_dir.
 Scene parse_scene(const nlohmann::json& doc, const std::string& file, const std::string& base_dir);

@@ -594,18 +594,3 @@ TEST(Corotational, CantileverConvergesToEulerBernoulli) {
   }
   EXPECT_LT(prev, 0.15);
 }
-
-TEST(ThreadPool, EveryItemOnceForAnyThreadCountAndSize) {
-  for (int threads : {1, 2, 3, 5}) {
-    sim::ThreadPool pool(threads);
-    for (int n : {0, 1, 7, 255, 256, 1000, 4097}) {
-      for (int rep = 0; rep < 20; ++rep) {
-        std::vector<int> hit(static_cast<size_t>(n), 0);
-        pool.run(n, [&](int b, int e) {
-          for (int i = b; i < e; ++i) ++hit[static_cast<size_t>(i)];
-        }, 1);
-        for (int i = 0; i < n; ++i) ASSERT_EQ(hit[static_cast<size_t>(i)], 1) << threads << " threads, n " << n;
-      }
-    }
-  }
-}

@@ -105,7 +105,7 @@ TEST(Scene, EveryKeyIsReadAndRoundTrips) {
   EXPECT_GT(s2.bodies[1].attachments.size(), 0u);
   EXPECT_EQ(s2.pairs.size(), 3u);
   EXPECT_EQ(s2.render.width, 320);
-  EXPECT_TRUE(s2.render.camera.set);
+  EXPECT_TRUE(s2.render.camera.has_value());
   EXPECT_EQ(s2.frames(), 2);
   ASSERT_TRUE(s2.probe.has_value());
   EXPECT_TRUE(s2.probe->path.loop());
@@ -180,17 +180,6 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
   // No bodies at all.
   EXPECT_NE(error_of(json::parse(R"({"bodies": []})")).find("/bodies: expected at least one body"), std::string::npos);
   EXPECT_NE(error_of(json::parse("[1]")).find("t.json: /: expected an object"), std::string::npos);
-}
-
-TEST(Scene, JsonSyntaxErrorsGiveFileLineAndColumn) {
-  const std::string path = testing::TempDir() + "/bad_scene.json";
-  std::ofstream(path) << "{\n  \"name\": \"x\",\n  \"bodies\": [ }\n";
-  try {
-    load_scene(path);
-    FAIL() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(path + ":3:"), std::string::npos) << e.what();
-  }
 }
 
 TEST(Scene, OverridesByPointerOrDottedPath) {

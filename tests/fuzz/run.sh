@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every libFuzzer target for a bounded time (default 60 s each) from the seed corpus in
-# tests/fuzz/corpus/<target>/ (copied: the repository's corpus is never modified). A crash,
+# tests/fuzz/corpus/<target>/, the scene target also from the shipped scenes/*.json (copied: the
+# repository's files are never modified). A crash,
 # leak, sanitizer report, timeout or out-of-memory fails the run and leaves the reproducer in
 # build-fuzz/findings/<target>/. Prints executions per target (also in build-fuzz/fuzz_summary.txt).
 set -euo pipefail
@@ -17,6 +18,7 @@ for t in scene gmsh vtk tetgen; do
   rm -rf "$work" "$findings"
   mkdir -p "$work" "$findings"
   cp -r tests/fuzz/corpus/$t/. "$work/"
+  if [ "$t" = scene ]; then cp scenes/*.json "$work/"; fi
   log="$BUILD/fuzz_$t.log"
   if "$BUILD/bin/fuzz_$t" "$work" -max_total_time="$SECONDS_EACH" -timeout=30 -rss_limit_mb=2048 \
        -artifact_prefix="$findings/" -print_final_stats=1 >"$log" 2>&1; then

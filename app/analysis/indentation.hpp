@@ -9,7 +9,10 @@
 
 #include "sim/scene.hpp"
 
-namespace sim {
+namespace analysis {
+
+using sim::Scene;
+using sim::Vec3;
 
 // Hertz force (N) of a rigid sphere of radius R (m) pressed δ (m) into an elastic half-space.
 double hertz_force(double young_modulus, double poisson_ratio, double R, double delta);
@@ -36,27 +39,7 @@ struct IndentationResult {
   double ms_per_step = 0;        // median wall time of a step
 };
 
-// Accuracy metrics of the accuracy/time study.
-// sqrt(Σ_k |F(t_ref[k]) − F_ref[k]|² / Σ_k |F_ref[k]|²), F linearly interpolated in t (held
-// constant outside [t.front(), t.back()]). t_ref and t ascending; 0 when F_ref is all zero.
-double relative_l2_resampled(const std::vector<double>& t_ref, const std::vector<Vec3>& F_ref,
-                             const std::vector<double>& t, const std::vector<Vec3>& F);
-// Row i is on the Pareto front when no row j has cost_j <= cost_i and err_j <= err_i with one
-// strict. NaN errors are never on the front.
-std::vector<bool> pareto_front(const std::vector<double>& cost, const std::vector<double>& err);
-
-// Median of v (the upper median for even sizes; 0 when empty). Takes a copy: v is reordered.
-double median(std::vector<double> v);
-
-// Force-continuity statistics of a feedback force sampled every step: the largest and the RMS
-// step-to-step jump |F_k − F_{k−1}| (N), the mean and largest |F| (N). Zeros for fewer than 2 samples.
-struct Continuity {
-  double max_jump = 0, rms_jump = 0, mean_force = 0, max_force = 0;
-  int samples = 0;
-};
-Continuity force_continuity(const std::vector<Vec3>& f);
-
 // Runs the scene to its end. Throws InputError unless it has exactly one body and a probe.
 IndentationResult run_indentation(const Scene& scene, double hold_fraction = 0.15);
 
-}  // namespace sim
+}  // namespace analysis

@@ -4,9 +4,11 @@
 
 #include <cmath>
 
-#include "app/analysis/validation.hpp"
+#include "app/analysis/indentation.hpp"
+#include "app/analysis/metrics.hpp"
 
 using namespace sim;
+using namespace analysis;
 
 TEST(Validation, HertzForceByHand) {
   // 4/3 · 20000/(1 − 0.09) · √0.01 · 0.002^1.5 = 0.26210 N.

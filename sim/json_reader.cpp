@@ -1,0 +1,134 @@
+#include "sim/json_reader.hpp"
+
+#include <cstdlib>
+
+namespace sim {
+
+std::string json_type_name(const json& v) {
+  if (v.is_null()) return "null";
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_number()) {
+    std::ostringstream os;
+    os << v.get<double>();
+    return os.str();
+  }
+  if (v.is_string()) return "\"" + v.get<std::string>() + "\"";
+  if (v.is_array()) return "an array";
+  return "an object";
+}
+
+std::string json_pointer_escape(const std::string& k) {
+  std::string r;
+  for (char c : k) {
+    if (c == '~') r += "~0";
+    else if (c == '/') r += "~1";
+    else r += c;
+  }
+  return r;
+}
+
+json parse_json_text(const std::string& text, const std::string& path, int max_depth) {
+  {
+    // Nesting deeper than any scene needs is refused before parsing (bounded memory and stack).
+    int depth = 0, line = 1;
+    size_t col = 0;
+    bool in_str = false, esc = false;
+    for (char c : text) {
+      ++col;
+      if (c == '\n') { ++line; col = 0; }
+      if (in_str) {
+        if (esc) esc = false;
+        else if (c == '\\') esc = true;
+        else if (c == '"') in_str = false;
+        continue;
+      }
+      if (c == '"') in_str = true;
+      else if (c == '[' || c == '{') {
+        if (++depth > max_depth)
+          throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected at most " +
+                           std::to_string(max_depth) + " levels of nesting");
+      } else if (c == ']' || c == '}') {
+        --depth;
+      }
+    }
+  }
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // Byte offset → line and column.
+    const size_t off = std::min<size_t>(e.byte, text.size());
+    int line = 1;
+    size_t col = 1;
+    for (size_t i = 0; i + 1 < off; ++i) {
+      if (text[i] == '\n') ++line, col = 1;
+      else ++col;
+    }
+    std::string what = e.what();
+    const auto p = what.find("syntax error");
+    throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected valid JSON (" +
+                     (p == std::string::npos ? what : what.substr(p)) + ")");
+  } catch (const json::exception& e) {
+    // A number out of double range ("1e999"): name it and where it first occurs.
+    std::string what = e.what(), lit;
+    const auto q = what.find('\'');
+    if (q != std::string::npos) lit = what.substr(q + 1, what.find('\'', q + 1) - q - 1);
+    std::string where;
+    if (const size_t off = lit.empty() ? std::string::npos : text.find(lit); off != std::string::npos) {
+      const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'));
+      const size_t nl = text.rfind('\n', off);
+      where = ":" + std::to_string(line) + ":" + std::to_string(off - (nl == std::string::npos ? 0 : nl + 1) + 1);
+    }
+    throw InputError(path + where + ": expected a number within double range" + (lit.empty() ? "" : ", found " + lit));
+  }
+  return doc;
+}
+
+void apply_override(json& doc, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set " + assignment + ": expected POINTER=VALUE, e.g. /simulation/dt=0.0005");
+  std::string key = assignment.substr(0, eq), value = assignment.substr(eq + 1);
+  if (key[0] != '/') {
+    std::string p = "/";
+    for (char c : key) p += (c == '.') ? '/' : c;
+    key = p;
+  }
+  json v;
+  try {
+    v = json::parse(value);
+  } catch (const json::exception&) {
+    v = value;  // a bare word is a string
+  }
+  try {
+    json::json_pointer ptr(key);
+    // Missing object keys are created (unknown ones are then rejected by validation); array
+    // indices must exist, so "/bodies/7/…" on a two-body scene is an error, not a new body.
+    const json* cur = &doc;
+    std::string walked;
+    std::stringstream parts(key.substr(1));
+    std::string part;
+    while (cur && std::getline(parts, part, '/')) {
+      if (cur->is_array()) {
+        char* end = nullptr;
+        const long idx = std::strtol(part.c_str(), &end, 10);
+        if (part.empty() || *end || idx < 0 || static_cast<size_t>(idx) >= cur->size())
+          throw InputError("--set " + assignment + ": " + (walked.empty() ? "/" : walked) + " has " +
+                           std::to_string(cur->size()) + " elements, expected an index below that");
+        cur = &(*cur)[idx];
+      } else if (cur->is_object()) {
+        auto it = cur->find(part);
+        cur = it == cur->end() ? nullptr : &*it;
+      } else {
+        throw InputError("--set " + assignment + ": " + walked + " is not an object or array");
+      }
+      walked += "/" + part;
+    }
+    doc[ptr] = v;
+  } catch (const json::exception& e) {
+    throw InputError("--set " + assignment + ": expected a JSON pointer such as /bodies/0/material/young_modulus (" +
+                     std::string(e.what()) + ")");
+  }
+}
+
+}  // namespace sim
