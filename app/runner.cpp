@@ -1,5 +1,7 @@
 #include "runner.hpp"
 
+#include "run_support.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -34,95 +36,6 @@ using sim::ms_between;
 namespace {
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_sigint(int) { g_interrupted = 1; }
-
-std::string hex64(uint64_t h) {
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
-// One method's simulation and what it records.
-struct Track {
-  Track(const sim::Scene& s, sim::Method m) : method(m), name(sim::method_name(m)), world(sim::build_world(s, m)) {}
-  sim::Method method;
-  std::string name;
-  sim::World world;
-  std::ostringstream csv;
-  std::vector<double> t, fmag;  // per step: time, |F|
-  std::vector<sim::Vec3> f;     // per step: feedback force (N)
-  sim::StageTimes ms;
-  double max_depth = 0, last_depth = 0, conservation = 0;
-  long long nan_count = 0;
-  long long tunnelling = 0, fallbacks = 0, capped = 0;  // steps the probe tunnelled; depth fallbacks; capped bodies
-  std::deque<float> history;  // |F| per step over the HUD window
-  sim::StepReport last;
-  std::ostringstream steps_csv;   // haptic mode: the per-step rows (forces_steps.csv)
-  long long next_tick = 1;        // haptic mode: index of the next tick (t = k / rate)
-  std::vector<double> haptic_ms;  // wall time per haptic evaluation
-  std::vector<sim::Vec3> haptic_f; // haptic force per tick (N)
-  std::string failed;         // non-empty: this method diverged and stopped (its message)
-};
-
-class Progress {
- public:
-  Progress(bool quiet, int frames) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), frames_(frames), t0_(Clock::now()) {}
-  void update(int done, double sim_t) {
-    if (quiet_) return;
-    const double el = ms_between(t0_, Clock::now()) / 1000.0;
-    const double eta = done > 0 ? el / done * (frames_ - done) : 0;
-    if (tty_) {
-      const int width = 30, filled = frames_ > 0 ? width * done / frames_ : width;
-      std::fprintf(stderr, "\r[%s%s] frame %d/%d  t = %.3f s  ETA %.0f s ", std::string(filled, '#').c_str(),
-                   std::string(width - filled, '.').c_str(), done, frames_, sim_t, eta);
-      if (done == frames_) std::fprintf(stderr, "\n");
-    } else {
-      const int pct = frames_ > 0 ? 100 * done / frames_ : 100;
-      if (pct >= next_pct_ || done == frames_) {
-        std::fprintf(stderr, "softcontact: frame %d/%d (%d%%), t = %.3f s, ETA %.0f s\n", done, frames_, pct, sim_t, eta);
-        next_pct_ = pct + 10;
-      }
-    }
-  }
-  void abort_line() {
-    if (!quiet_ && tty_) std::fprintf(stderr, "\n");
-  }
-
- private:
-  bool quiet_, tty_;
-  int frames_, next_pct_ = 0;
-  Clock::time_point t0_;
-};
-
-json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, double total_ms) {
-  return {{"detect", s.detect},   {"depth", s.depth},   {"penalty", s.penalty}, {"stage3", s.stage3},
-          {"stage4", s.stage4},   {"integrate", s.integrate},
-          {"integrate_phases", {{"rotate", s.model.rotate}, {"assemble", s.model.assemble}, {"solve", s.model.solve}}},
-          {"render", render_ms},  {"encode", encode_ms}, {"total", total_ms}};
-}
-
-
-std::string frame_name(int f) {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%05d.png", f);
-  return name;
-}
-
-std::string csv_header() { return "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth\n"; }
-
-void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const std::vector<Continuity>& cont,
-                      const fs::path& out) {
-  std::ostringstream os;
-  os << "method,max_jump_N,rms_jump_N,mean_force_N,max_force_N,rms_jump_over_mean,samples\n";
-  for (size_t i = 0; i < tracks.size(); ++i) {
-    const Track* tr = tracks[i].get();
-    const Continuity& c = cont[i];
-    char line[256];
-    std::snprintf(line, sizeof line, "%s,%.9g,%.9g,%.9g,%.9g,%.6g,%d\n", tr->name.c_str(), c.max_jump, c.rms_jump,
-                  c.mean_force, c.max_force, c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0, c.samples);
-    os << line;
-  }
-  sim::write_file_atomic((out / "force_continuity.csv").string(), os.str());
-}
 
 }  // namespace
 

@@ -7,103 +7,20 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "camera.hpp"
 #include "context.hpp"
 #include "gl.hpp"
 #include "hud.hpp"
 #include "plot.hpp"
+#include "shaders.hpp"
 
 namespace render {
-const char* shader_source(const char* name);  // generated from shaders/
-
-namespace {
-using Mat4 = Eigen::Matrix4f;
-using V3f = Eigen::Vector3f;
-
-Mat4 look_at(const V3f& eye, const V3f& at, const V3f& up) {
-  V3f f = (at - eye).normalized();
-  V3f s = f.cross(up).normalized();
-  V3f u = s.cross(f);
-  Mat4 m = Mat4::Identity();
-  m.block<1, 3>(0, 0) = s.transpose();
-  m.block<1, 3>(1, 0) = u.transpose();
-  m.block<1, 3>(2, 0) = -f.transpose();
-  m(0, 3) = -s.dot(eye);
-  m(1, 3) = -u.dot(eye);
-  m(2, 3) = f.dot(eye);
-  return m;
-}
-Mat4 perspective(float fovy, float aspect, float n, float f) {
-  float t = std::tan(fovy / 2);
-  Mat4 m = Mat4::Zero();
-  m(0, 0) = 1 / (aspect * t);
-  m(1, 1) = 1 / t;
-  m(2, 2) = -(f + n) / (f - n);
-  m(2, 3) = -2 * f * n / (f - n);
-  m(3, 2) = -1;
-  return m;
-}
-
-GLuint compile(GLenum type, const char* name) {
-  const char* src = shader_source(name);
-  if (!src) throw std::runtime_error(std::string("render: shader ") + name + " not embedded");
-  GLuint s = gl::CreateShader(type);
-  gl::ShaderSource(s, 1, &src, nullptr);
-  gl::CompileShader(s);
-  GLint ok = 0;
-  gl::GetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048];
-    gl::GetShaderInfoLog(s, sizeof log, nullptr, log);
-    throw std::runtime_error(std::string("render: shader ") + name + " failed to compile: " + log);
-  }
-  return s;
-}
-GLuint program(const char* vs, const char* fs) {
-  GLuint v = compile(GL_VERTEX_SHADER, vs), f = compile(GL_FRAGMENT_SHADER, fs);
-  GLuint p = gl::CreateProgram();
-  gl::AttachShader(p, v);
-  gl::AttachShader(p, f);
-  gl::LinkProgram(p);
-  gl::DeleteShader(v);
-  gl::DeleteShader(f);
-  GLint ok = 0;
-  gl::GetProgramiv(p, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[2048];
-    gl::GetProgramInfoLog(p, sizeof log, nullptr, log);
-    throw std::runtime_error(std::string("render: program ") + vs + " failed to link: " + log);
-  }
-  return p;
-}
-}  // namespace
-
 Rgb default_body_color(const std::string& name) {
   std::string n = name;
   for (auto& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (n.find("kidney") != std::string::npos) return {0.56f, 0.20f, 0.16f};
   if (n.find("tumo") != std::string::npos) return {0.95f, 0.86f, 0.72f};
   return {0.62f, 0.68f, 0.78f};
-}
-
-Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect, const sim::Vec3& view_dir, const sim::Vec3& up) {
-  sim::Aabb box;
-  for (auto& b : f.bodies)
-    for (int i = 0; i < b.x.rows(); ++i) box.add(sim::row3(b.x, i));
-  if (f.has_probe) {
-    box.add(f.probe_center.array() - f.probe_radius);
-    box.add(f.probe_center.array() + f.probe_radius);
-  }
-  Camera c;
-  c.fov_deg = fov_deg;
-  c.up = up;
-  if (box.empty()) return c;
-  c.target = 0.5 * (box.lo + box.hi);
-  const double radius = std::max(0.5 * (box.hi - box.lo).norm(), 1e-6);
-  const double half = 0.5 * fov_deg * M_PI / 180.0;
-  const double fit = std::min(std::tan(half), std::tan(half) * aspect);
-  const double dist = radius / std::sin(std::atan(fit)) * 1.02;
-  c.position = c.target + dist * view_dir.normalized();
-  return c;
 }
 
 struct Renderer::Impl {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "camera.hpp"
 #include "image.hpp"
 #include "plot.hpp"
 #include "sim/snapshot.hpp"
@@ -16,11 +17,6 @@
 namespace render {
 
 class GlContext;
-
-using Camera = sim::Camera;
-// A camera that frames every body and the probe from `view_dir` (from the target toward the eye).
-Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect,
-                 const sim::Vec3& view_dir = sim::Vec3(0.35, -1.0, 0.75), const sim::Vec3& up = sim::Vec3::UnitZ());
 
 // Default colours by body name: "kidney" kidney-red-brown, "tumour"/"tumor" pale, others grey-blue.
 Rgb default_body_color(const std::string& name);

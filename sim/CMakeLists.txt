@@ -8,7 +8,7 @@ add_library(sim STATIC
   contact/spatial_hash.cpp contact/penetration.cpp contact/penalty.cpp contact/redistribute.cpp contact/probe.cpp
   models/model_factory.cpp models/corotational_fem.cpp models/block_matrix.cpp models/block_pcg.cpp
   models/fem_kernel.cpp models/rotation.cpp models/xpbd.cpp
-  json_reader.cpp world.cpp snapshot.cpp scene.cpp)
+  json_reader.cpp world.cpp world_integrate.cpp snapshot.cpp scene.cpp)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE softcontact_warnings)
