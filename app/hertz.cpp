@@ -40,8 +40,9 @@ int run_hertz(const HertzOptions& opt) {
     res.push_back(analysis::run_indentation(scenes[i]));
     const auto& r = res.back();
     sum << num(hs[i]) << "," << r.tets << "," << r.vertices << "," << num(r.mean_edge) << "," << num(r.hold_indentation)
-        << "," << num(r.hold_approach) << "," << num(r.hold_depth) << "," << num(r.hold_force) << "," << num(r.hold_hertz)
-        << "," << num(r.rel_error) << "," << num(r.rel_error_elastic) << "," << num(r.rms_loading_error) << "," << num(r.ms_per_step) << "\n";
+        << "," << num(r.hold_approach) << "," << num(r.hold_depth) << "," << num(r.hold_force) << ","
+        << num(r.hold_hertz) << "," << num(r.rel_error) << "," << num(r.rel_error_elastic) << ","
+        << num(r.rms_loading_error) << "," << num(r.ms_per_step) << "\n";
     for (const auto& s : r.samples)
       curves << num(hs[i]) << "," << num(s.t) << "," << num(s.approach) << "," << num(s.indentation) << ","
              << num(s.force) << "," << num(s.hertz) << "," << num(s.max_depth) << "\n";
@@ -54,8 +55,9 @@ int run_hertz(const HertzOptions& opt) {
   const sim::Material& m = scenes[0].bodies[0].material;
   std::ostringstream md;
   md << "# Hertz contact: " << scenes[0].name << "\n\n"
-     << "Rigid sphere R = " << num(res[0].R * 1e3) << " mm, E = " << num(m.young_modulus) << " Pa, ν = "
-     << num(m.poisson_ratio) << " (E* = " << num(res[0].E_star) << " Pa); measured " << today() << " on " << machine_line()
+     << "Rigid sphere R = " << num(res[0].R * 1e3) << " mm, E = " << num(m.young_modulus)
+     << " Pa, ν = " << num(m.poisson_ratio) << " (E* = " << num(res[0].E_star) << " Pa); measured " << today() << " on "
+     << machine_line()
      << ".\nF_Hertz = 4/3 · E* · √R · δ^{3/2} at the indenter's approach δ (rest top of the block − lowest point of the "
         "sphere), as in a displacement-controlled test; the error is taken over the hold at the end of the run. The "
         "residual depth is how far the sphere stays inside the mesh (the penalty method's share of the error); "
@@ -66,9 +68,10 @@ int run_hertz(const HertzOptions& opt) {
   for (size_t i = 0; i < hs.size(); ++i) {
     const auto& r = res[i];
     char b[400];
-    std::snprintf(b, sizeof b, "| %.2f | %d | %.3f | %.3f | %.3f | %.4f | %.4f | %+.1f %% | %.1f %% | %+.0f %% | %.2f |\n",
-                  hs[i] * 1e3, r.tets, r.hold_indentation * 1e3, r.hold_approach * 1e3, r.hold_depth * 1e3, r.hold_force,
-                  r.hold_hertz, 100 * r.rel_error, 100 * r.rms_loading_error, 100 * r.rel_error_elastic, r.ms_per_step);
+    std::snprintf(
+        b, sizeof b, "| %.2f | %d | %.3f | %.3f | %.3f | %.4f | %.4f | %+.1f %% | %.1f %% | %+.0f %% | %.2f |\n",
+        hs[i] * 1e3, r.tets, r.hold_indentation * 1e3, r.hold_approach * 1e3, r.hold_depth * 1e3, r.hold_force,
+        r.hold_hertz, 100 * r.rel_error, 100 * r.rms_loading_error, 100 * r.rel_error_elastic, r.ms_per_step);
     md << b;
   }
   sim::write_file_atomic((out / "hertz.md").string(), md.str());

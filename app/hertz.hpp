@@ -8,10 +8,10 @@
 namespace app {
 
 struct HertzOptions {
-  std::string scene;                  // one body, a probe moving down onto it
+  std::string scene;  // one body, a probe moving down onto it
   std::string out = "out/hertz";
   std::vector<std::string> sets;
-  std::vector<double> h;              // mesh spacings (m); empty: 5, 4, 3.2, 2.5 mm
+  std::vector<double> h;  // mesh spacings (m); empty: 5, 4, 3.2, 2.5 mm
   std::string backend = "osmesa";
   bool images = true;
   bool quiet = false;

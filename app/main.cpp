@@ -6,12 +6,12 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "runner.hpp"
 #include "hertz.hpp"
-#include "study.hpp"
+#include "runner.hpp"
 #include "sim/mesh/mesh_io.hpp"
 #include "sim/mesh/mesher.hpp"
 #include "sim/scene.hpp"
+#include "study.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/image.hpp"
 #endif
@@ -133,7 +133,8 @@ std::vector<sim::Method> parse_methods(const std::string& list) {
   std::string item;
   while (std::getline(ss, item, ','))
     if (!item.empty()) m.push_back(sim::parse_method(item));
-  if (m.empty()) throw sim::InputError("--methods: expected a comma-separated list of paper, linear, exponential, intersected");
+  if (m.empty())
+    throw sim::InputError("--methods: expected a comma-separated list of paper, linear, exponential, intersected");
   return m;
 }
 
@@ -163,17 +164,23 @@ int main(int argc, char** argv) {
   auto add_run_opts = [&](CLI::App* c) {
     c->add_option("SCENE", file, "scene file (.json)")->required();
     c->add_option("--out", ro.out, "output folder")->capture_default_str();
-    c->add_option("--frames", frames, "number of frames (overrides the scene's duration)")->check(CLI::Range(1, 10000000));
+    c->add_option("--frames", frames, "number of frames (overrides the scene's duration)")
+        ->check(CLI::Range(1, 10000000));
     c->add_option("--set", sets, "override a scene value: /json/pointer=VALUE (repeatable)");
-    c->add_option("--backend", ro.backend, "off-screen GL: osmesa | egl")->capture_default_str()->check(CLI::IsMember({"osmesa", "egl"}));
+    c->add_option("--backend", ro.backend, "off-screen GL: osmesa | egl")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"osmesa", "egl"}));
     c->add_option("--width", width, "image width (px)")->check(CLI::Range(16, 8192));
     c->add_option("--height", height, "image height (px)")->check(CLI::Range(16, 8192));
     c->add_flag("--no-hud", no_hud, "no HUD overlay");
-    c->add_option("--threads", threads, "threads for the FEM solve (bitwise the same result for any count; default: the "
-                                        "scene's simulation.solver.threads, 1)")->check(CLI::Range(1, 64));
+    c->add_option("--threads", threads,
+                  "threads for the FEM solve (bitwise the same result for any count; default: the "
+                  "scene's simulation.solver.threads, 1)")
+        ->check(CLI::Range(1, 64));
     c->add_flag("--no-images", no_images, "simulate and write CSV/JSON only");
     c->add_flag("-q,--quiet", ro.quiet, "no progress output");
-    c->add_flag("--resume", ro.resume, "continue the interrupted run in --out from its last complete frame (same command line)");
+    c->add_flag("--resume", ro.resume,
+                "continue the interrupted run in --out from its last complete frame (same command line)");
   };
   auto* run = app.add_subcommand("run", "Simulate a scene and render DIR/frame_NNNNN.png, forces.csv, run.json");
   add_run_opts(run);
@@ -193,41 +200,59 @@ int main(int argc, char** argv) {
   diff->add_option("A", da, "first PNG")->required();
   diff->add_option("B", db, "second PNG")->required();
   diff->add_option("--out", dout, "write a diff image (differing pixels red)");
-  diff->add_option("--tolerance", tol, "per-channel tolerance (0-255)")->capture_default_str()->check(CLI::Range(0, 255));
-  diff->add_option("--max-fraction", frac, "fraction of pixels allowed to differ")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  diff->add_option("--tolerance", tol, "per-channel tolerance (0-255)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 255));
+  diff->add_option("--max-fraction", frac, "fraction of pixels allowed to differ")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
 
   app::StudyOptions so;
   std::string knobs_list;
   std::vector<std::string> value_lists;
-  auto* study = app.add_subcommand("study", "Sweep accuracy knobs one at a time against a finest-settings reference: "
-                                            "DIR/study.csv, study.md, accuracy_vs_time.png");
+  auto* study = app.add_subcommand("study",
+                                   "Sweep accuracy knobs one at a time against a finest-settings reference: "
+                                   "DIR/study.csv, study.md, accuracy_vs_time.png");
   study->add_option("SCENE", so.scene, "scene file (.json)")->required();
   study->add_option("--out", so.out, "output folder")->capture_default_str();
-  study->add_option("--set", so.sets, "override a scene value for every configuration: /json/pointer=VALUE (repeatable)");
-  study->add_option("--knobs", knobs_list, "comma-separated subset of: resolution, dt, solver, precond, reuse, model, depth, lambda, mu, ramp, theta");
+  study->add_option("--set", so.sets,
+                    "override a scene value for every configuration: /json/pointer=VALUE (repeatable)");
+  study->add_option(
+      "--knobs", knobs_list,
+      "comma-separated subset of: resolution, dt, solver, precond, reuse, model, depth, lambda, mu, ramp, theta");
   study->add_option("--values", value_lists, "KNOB=V1,V2,… replaces a knob's values (repeatable), e.g. dt=2,1,0.5");
   study->add_option("--duration", so.duration, "simulated seconds per configuration (default: the scene's)")
       ->check(CLI::PositiveNumber);
-  study->add_option("--backend", so.backend, "off-screen GL for the plot: osmesa | egl")->capture_default_str()
+  study->add_option("--backend", so.backend, "off-screen GL for the plot: osmesa | egl")
+      ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
   study->add_flag("--no-images", no_images, "no accuracy_vs_time.png");
-  study->add_option("--error", so.error, "error of the Pareto front and the plot: force | displacement (better for "
-                                         "body-body scenes, whose net contact force is chaotic)")
-      ->capture_default_str()->check(CLI::IsMember({"force", "displacement"}));
-  study->add_option("--threads", threads, "threads for the FEM solve of every configuration (timings change, results do not)")
+  study
+      ->add_option("--error", so.error,
+                   "error of the Pareto front and the plot: force | displacement (better for "
+                   "body-body scenes, whose net contact force is chaotic)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"force", "displacement"}));
+  study
+      ->add_option("--threads", threads,
+                   "threads for the FEM solve of every configuration (timings change, results do not)")
       ->check(CLI::Range(1, 64));
   study->add_flag("-q,--quiet", so.quiet, "no progress output");
 
   app::HertzOptions ho;
   ho.scene = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json";
-  auto* hertz = app.add_subcommand("hertz", "Rigid sphere into an elastic block, per mesh spacing, against Hertz: "
-                                            "DIR/hertz.csv, hertz_curves.csv, hertz.md, hertz.png");
+  auto* hertz = app.add_subcommand("hertz",
+                                   "Rigid sphere into an elastic block, per mesh spacing, against Hertz: "
+                                   "DIR/hertz.csv, hertz_curves.csv, hertz.md, hertz.png");
   hertz->add_option("SCENE", ho.scene, "indentation scene (one body, a probe)")->capture_default_str();
   hertz->add_option("--out", ho.out, "output folder")->capture_default_str();
   hertz->add_option("--set", ho.sets, "override a scene value: /json/pointer=VALUE (repeatable)");
-  hertz->add_option("--h", ho.h, "mesh spacings in m (default 0.005 0.004 0.0032 0.0025)")->delimiter(',')
+  hertz->add_option("--h", ho.h, "mesh spacings in m (default 0.005 0.004 0.0032 0.0025)")
+      ->delimiter(',')
       ->check(CLI::PositiveNumber);
-  hertz->add_option("--backend", ho.backend, "osmesa | egl")->capture_default_str()->check(CLI::IsMember({"osmesa", "egl"}));
+  hertz->add_option("--backend", ho.backend, "osmesa | egl")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"osmesa", "egl"}));
   hertz->add_flag("--no-images", no_images, "no hertz.png");
   hertz->add_flag("-q,--quiet", ho.quiet, "no progress output");
 
@@ -235,7 +260,9 @@ int main(int argc, char** argv) {
   auto* demo = app.add_subcommand("demo", "Render the kidney-probe scene (scenes/fig6_kidney_probe.json)");
   demo->add_option("--out", demo_out, "output folder")->capture_default_str();
   demo->add_option("--frames", frames, "number of frames")->check(CLI::Range(1, 10000000));
-  demo->add_option("--backend", ro.backend, "osmesa | egl")->capture_default_str()->check(CLI::IsMember({"osmesa", "egl"}));
+  demo->add_option("--backend", ro.backend, "osmesa | egl")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"osmesa", "egl"}));
 
   try {
     app.parse(argc, argv);

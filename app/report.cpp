@@ -26,7 +26,6 @@ std::string short_num(double v) {
   return s;
 }
 
-
 std::string machine_line() {
   std::string cpu = "unknown CPU";
   std::ifstream f("/proc/cpuinfo");
@@ -46,9 +45,10 @@ std::string today() {
 }
 
 #ifdef SOFTCONTACT_HAVE_RENDER
-const render::Rgb kPalette[10] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f},
-                                {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f}, {0.55f, 0.35f, 0.2f}, {0.95f, 0.4f, 0.7f},
-                                {0.55f, 0.6f, 0.0f}, {0.45f, 0.45f, 0.45f}};  // ten: one per study knob, none repeated
+const render::Rgb kPalette[10] = {
+    {0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f},   {0.6f, 0.3f, 0.7f},
+    {0.9f, 0.55f, 0.0f}, {0.0f, 0.6f, 0.65f},  {0.55f, 0.35f, 0.2f}, {0.95f, 0.4f, 0.7f},
+    {0.55f, 0.6f, 0.0f}, {0.45f, 0.45f, 0.45f}};  // ten: one per study knob, none repeated
 void write_plot(const std::string& backend, const render::Plot& pl, const std::filesystem::path& file) {
   auto ctx = render::create_context(backend);
   render::Renderer renderer(*ctx);

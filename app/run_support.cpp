@@ -13,12 +13,17 @@ std::string hex64(uint64_t h) {
 }
 
 json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, double total_ms) {
-  return {{"detect", s.detect},   {"depth", s.depth},   {"penalty", s.penalty}, {"stage3", s.stage3},
-          {"stage4", s.stage4},   {"integrate", s.integrate},
+  return {{"detect", s.detect},
+          {"depth", s.depth},
+          {"penalty", s.penalty},
+          {"stage3", s.stage3},
+          {"stage4", s.stage4},
+          {"integrate", s.integrate},
           {"integrate_phases", {{"rotate", s.model.rotate}, {"assemble", s.model.assemble}, {"solve", s.model.solve}}},
-          {"render", render_ms},  {"encode", encode_ms}, {"total", total_ms}};
+          {"render", render_ms},
+          {"encode", encode_ms},
+          {"total", total_ms}};
 }
-
 
 std::string frame_name(int f) {
   char name[32];

@@ -33,18 +33,19 @@ struct Track {
   double max_depth = 0, last_depth = 0, conservation = 0;
   long long nan_count = 0;
   long long tunnelling = 0, fallbacks = 0, capped = 0;  // steps the probe tunnelled; depth fallbacks; capped bodies
-  std::deque<float> history;  // |F| per step over the HUD window
+  std::deque<float> history;                            // |F| per step over the HUD window
   sim::StepReport last;
-  std::ostringstream steps_csv;   // haptic mode: the per-step rows (forces_steps.csv)
-  long long next_tick = 1;        // haptic mode: index of the next tick (t = k / rate)
-  std::vector<double> haptic_ms;  // wall time per haptic evaluation
-  std::vector<sim::Vec3> haptic_f; // haptic force per tick (N)
-  std::string failed;         // non-empty: this method diverged and stopped (its message)
+  std::ostringstream steps_csv;     // haptic mode: the per-step rows (forces_steps.csv)
+  long long next_tick = 1;          // haptic mode: index of the next tick (t = k / rate)
+  std::vector<double> haptic_ms;    // wall time per haptic evaluation
+  std::vector<sim::Vec3> haptic_f;  // haptic force per tick (N)
+  std::string failed;               // non-empty: this method diverged and stopped (its message)
 };
 
 class Progress {
  public:
-  Progress(bool quiet, int frames) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), frames_(frames), t0_(Clock::now()) {}
+  Progress(bool quiet, int frames)
+      : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), frames_(frames), t0_(Clock::now()) {}
   void update(int done, double sim_t) {
     if (quiet_) return;
     const double el = ms_between(t0_, Clock::now()) / 1000.0;
@@ -57,7 +58,8 @@ class Progress {
     } else {
       const int pct = frames_ > 0 ? 100 * done / frames_ : 100;
       if (pct >= next_pct_ || done == frames_) {
-        std::fprintf(stderr, "softcontact: frame %d/%d (%d%%), t = %.3f s, ETA %.0f s\n", done, frames_, pct, sim_t, eta);
+        std::fprintf(stderr, "softcontact: frame %d/%d (%d%%), t = %.3f s, ETA %.0f s\n", done, frames_, pct, sim_t,
+                     eta);
         next_pct_ = pct + 10;
       }
     }

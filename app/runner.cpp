@@ -91,11 +91,15 @@ class Run {
     std::error_code ec;
     fs::create_directories(out, ec);
     if (ec || !fs::is_directory(out))
-      throw OutputError("--out " + opt.out + ": cannot create the output folder" + (ec ? " (" + ec.message() + ")" : ""));
+      throw OutputError("--out " + opt.out + ": cannot create the output folder" +
+                        (ec ? " (" + ec.message() + ")" : ""));
     // The run's signature: scene (with every override and default), methods, outputs. --resume
     // continues only a run with the same signature.
-    json sig_doc = {{"scene", scene.normalized}, {"methods", json::array()}, {"images", opt.images},
-                    {"backend", opt.backend}, {"compare", opt.compare}};
+    json sig_doc = {{"scene", scene.normalized},
+                    {"methods", json::array()},
+                    {"images", opt.images},
+                    {"backend", opt.backend},
+                    {"compare", opt.compare}};
     for (auto m : opt.methods) sig_doc["methods"].push_back(sim::method_name(m));
     if (opt.haptic_rate > 0) sig_doc["haptic_rate"] = opt.haptic_rate;
     const std::string sig_text = sig_doc.dump();
@@ -106,25 +110,32 @@ class Run {
       try {
         mk = json::parse(sim::read_text_file(marker.string(), 1 << 20));
       } catch (const std::exception&) {
-        throw sim::InputError(marker.string() + ": expected the marker of an earlier run in this folder (start it without --resume)");
+        throw sim::InputError(marker.string() +
+                              ": expected the marker of an earlier run in this folder (start it without --resume)");
       }
       if (!mk.is_object() || mk.value("signature", std::string()) != signature)
-        throw sim::InputError(marker.string() + ": the run in this folder was made with another scene, overrides or methods; expected the same command line");
+        throw sim::InputError(
+            marker.string() +
+            ": the run in this folder was made with another scene, overrides or methods; expected the same command line");
       if (opt.images)
         while (resume_from < scene.frames() && fs::is_regular_file(out / frame_name(resume_from), ec)) ++resume_from;
     } else {
       // Stale frames of an earlier run would mix with this one's.
       for (const auto& e : fs::directory_iterator(out, ec))
-        if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png") fs::remove(e.path(), ec);
+        if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png")
+          fs::remove(e.path(), ec);
     }
     // Also proves the folder is writable before any work is done.
     try {
-      sim::write_file_atomic(marker.string(), json({{"signature", signature}, {"scene", scene.file}, {"methods", sig_doc["methods"]},
-                                                    {"frames_planned", scene.frames()}}).dump(2) + "\n");
+      sim::write_file_atomic(marker.string(), json({{"signature", signature},
+                                                    {"scene", scene.file},
+                                                    {"methods", sig_doc["methods"]},
+                                                    {"frames_planned", scene.frames()}})
+                                                      .dump(2) +
+                                                  "\n");
     } catch (const std::runtime_error& e) {
       throw OutputError(std::string("cannot write to the output folder: ") + e.what());
     }
-
   }
 
   // One track a method, and the forces CSVs' headers.
@@ -144,7 +155,6 @@ class Run {
         tr->csv << csv_header();
       }
     }
-
   }
 
   // Frames are drawn on a thread of their own (the next frame's steps run meanwhile) and encoded
@@ -162,7 +172,6 @@ class Run {
 #else
     if (opt.images) throw sim::InputError("this build has no renderer: use --no-images");
 #endif
-
   }
 
   // One time step of every method still running (and, in haptic mode, its ticks up to the step's end).
@@ -224,9 +233,7 @@ class Run {
       }
       const int cols = std::max(1, ro.columns), rows = (static_cast<int>(tracks.size()) + cols - 1) / cols;
       const double aspect = (double(ro.width) / cols) / (double(ro.height) / rows);
-      if (!camera) {
-        camera = scene.render.camera ? *scene.render.camera : render::frame_all(snaps[0], 35, aspect);
-      }
+      if (!camera) { camera = scene.render.camera ? *scene.render.camera : render::frame_all(snaps[0], 35, aspect); }
       if (!replay) {  // a replayed frame only needed the camera
         std::vector<render::Panel> panels(tracks.size());
         for (size_t i = 0; i < tracks.size(); ++i) {
@@ -283,105 +290,110 @@ class Run {
   // like any run failure.
   int write_outputs() {
     try {
-    json methods = json::array();
-    std::vector<Continuity> cont;
-    for (auto& tr : tracks) {
-      cont.push_back(force_continuity(tr->f));
-      const Continuity& c = cont.back();
-      const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
-      sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
-      json hj = nullptr;
-      if (haptic) {
-        const std::string steps_name = opt.compare ? "forces_steps_" + tr->name + ".csv" : "forces_steps.csv";
-        sim::write_file_atomic((out / steps_name).string(), tr->steps_csv.str());
-        double mx = 0;
-        for (double v : tr->haptic_ms) mx = std::max(mx, v);
-        const Continuity hc = force_continuity(tr->haptic_f);
-        hj = {{"rate_hz", opt.haptic_rate},
-              {"samples", tr->haptic_ms.size()},
-              {"forces_csv", csv_name},
-              {"steps_csv", steps_name},
-              {"ms_median", analysis::median(tr->haptic_ms)},
-              {"ms_max", mx},
-              {"force_continuity", {{"max_jump_N", hc.max_jump}, {"rms_jump_N", hc.rms_jump}, {"mean_force_N", hc.mean_force}}}};
-      }
-      methods.push_back({{"method", tr->name},
-                         {"haptic", hj},
-                         {"forces_csv", csv_name},
-                         {"steps", tr->world.steps()},
-                         {"sim_time_s", tr->world.time()},
-                         {"wall_ms", times_json(tr->ms, render_ms / tracks.size(), encode_ms / tracks.size(), tr->ms.total())},
-                         {"max_residual_penetration_m", tr->last_depth},
-                         {"max_penetration_m", tr->max_depth},
-                         {"force_conservation_error", tr->conservation},
-                         {"nan_count", tr->nan_count},
-                         {"probe_tunnelling_steps", tr->tunnelling},
-                         {"depth_fallbacks", tr->fallbacks},
-                         {"momentum_capped", tr->capped},
-                         {"state_hash", hex64(tr->world.state_hash())},
-                         {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
-                         {"force_continuity",
-                          {{"max_jump_N", c.max_jump}, {"rms_jump_N", c.rms_jump}, {"mean_force_N", c.mean_force}}}});
-    }
-    sim::StageTimes sum;
-    for (auto& tr : tracks) sum += tr->ms;
-    json j;
-    const Track& first = *tracks[0];
-    std::string mnames;
-    for (auto& tr : tracks) mnames += (mnames.empty() ? "" : ",") + tr->name;
-    j["scene"] = scene.file;
-    j["scene_name"] = scene.name;
-    j["method"] = mnames;
-    j["params"] = {{"simulation", scene.normalized["simulation"]}, {"render", scene.normalized["render"]}};
-    j["steps"] = first.world.steps();
-    j["sim_time_s"] = first.world.time();
-    j["wall_ms"] = times_json(sum, render_ms, encode_ms, total_ms);
-    double resid = 0, cons = 0;
-    long long nans = 0;
-    for (auto& tr : tracks) resid = std::max(resid, tr->last_depth), cons = std::max(cons, tr->conservation), nans += tr->nan_count;
-    j["max_residual_penetration_m"] = resid;
-    j["force_conservation_error"] = cons;
-    j["nan_count"] = nans;
-    j["probe_tunnelling_steps"] = first.tunnelling;
-    j["depth_fallbacks"] = first.fallbacks;
-    j["momentum_capped"] = first.capped;
-    if (first.tunnelling > 0 && !opt.quiet)
-      std::cerr << "softcontact: warning: the probe moved more than its radius in " << first.tunnelling
-                << " steps (contacts can be missed; use a smaller dt or a slower path)\n";
-    j["state_hash"] = hex64(first.world.state_hash());
-    j["interrupted"] = stopped;
-    j["frames_written"] = opt.images ? frames_done : 0;
-    j["frames_planned"] = frames;
-    j["steps_planned"] = steps;
-    j["backend"] = opt.images ? opt.backend : "none";
-    if (!error.empty()) j["error"] = error;
-    if (opt.compare || tracks.size() > 1) j["methods"] = methods;
-    if (haptic) j["haptic"] = methods[0]["haptic"];
-
-    if (opt.compare && scene.probe) {
-      write_continuity(tracks, cont, out);
-#ifdef SOFTCONTACT_HAVE_RENDER
-      if (renderer) {
-        render::Plot pl;
-        pl.title = scene.name + ": probe feedback force |F| per time step (dt = " + std::to_string(dt * 1e3).substr(0, 5) + " ms)";
-        pl.xlabel = "t (s)";
-        pl.ylabel = "|F| (N)";
-        const render::Rgb palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f}};
-        for (size_t i = 0; i < tracks.size(); ++i) {
-          render::Plot::Series se;
-          se.name = tracks[i]->name;
-          se.color = palette[i % 4];
-          se.x = tracks[i]->t;
-          se.y = tracks[i]->fmag;
-          pl.series.push_back(std::move(se));
+      json methods = json::array();
+      std::vector<Continuity> cont;
+      for (auto& tr : tracks) {
+        cont.push_back(force_continuity(tr->f));
+        const Continuity& c = cont.back();
+        const std::string csv_name = opt.compare ? "forces_" + tr->name + ".csv" : "forces.csv";
+        sim::write_file_atomic((out / csv_name).string(), tr->csv.str());
+        json hj = nullptr;
+        if (haptic) {
+          const std::string steps_name = opt.compare ? "forces_steps_" + tr->name + ".csv" : "forces_steps.csv";
+          sim::write_file_atomic((out / steps_name).string(), tr->steps_csv.str());
+          double mx = 0;
+          for (double v : tr->haptic_ms) mx = std::max(mx, v);
+          const Continuity hc = force_continuity(tr->haptic_f);
+          hj = {{"rate_hz", opt.haptic_rate},
+                {"samples", tr->haptic_ms.size()},
+                {"forces_csv", csv_name},
+                {"steps_csv", steps_name},
+                {"ms_median", analysis::median(tr->haptic_ms)},
+                {"ms_max", mx},
+                {"force_continuity",
+                 {{"max_jump_N", hc.max_jump}, {"rms_jump_N", hc.rms_jump}, {"mean_force_N", hc.mean_force}}}};
         }
-        render::write_png((out / "force_continuity.png").string(),
-                          renderer->call([&](render::Renderer& R) { return R.plot(pl, 1200, 600); }));
+        methods.push_back(
+            {{"method", tr->name},
+             {"haptic", hj},
+             {"forces_csv", csv_name},
+             {"steps", tr->world.steps()},
+             {"sim_time_s", tr->world.time()},
+             {"wall_ms", times_json(tr->ms, render_ms / tracks.size(), encode_ms / tracks.size(), tr->ms.total())},
+             {"max_residual_penetration_m", tr->last_depth},
+             {"max_penetration_m", tr->max_depth},
+             {"force_conservation_error", tr->conservation},
+             {"nan_count", tr->nan_count},
+             {"probe_tunnelling_steps", tr->tunnelling},
+             {"depth_fallbacks", tr->fallbacks},
+             {"momentum_capped", tr->capped},
+             {"state_hash", hex64(tr->world.state_hash())},
+             {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
+             {"force_continuity",
+              {{"max_jump_N", c.max_jump}, {"rms_jump_N", c.rms_jump}, {"mean_force_N", c.mean_force}}}});
       }
+      sim::StageTimes sum;
+      for (auto& tr : tracks) sum += tr->ms;
+      json j;
+      const Track& first = *tracks[0];
+      std::string mnames;
+      for (auto& tr : tracks) mnames += (mnames.empty() ? "" : ",") + tr->name;
+      j["scene"] = scene.file;
+      j["scene_name"] = scene.name;
+      j["method"] = mnames;
+      j["params"] = {{"simulation", scene.normalized["simulation"]}, {"render", scene.normalized["render"]}};
+      j["steps"] = first.world.steps();
+      j["sim_time_s"] = first.world.time();
+      j["wall_ms"] = times_json(sum, render_ms, encode_ms, total_ms);
+      double resid = 0, cons = 0;
+      long long nans = 0;
+      for (auto& tr : tracks)
+        resid = std::max(resid, tr->last_depth), cons = std::max(cons, tr->conservation), nans += tr->nan_count;
+      j["max_residual_penetration_m"] = resid;
+      j["force_conservation_error"] = cons;
+      j["nan_count"] = nans;
+      j["probe_tunnelling_steps"] = first.tunnelling;
+      j["depth_fallbacks"] = first.fallbacks;
+      j["momentum_capped"] = first.capped;
+      if (first.tunnelling > 0 && !opt.quiet)
+        std::cerr << "softcontact: warning: the probe moved more than its radius in " << first.tunnelling
+                  << " steps (contacts can be missed; use a smaller dt or a slower path)\n";
+      j["state_hash"] = hex64(first.world.state_hash());
+      j["interrupted"] = stopped;
+      j["frames_written"] = opt.images ? frames_done : 0;
+      j["frames_planned"] = frames;
+      j["steps_planned"] = steps;
+      j["backend"] = opt.images ? opt.backend : "none";
+      if (!error.empty()) j["error"] = error;
+      if (opt.compare || tracks.size() > 1) j["methods"] = methods;
+      if (haptic) j["haptic"] = methods[0]["haptic"];
+
+      if (opt.compare && scene.probe) {
+        write_continuity(tracks, cont, out);
+#ifdef SOFTCONTACT_HAVE_RENDER
+        if (renderer) {
+          render::Plot pl;
+          pl.title = scene.name +
+                     ": probe feedback force |F| per time step (dt = " + std::to_string(dt * 1e3).substr(0, 5) + " ms)";
+          pl.xlabel = "t (s)";
+          pl.ylabel = "|F| (N)";
+          const render::Rgb palette[] = {
+              {0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.6f, 0.3f, 0.7f}};
+          for (size_t i = 0; i < tracks.size(); ++i) {
+            render::Plot::Series se;
+            se.name = tracks[i]->name;
+            se.color = palette[i % 4];
+            se.x = tracks[i]->t;
+            se.y = tracks[i]->fmag;
+            pl.series.push_back(std::move(se));
+          }
+          render::write_png((out / "force_continuity.png").string(),
+                            renderer->call([&](render::Renderer& R) { return R.plot(pl, 1200, 600); }));
+        }
 #endif
-    }
-    j["resumed_from_frame"] = resume_from;
-    sim::write_file_atomic((out / "run.json").string(), j.dump(2) + "\n");
+      }
+      j["resumed_from_frame"] = resume_from;
+      sim::write_file_atomic((out / "run.json").string(), j.dump(2) + "\n");
     } catch (const std::runtime_error& e) {
       std::cerr << "softcontact: run failed: " << (error.empty() ? "" : error + "; ") << "output: " << e.what() << "\n";
       return 1;
@@ -396,8 +408,8 @@ class Run {
       return 1;
     }
     if (!opt.quiet)
-      std::cerr << "softcontact: " << frames_done << " frames, " << steps_done << " steps in " << static_cast<long>(total_ms)
-                << " ms → " << out.string() << "\n";
+      std::cerr << "softcontact: " << frames_done << " frames, " << steps_done << " steps in "
+                << static_cast<long>(total_ms) << " ms → " << out.string() << "\n";
     return 0;
   }
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "sim/scene.hpp"
 #include "app/analysis/metrics.hpp"
+#include "sim/scene.hpp"
 
 namespace app {
 
@@ -19,11 +19,11 @@ struct RunOptions {
   std::string backend = "osmesa";
   std::vector<sim::Method> methods;  // one = `run`, several = `compare`
   bool compare = false;
-  bool images = true;                // false: simulate and write CSV/JSON only
+  bool images = true;  // false: simulate and write CSV/JSON only
   bool quiet = false;
-  bool resume = false;               // continue the interrupted run in `out` from its last complete frame
+  bool resume = false;  // continue the interrupted run in `out` from its last complete frame
   int threads_hint = 0;
-  double haptic_rate = 0;            // Hz; > 0: the decoupled haptic loop (forces.csv at this rate)
+  double haptic_rate = 0;  // Hz; > 0: the decoupled haptic loop (forces.csv at this rate)
 };
 
 // The output folder cannot be created or written: the run fails (exit code 1), it is not bad input.

@@ -15,12 +15,12 @@
 #include <optional>
 #include <sstream>
 
+#include "app/analysis/metrics.hpp"
 #include "report.hpp"
 #include "runner.hpp"
-#include "study_knobs.hpp"
 #include "sim/base/atomic_file.hpp"
-#include "app/analysis/metrics.hpp"
 #include "sim/world.hpp"
+#include "study_knobs.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
 #include "render/png_writer.hpp"
@@ -38,14 +38,14 @@ using analysis::median;
 // What a run records.
 struct RunData {
   std::vector<double> t;
-  std::vector<Vec3> F;                      // feedback force (probe) or net contact force on body 0, per step
-  std::vector<std::vector<sim::MatX3>> x;   // reference only: per sample, per body, displacement x − X
-  std::vector<std::vector<Vec3>> u;         // configurations: per sample, the region points' displacements
-  std::vector<std::vector<uint8_t>> ever;   // reference only: per body, vertex ever colliding
+  std::vector<Vec3> F;                     // feedback force (probe) or net contact force on body 0, per step
+  std::vector<std::vector<sim::MatX3>> x;  // reference only: per sample, per body, displacement x − X
+  std::vector<std::vector<Vec3>> u;        // configurations: per sample, the region points' displacements
+  std::vector<std::vector<uint8_t>> ever;  // reference only: per body, vertex ever colliding
   double max_depth = 0, cg_mean = 0;
-  sim::StageTimes med;                      // medians per stage
-  double ms_step = 0, ms_mean = 0;           // median and mean wall time of a step
-  std::string failed;                       // non-empty: the configuration diverged (its message)
+  sim::StageTimes med;              // medians per stage
+  double ms_step = 0, ms_mean = 0;  // median and mean wall time of a step
+  std::string failed;               // non-empty: the configuration diverged (its message)
   int tets = 0, vertices = 0, steps = 0;
   double dt = 0;
   long long tunnelling = 0;
@@ -88,7 +88,8 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
   std::vector<std::vector<sim::Attachment>> emb(nb);
   if (region)
     for (int b = 0; b < nb; ++b)
-      emb[b] = sim::embed_points(w.bodies()[b]->cfg.mesh.V, w.bodies()[b]->cfg.mesh.T, region->verts[b], region->rest[b]);
+      emb[b] =
+          sim::embed_points(w.bodies()[b]->cfg.mesh.V, w.bodies()[b]->cfg.mesh.T, region->verts[b], region->rest[b]);
   else
     for (int b = 0; b < nb; ++b) d.ever.emplace_back(w.bodies()[b]->num_vertices(), 0);
   std::vector<long long> sample_step;
@@ -170,13 +171,14 @@ std::string csv_text(const std::vector<Row>& rows) {
        "tunnelling_steps,pareto,failed\n";
   for (const auto& r : rows) {
     const auto& d = r.d;
-    o << r.knob << "," << r.value << "," << r.baseline << "," << r.reference << "," << d.tets << "," << d.vertices << ","
-      << num(d.dt) << "," << d.steps << "," << num(d.ms_step) << "," << num(d.med.detect) << "," << num(d.med.depth) << ","
-      << num(d.med.penalty) << "," << num(d.med.stage3) << "," << num(d.med.stage4) << "," << num(d.med.integrate) << ","
-      << num(d.med.model.rotate) << "," << num(d.med.model.assemble) << "," << num(d.med.model.solve) << ","
-      << num(d.med.contact()) << "," << num(d.ms_mean) << "," << num(r.cost()) << "," << num(d.cg_mean) << "," << num(r.force_err) << "," << num(r.disp_err) << ","
-      << num(d.max_depth) << "," << num(r.jump) << "," << d.tunnelling << "," << r.pareto << ",\""
-      << (d.failed.empty() ? "" : "diverged") << "\"\n";
+    o << r.knob << "," << r.value << "," << r.baseline << "," << r.reference << "," << d.tets << "," << d.vertices
+      << "," << num(d.dt) << "," << d.steps << "," << num(d.ms_step) << "," << num(d.med.detect) << ","
+      << num(d.med.depth) << "," << num(d.med.penalty) << "," << num(d.med.stage3) << "," << num(d.med.stage4) << ","
+      << num(d.med.integrate) << "," << num(d.med.model.rotate) << "," << num(d.med.model.assemble) << ","
+      << num(d.med.model.solve) << "," << num(d.med.contact()) << "," << num(d.ms_mean) << "," << num(r.cost()) << ","
+      << num(d.cg_mean) << "," << num(r.force_err) << "," << num(r.disp_err) << "," << num(d.max_depth) << ","
+      << num(r.jump) << "," << d.tunnelling << "," << r.pareto << ",\"" << (d.failed.empty() ? "" : "diverged")
+      << "\"\n";
   }
   return o.str();
 }
@@ -293,7 +295,8 @@ int run_study(const StudyOptions& opt) {
     by_disp = true;
     say("the reference has no contact force: the Pareto front and the plot use the displacement error");
   }
-  say("reference: " + num(ref.d.ms_mean) + " ms/step (mean), " + std::to_string(region.size()) + " contact-region points");
+  say("reference: " + num(ref.d.ms_mean) + " ms/step (mean), " + std::to_string(region.size()) +
+      " contact-region points");
 
   auto continuity_of = [](const RunData& d) {
     const Continuity c = force_continuity(d.F);
@@ -318,8 +321,8 @@ int run_study(const StudyOptions& opt) {
     } else {
       if (!run_config(p.scene ? *p.scene : base, sample_t, &region, row.d)) {
         write_csv();
-        std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the "
-                  << rows.size() << " finished rows\n";
+        std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the " << rows.size()
+                  << " finished rows\n";
         return 1;
       }
       row.force_err = ref_f2 > 0 ? analysis::relative_l2_resampled(ref.d.t, ref.d.F, row.d.t, row.d.F) : NAN;
@@ -345,8 +348,8 @@ int run_study(const StudyOptions& opt) {
     Row again;
     if (!run_config(base, sample_t, nullptr, again.d)) {
       write_csv();
-      std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the "
-                << rows.size() << " finished rows\n";
+      std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the " << rows.size()
+                << " finished rows\n";
       return 1;
     }
     if (again.d.failed.empty()) first_cost = rows[it->second].cost(), repeat_cost = again.cost();
@@ -355,8 +358,7 @@ int run_study(const StudyOptions& opt) {
   // Pareto front over distinct configurations: cost against the chosen error.
   {
     std::vector<double> c, e;
-    for (const auto& r : rows)
-      c.push_back(r.cost()), e.push_back(r.error(by_disp));
+    for (const auto& r : rows) c.push_back(r.cost()), e.push_back(r.error(by_disp));
     const auto front = analysis::pareto_front(c, e);
     for (size_t i = 0; i < rows.size(); ++i) rows[i].pareto = front[i];
   }
@@ -368,11 +370,13 @@ int run_study(const StudyOptions& opt) {
      << "Scene `" << opt.scene << "`, " << num(base.duration) << " s simulated; measured " << today() << " on "
      << machine_line() << ", one thread.\n\n"
      << "Reference: the finest setting of every knob (" << ref_desc << "): " << ref.d.tets << " tets, "
-     << num(ref.d.ms_mean) << " ms per step (mean). Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
-     << "- **force error**: relative L2 error of the " << (base.probe ? "probe's feedback force" : "net contact force on " + base.bodies[0].name)
+     << num(ref.d.ms_mean)
+     << " ms per step (mean). Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
+     << "- **force error**: relative L2 error of the "
+     << (base.probe ? "probe's feedback force" : "net contact force on " + base.bodies[0].name)
      << " over the run, against the reference, resampled at the reference's steps;\n"
-     << "- **displacement error**: relative RMS error of the displacement of the contact region (the "
-     << region.size() << " points that collided in the reference), every " << num(interval * 1e3) << " ms;\n"
+     << "- **displacement error**: relative RMS error of the displacement of the contact region (the " << region.size()
+     << " points that collided in the reference), every " << num(interval * 1e3) << " ms;\n"
      << "- **max depth**: the deepest residual penetration of the run;\n"
      << "- **jump**: RMS step-to-step change of the force over its mean (force continuity; lower is smoother; it "
         "depends on the time step);\n"
@@ -383,7 +387,8 @@ int run_study(const StudyOptions& opt) {
         "mean wall time per simulated millisecond (mean step × 1 ms / dt), the cost of the run, compared across time "
         "steps (the median says little when bodies sleep between contacts);\n"
      << "- **Pareto**: ◆ = no other row is both cheaper (ms/sim ms) and more accurate ("
-     << (by_disp ? "displacement" : "force") << " error; `--error` chooses). Timings of rows "
+     << (by_disp ? "displacement" : "force")
+     << " error; `--error` chooses). Timings of rows "
         "within a few per cent of each other are within the machine's noise.\n\n"
      << "| knob | value | tets | dt (ms) | ms/step | contact (ms) | rotate / assemble / solve (ms) | CG its | ms/sim ms | "
         "force error | displacement error | max depth (mm) | jump | Pareto |\n"
@@ -391,20 +396,22 @@ int run_study(const StudyOptions& opt) {
   for (const auto& r : rows) {
     char b[640];
     const sim::PhaseTimes& m = r.d.med.model;
-    std::snprintf(b, sizeof b,
-                  "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f / %.3f / %.3f | %.1f | %.3f | %.3g | %.3g | %.3f | %.3g | %s |\n",
-                  r.knob.c_str(), r.value.c_str(), r.baseline ? " *scene*" : "", r.d.tets, r.d.dt * 1e3, r.d.ms_step,
-                  r.d.med.contact(), m.rotate, m.assemble, m.solve, r.d.cg_mean, r.cost(), r.force_err, r.disp_err,
-                  r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
+    std::snprintf(
+        b, sizeof b,
+        "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f / %.3f / %.3f | %.1f | %.3f | %.3g | %.3g | %.3f | %.3g | %s |\n",
+        r.knob.c_str(), r.value.c_str(), r.baseline ? " *scene*" : "", r.d.tets, r.d.dt * 1e3, r.d.ms_step,
+        r.d.med.contact(), m.rotate, m.assemble, m.solve, r.d.cg_mean, r.cost(), r.force_err, r.disp_err,
+        r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
     md << b;
     if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |  |  |\n";
   }
   if (std::isfinite(repeat_cost) && first_cost > 0) {
     char b[320];
-    std::snprintf(b, sizeof b,
-                  "\nThe scene's own settings, run again after every row: %.3f ms/sim ms against %.3f the first time "
-                  "(%+.0f %%) — cost differences between rows smaller than that are this machine's noise, not the knob.\n",
-                  repeat_cost, first_cost, 100.0 * (repeat_cost / first_cost - 1.0));
+    std::snprintf(
+        b, sizeof b,
+        "\nThe scene's own settings, run again after every row: %.3f ms/sim ms against %.3f the first time "
+        "(%+.0f %%) — cost differences between rows smaller than that are this machine's noise, not the knob.\n",
+        repeat_cost, first_cost, 100.0 * (repeat_cost / first_cost - 1.0));
     md << b;
   }
   md << "\nKnobs: ";

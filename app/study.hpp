@@ -12,15 +12,15 @@
 namespace app {
 
 struct StudyOptions {
-  std::string scene;                  // scene file
+  std::string scene;  // scene file
   std::string out = "out/study";
-  std::vector<std::string> sets;      // overrides applied to every configuration
-  std::vector<std::string> knobs;     // empty: every knob the scene supports
+  std::vector<std::string> sets;                           // overrides applied to every configuration
+  std::vector<std::string> knobs;                          // empty: every knob the scene supports
   std::map<std::string, std::vector<std::string>> values;  // knob -> values (replaces the defaults)
-  double duration = 0;                // s; 0: the scene's
-  std::string error = "force";        // the error of the Pareto front and the plot: force | displacement
-  std::string backend = "osmesa";     // for the plot
-  bool images = true;                 // false: no accuracy_vs_time.png
+  double duration = 0;                                     // s; 0: the scene's
+  std::string error = "force";     // the error of the Pareto front and the plot: force | displacement
+  std::string backend = "osmesa";  // for the plot
+  bool images = true;              // false: no accuracy_vs_time.png
   bool quiet = false;
 };
 

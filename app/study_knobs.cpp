@@ -1,7 +1,7 @@
 #include "study_knobs.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "report.hpp"
@@ -20,8 +20,7 @@ double to_number(const std::string& v) {
     size_t used = 0;
     const double d = std::stod(v, &used);
     if (used == v.size() && std::isfinite(d)) return d;
-  } catch (const std::exception&) {
-  }
+  } catch (const std::exception&) {}
   return std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -32,7 +31,11 @@ namespace {
 Knob bounded_knob(const std::string& name, const std::string& what, std::vector<std::string> values,
                   std::string baseline, std::string finest, const std::string& pointer, double lo, double hi,
                   const std::string& expected) {
-  return {name, what, std::move(values), std::move(baseline), std::move(finest),
+  return {name,
+          what,
+          std::move(values),
+          std::move(baseline),
+          std::move(finest),
           [name, pointer, lo, hi, expected](const std::string& v) {
             const double d = to_number(v);
             if (!(d >= lo && d <= hi))
@@ -46,7 +49,11 @@ Knob choice_knob(const std::string& name, const std::string& what, std::vector<s
                  std::string baseline, std::string finest, const std::string& pointer) {
   std::string expected;
   for (const auto& v : values) expected += (expected.empty() ? "" : " or ") + v;
-  return {name, what, values, std::move(baseline), std::move(finest),
+  return {name,
+          what,
+          values,
+          std::move(baseline),
+          std::move(finest),
           [name, pointer, values, expected](const std::string& v) {
             if (std::find(values.begin(), values.end(), v) == values.end())
               throw sim::InputError("--values " + name + ": expected " + expected + ", found '" + v + "'");
@@ -72,7 +79,11 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
     if (m.contains("h")) hs.emplace_back(static_cast<int>(i), m["h"].get<double>());
   }
   if (!hs.empty())
-    k.push_back({"resolution", "mesh spacing h × value (every procedural mesh)", {"2", "1.5", "1", "0.75"}, "1", "",
+    k.push_back({"resolution",
+                 "mesh spacing h × value (every procedural mesh)",
+                 {"2", "1.5", "1", "0.75"},
+                 "1",
+                 "",
                  [hs](const std::string& v) {
                    const double f = parse_number("resolution", v);
                    std::vector<std::string> s;
@@ -87,10 +98,12 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
   for (const auto& b : base.bodies) any_fem |= b.model == "corotational";
   if (any_fem) {
     const auto& so = base.world.solver;
-    k.push_back({"solver", "CG relative tolerance / iteration cap",
+    k.push_back({"solver",
+                 "CG relative tolerance / iteration cap",
                  {short_num(1e-2) + "/60", short_num(1e-3) + "/60", short_num(1e-4) + "/60", short_num(1e-5) + "/60",
                   short_num(1e-6) + "/300"},  // formatted as the baseline is, so it is found among them
-                 short_num(so.cg_tolerance) + "/" + std::to_string(so.cg_max_iterations), "1e-8/2000",
+                 short_num(so.cg_tolerance) + "/" + std::to_string(so.cg_max_iterations),
+                 "1e-8/2000",
                  [](const std::string& v) {
                    const auto slash = v.find('/');
                    const double tol = parse_number("solver", v.substr(0, slash));
@@ -105,15 +118,20 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                             so.preconditioner == sim::Preconditioner::Ssor ? "ssor" : "block_jacobi", "",
                             "/simulation/solver/preconditioner"));
     k.push_back(bounded_knob("reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
-                             {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2), short_num(0.1)}, short_num(so.stiffness_reuse),
-                             "0", "/simulation/solver/stiffness_reuse", 0, 0.1, "an angle in [0, 0.1] rad"));
+                             {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2), short_num(0.1)},
+                             short_num(so.stiffness_reuse), "0", "/simulation/solver/stiffness_reuse", 0, 0.1,
+                             "an angle in [0, 0.1] rad"));
   }
   const int nb = static_cast<int>(base.bodies.size());
   std::vector<int> two_way;  // XPBD reports no reactions: its rows attach one way
   for (int i = 0; i < nb; ++i)
     if (base.bodies[i].attach_two_way) two_way.push_back(i);
-  k.push_back({"model", two_way.empty() ? "deformable model of every body" : "deformable model of every body (XPBD: attachments one way)",
-               {"corotational", "xpbd"}, base.bodies[0].model, "corotational",
+  k.push_back({"model",
+               two_way.empty() ? "deformable model of every body"
+                               : "deformable model of every body (XPBD: attachments one way)",
+               {"corotational", "xpbd"},
+               base.bodies[0].model,
+               "corotational",
                [nb, two_way](const std::string& v) {
                  if (v != "corotational" && v != "xpbd")
                    throw sim::InputError("--values model: expected corotational or xpbd, found '" + v + "'");
@@ -132,8 +150,8 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                           "/simulation/response/attenuation"));
     k.push_back(unit_knob("mu", "μ, share of a body's points that respond (stage 4)", {"0.1", "0.3", "0.6"}, rp.mu,
                           "/simulation/response/mu"));
-    k.push_back(unit_knob("ramp", "stage 3's share ramp, × the mean edge (0: eq. 3–4 as printed)", {"0", "0.03", "0.1", "0.3"},
-                          rp.share_ramp, "/simulation/response/share_ramp"));
+    k.push_back(unit_knob("ramp", "stage 3's share ramp, × the mean edge (0: eq. 3–4 as printed)",
+                          {"0", "0.03", "0.1", "0.3"}, rp.share_ramp, "/simulation/response/share_ramp"));
   }
   if ((rp.method == sim::Method::Paper || rp.method == sim::Method::Intersected) && rp.effective_mass) {
     // θ trades depth for a calmer resting contact (fewer CG iterations): README, speed section.
@@ -154,8 +172,9 @@ void finish_knobs(std::vector<Knob>& k) {
       for (const auto& v : kn.values) m = std::min(m, parse_number(kn.name, v));
       for (const auto& v : kn.values)
         if (parse_number(kn.name, v) == m) kn.finest = v;
-      std::sort(kn.values.begin(), kn.values.end(),
-                [&](const std::string& a, const std::string& b) { return parse_number(kn.name, a) > parse_number(kn.name, b); });
+      std::sort(kn.values.begin(), kn.values.end(), [&](const std::string& a, const std::string& b) {
+        return parse_number(kn.name, a) > parse_number(kn.name, b);
+      });
     }
   }
 }

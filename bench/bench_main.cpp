@@ -24,9 +24,9 @@ const std::string kScenes = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/";
 
 // One step of a ball under a probe press, by mesh size (arg = lattice spacing in 0.1 mm), for
 // the time-per-tet scaling. Every size steps the same simulated window, steps 60–260 (the probe
-// arrives at step 50): a fixed iteration count, and each repetition builds its own ball. (Letting
-// the library choose the count measured the 1k ball over ~10 000 steps, mostly at rest, and the
-// 62k one over the ~80 steps right after the press.)
+// arrives at step 50): a fixed iteration count, and each repetition builds its own ball. (The
+// library's own count would time a small ball mostly at rest and a large one only right after
+// the press.)
 void BM_ModelStep(benchmark::State& st, Method m, double share_ramp) {
   WorldConfig wc;
   wc.response.method = m;
@@ -70,9 +70,27 @@ void BM_ModelStep(benchmark::State& st, Method m, double share_ramp) {
 // Lattice spacings 11, 7, 4.4, 2.8 mm: about 1k, 4k, 16k and 64k tets (`make bench` prints the
 // log–log slope of each method's four sizes in summary.txt).
 // paper_ramp: stage 3's share ramp at 0.1 of the mean edge (sim/METHOD.md, Listing 1, 7.).
-BENCHMARK_CAPTURE(BM_ModelStep, paper, Method::Paper, 0.0)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
-BENCHMARK_CAPTURE(BM_ModelStep, paper_ramp, Method::Paper, 0.1)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
-BENCHMARK_CAPTURE(BM_ModelStep, intersected, Method::Intersected, 0.0)->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
+BENCHMARK_CAPTURE(BM_ModelStep, paper, Method::Paper, 0.0)
+    ->Arg(110)
+    ->Arg(70)
+    ->Arg(44)
+    ->Arg(28)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(200);
+BENCHMARK_CAPTURE(BM_ModelStep, paper_ramp, Method::Paper, 0.1)
+    ->Arg(110)
+    ->Arg(70)
+    ->Arg(44)
+    ->Arg(28)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(200);
+BENCHMARK_CAPTURE(BM_ModelStep, intersected, Method::Intersected, 0.0)
+    ->Arg(110)
+    ->Arg(70)
+    ->Arg(44)
+    ->Arg(28)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(200);
 
 // Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
 // the time the paper's accuracy costs over the baselines, the model integration excluded.
@@ -107,36 +125,62 @@ void BM_SceneStep(benchmark::State& st, const char* scene, Method m, int warm, c
   st.counters["cg_iterations"] = double(iterations) / n;
 }
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper, "fig4_two_tumours.json", Method::Paper, 50)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SceneStep, fig4_intersected, "fig4_two_tumours.json", Method::Intersected, 50)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SceneStep, fig4_linear, "fig4_two_tumours.json", Method::Linear, 50)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper, "fig6_kidney_probe.json", Method::Paper, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
-BENCHMARK_CAPTURE(BM_SceneStep, fig6_intersected, "fig6_kidney_probe.json", Method::Intersected, 1450)->Unit(benchmark::kMillisecond)->Iterations(50);
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_intersected, "fig4_two_tumours.json", Method::Intersected, 50)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_linear, "fig4_two_tumours.json", Method::Linear, 50)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper, "fig6_kidney_probe.json", Method::Paper, 1450)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_intersected, "fig6_kidney_probe.json", Method::Intersected, 1450)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
 // Stage 3's share ramp (an option, sim/METHOD.md Listing 1, 7.): the same window with fewer colliding-set changes.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_ramp, "fig6_kidney_probe.json", Method::Paper, 1450,
-                  "/simulation/response/share_ramp=0.1")->Unit(benchmark::kMillisecond)->Iterations(50);
+                  "/simulation/response/share_ramp=0.1")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
 // The ramp at 0.03 of the mean edge, which the study finds as accurate as the printed stage 3 on fig5.
+// clang-format off
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_ramp0.03, "fig6_kidney_probe.json", Method::Paper, 1450,
-                  "/simulation/response/share_ramp=0.03")->Unit(benchmark::kMillisecond)->Iterations(50);
-// The lagged stiffness at the previous default, 1e-3 rad (the default is 1e-2 since 2026-12-16,
-// README history item 21): what the longer lag buys on the same window.
+                  "/simulation/response/share_ramp=0.03")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
+// The lagged stiffness at 1e-3 rad beside the default 1e-2: what the longer lag buys on the same window.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_reuse1e-3, "fig6_kidney_probe.json", Method::Paper, 1450,
-                  "/simulation/solver/stiffness_reuse=0.001")->Unit(benchmark::kMillisecond)->Iterations(50);
+                  "/simulation/solver/stiffness_reuse=0.001")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
+// clang-format on
 // Both cores (solver.threads = 2): the same state bit for bit, wall time side by side.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_2threads, "fig6_kidney_probe.json", Method::Paper, 1450,
-                  "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
+                  "/simulation/solver/threads=2")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper_2threads, "fig4_two_tumours.json", Method::Paper, 50,
-                  "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->UseRealTime();
+                  "/simulation/solver/threads=2")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 // The CG preconditioner, side by side: block Jacobi (its matrix-vector products on the pool)
 // against the default SSOR (serial sweeps, fewer iterations); the same tolerance.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_jacobi, "fig6_kidney_probe.json", Method::Paper, 1450,
-                  "/simulation/solver/preconditioner=block_jacobi")->Unit(benchmark::kMillisecond)->Iterations(50);
+                  "/simulation/solver/preconditioner=block_jacobi")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
 BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper_jacobi, "fig4_two_tumours.json", Method::Paper, 50,
-                  "/simulation/solver/preconditioner=block_jacobi")->Unit(benchmark::kMillisecond);
+                  "/simulation/solver/preconditioner=block_jacobi")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_jacobi_2threads, "fig6_kidney_probe.json", Method::Paper, 1450,
-                  "/simulation/solver/preconditioner=block_jacobi", "/simulation/solver/threads=2")->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
+                  "/simulation/solver/preconditioner=block_jacobi", "/simulation/solver/threads=2")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50)
+    ->UseRealTime();
 // Self-collision is an effect the scene pays for only when it asks: fig6 with it on.
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_self, "fig6_kidney_probe.json", Method::Paper, 1450,
-                  "/simulation/effects/self_collision=true")->Unit(benchmark::kMillisecond)->Iterations(50);
+                  "/simulation/effects/self_collision=true")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
 
 // Does the contact pipeline grow with the contact region or with the body? A kidney meshed at
 // spacing arg (0.1 mm), hilum fixed, the fig6 probe (r = 6 mm) held 2 mm into its top: per step,
@@ -189,8 +233,16 @@ void BM_ContactScaling(benchmark::State& st, Method m) {
   st.counters["colliding"] = double(colliding) / n;
   st.counters["haptic_us"] = 1e3 * haptic / n;
 }
-BENCHMARK_CAPTURE(BM_ContactScaling, paper, Method::Paper)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond)->Iterations(10);
-BENCHMARK_CAPTURE(BM_ContactScaling, intersected, Method::Intersected)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK_CAPTURE(BM_ContactScaling, paper, Method::Paper)
+    ->Arg(50)
+    ->Arg(25)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10);
+BENCHMARK_CAPTURE(BM_ContactScaling, intersected, Method::Intersected)
+    ->Arg(50)
+    ->Arg(25)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10);
 
 // Simulate only what the scene calls for: a large idle body beside the fig5 scene.
 void BM_IdleBody(benchmark::State& st) {
@@ -224,8 +276,8 @@ void BM_HapticFeedback(benchmark::State& st) {
 }
 BENCHMARK(BM_HapticFeedback)->Unit(benchmark::kMicrosecond);
 
-// A fixed window (steps 400–600, the probe on the tumour): with as many iterations as the library
-// chose, a long run went on into a later phase and /0 read 0.0025 or 0.27 ms from run to run.
+// A fixed window (steps 400–600, the probe on the tumour): the library's own iteration count would
+// run on into later phases of the path, a different window from run to run.
 BENCHMARK(BM_IdleBody)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 #ifdef SOFTCONTACT_HAVE_RENDER
@@ -323,8 +375,7 @@ void BM_RenderOnly(benchmark::State& st) {
   p.frame = &snap;
   p.camera = render::frame_all(snap, 35, 16.0 / 9);
   // Second argument 1: into one reused image (as `softcontact run` renders); 0: a fresh image a
-  // frame (3.7 MB allocated, zero-filled and faulted in each time), the way frames were rendered
-  // before render_into.
+  // frame (3.7 MB allocated, zero-filled and faulted in each time).
   render::Image img;
   for (auto _ : st) {
     if (st.range(1)) R.render_into({p}, o, img);
@@ -332,7 +383,14 @@ void BM_RenderOnly(benchmark::State& st) {
     benchmark::DoNotOptimize(img.rgba.data());
   }
 }
-BENCHMARK(BM_RenderOnly)->Args({0, 1})->Args({0, 0})->Args({4, 1})->Args({4, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(30);
+BENCHMARK(BM_RenderOnly)
+    ->Args({0, 1})
+    ->Args({0, 0})
+    ->Args({4, 1})
+    ->Args({4, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(30);
 #endif
 }  // namespace
 

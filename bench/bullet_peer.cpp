@@ -4,13 +4,13 @@
 // the deepest residual penetration (max over vertices of R − |x − c|, the same formula for both),
 // and the force continuity (RMS step-to-step jump of the probe force / its mean).
 // Built only when Debian's libbullet-dev (float64 libraries) is installed.
-#include <btBulletDynamicsCommon.h>
 #include <BulletSoftBody/btDeformableBodySolver.h>
 #include <BulletSoftBody/btDeformableCorotatedForce.h>
 #include <BulletSoftBody/btDeformableMultiBodyConstraintSolver.h>
 #include <BulletSoftBody/btDeformableMultiBodyDynamicsWorld.h>
 #include <BulletSoftBody/btSoftBodyHelpers.h>
 #include <BulletSoftBody/btSoftBodyRigidBodyCollisionConfiguration.h>
+#include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
 #include <chrono>
@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
+#include "app/analysis/metrics.hpp"
 #include "sim/base/atomic_file.hpp"
 #include "sim/models/model_factory.hpp"
 #include "sim/scene.hpp"
-#include "app/analysis/metrics.hpp"
 
 using namespace sim;
 using namespace analysis;
@@ -36,9 +36,9 @@ namespace {
 
 struct Result {
   std::string engine;
-  std::vector<double> ms;       // per step
-  std::vector<Vec3> force;      // probe force per step
-  double max_pen = 0;           // m
+  std::vector<double> ms;   // per step
+  std::vector<Vec3> force;  // probe force per step
+  double max_pen = 0;       // m
   double median() const { return analysis::median(ms); }
   double mean() const {
     double s = 0;
@@ -66,8 +66,8 @@ ProbePath shifted(const ProbePath& p, double t0) {
 }
 
 // Each engine advances one step at a time; main() alternates them step by step, so a noisy
-// neighbour on a shared machine slows both alike (whole runs one after the other measured
-// ratios from 0.8 to 1.3 between two invocations).
+// neighbour on a shared machine slows both alike (whole runs one after the other give
+// ratios that vary from one invocation to the next).
 class Ours {
  public:
   Ours(const Scene& s, const ProbePath& path) : w_(s.world), radius_(s.probe->radius) {
@@ -102,10 +102,12 @@ class Bullet {
     std::ostringstream node, ele;
     node.precision(17);
     node << b.mesh.V.rows() << " 3 0 0\n";
-    for (int i = 0; i < b.mesh.V.rows(); ++i) node << i << " " << b.mesh.V(i, 0) << " " << b.mesh.V(i, 1) << " " << b.mesh.V(i, 2) << "\n";
+    for (int i = 0; i < b.mesh.V.rows(); ++i)
+      node << i << " " << b.mesh.V(i, 0) << " " << b.mesh.V(i, 1) << " " << b.mesh.V(i, 2) << "\n";
     ele << b.mesh.T.rows() << " 4 0\n";
     for (int t = 0; t < b.mesh.T.rows(); ++t)
-      ele << t << " " << b.mesh.T(t, 0) << " " << b.mesh.T(t, 1) << " " << b.mesh.T(t, 2) << " " << b.mesh.T(t, 3) << "\n";
+      ele << t << " " << b.mesh.T(t, 0) << " " << b.mesh.T(t, 1) << " " << b.mesh.T(t, 2) << " " << b.mesh.T(t, 3)
+          << "\n";
     const std::string node_s = node.str(), ele_s = ele.str();
 
     config = new btSoftBodyRigidBodyCollisionConfiguration();
@@ -274,15 +276,17 @@ int main(int argc, char** argv) {
     std::ostringstream o;
     o << "engine,median_ms_step,mean_ms_step,max_penetration_m,mean_force_N,force_jump_over_mean\n";
     for (const Result* r : {&ours, &bullet}) {
-      std::printf("%-24s median %7.3f ms/step, mean %7.3f, max penetration %.3f mm, mean |F| %.4f N, RMS jump / mean %.3f\n",
-                  r->engine.c_str(), r->median(), r->mean(), r->max_pen * 1e3, r->mean_force(), r->jump_over_mean());
+      std::printf(
+          "%-24s median %7.3f ms/step, mean %7.3f, max penetration %.3f mm, mean |F| %.4f N, RMS jump / mean %.3f\n",
+          r->engine.c_str(), r->median(), r->mean(), r->max_pen * 1e3, r->mean_force(), r->jump_over_mean());
       char b[256];
       std::snprintf(b, sizeof b, "%s,%.6g,%.6g,%.6g,%.6g,%.6g\n", r->engine.c_str(), r->median(), r->mean(), r->max_pen,
                     r->mean_force(), r->jump_over_mean());
       o << b;
     }
     std::printf("ratio Bullet / softcontact: median step %.2f, mean step %.2f, max penetration %.2f\n",
-                bullet.median() / ours.median(), bullet.mean() / ours.mean(), bullet.max_pen / std::max(ours.max_pen, 1e-12));
+                bullet.median() / ours.median(), bullet.mean() / ours.mean(),
+                bullet.max_pen / std::max(ours.max_pen, 1e-12));
     if (!csv.empty()) write_file_atomic(csv, o.str());
   } catch (const InputError& e) {
     std::fprintf(stderr, "bullet_peer: %s\n", e.what());

@@ -31,7 +31,8 @@ Mat4 perspective(float fovy, float aspect, float n, float f) {
   return m;
 }
 
-Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect, const sim::Vec3& view_dir, const sim::Vec3& up) {
+Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect, const sim::Vec3& view_dir,
+                 const sim::Vec3& up) {
   sim::Aabb box;
   for (auto& b : f.bodies)
     for (int i = 0; i < b.x.rows(); ++i) box.add(sim::row3(b.x, i));

@@ -28,9 +28,19 @@ void load_or_throw(gl::ProcLoader loader, const char* backend) {
 class OsMesaContext final : public GlContext {
  public:
   OsMesaContext() {
-    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 0,
-                           OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 4,
-                           OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
+    const int attribs[] = {OSMESA_FORMAT,
+                           OSMESA_RGBA,
+                           OSMESA_DEPTH_BITS,
+                           24,
+                           OSMESA_STENCIL_BITS,
+                           0,
+                           OSMESA_PROFILE,
+                           OSMESA_CORE_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION,
+                           4,
+                           OSMESA_CONTEXT_MINOR_VERSION,
+                           5,
+                           0};
     ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!ctx_) throw std::runtime_error("osmesa: could not create a 4.5 core-profile context");
     make_current();
@@ -60,7 +70,8 @@ class EglContext final : public GlContext {
     dpy_ = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     if (dpy_ == EGL_NO_DISPLAY) throw std::runtime_error("egl: no surfaceless display (EGL_MESA_platform_surfaceless)");
     EGLint major = 0, minor = 0;
-    if (!eglInitialize(dpy_, &major, &minor)) throw std::runtime_error("egl: eglInitialize failed on the surfaceless platform");
+    if (!eglInitialize(dpy_, &major, &minor))
+      throw std::runtime_error("egl: eglInitialize failed on the surfaceless platform");
     if (!eglBindAPI(EGL_OPENGL_API)) throw std::runtime_error("egl: desktop OpenGL is not available");
     // We render into our own FBO, so any config will do: surfaceless displays offer pbuffer
     // configs only (and with EGL_KHR_no_config_context none is needed at all).
@@ -73,8 +84,9 @@ class EglContext final : public GlContext {
         throw std::runtime_error("egl: no OpenGL-renderable config on the surfaceless display");
       cfg = nullptr;  // EGL_NO_CONFIG_KHR
     }
-    const EGLint ctx_attr[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
-                               EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    const EGLint ctx_attr[] = {
+        EGL_CONTEXT_MAJOR_VERSION,           4,       EGL_CONTEXT_MINOR_VERSION, 5, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+        EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
     ctx_ = eglCreateContext(dpy_, cfg, EGL_NO_CONTEXT, ctx_attr);
     if (ctx_ == EGL_NO_CONTEXT) throw std::runtime_error("egl: could not create a 4.5 core-profile context");
     make_current();
@@ -115,7 +127,8 @@ std::unique_ptr<GlContext> create_context(const std::string& backend) {
   if (backend != "osmesa" && backend != "egl")
     throw std::runtime_error("backend: expected 'osmesa' or 'egl', found '" + backend + "'");
   if (!backend_compiled(backend))
-    throw std::runtime_error("backend '" + backend + "' was not compiled in (its development package was missing at build time)");
+    throw std::runtime_error("backend '" + backend +
+                             "' was not compiled in (its development package was missing at build time)");
 #ifdef SOFTCONTACT_HAVE_OSMESA
   if (backend == "osmesa") return std::make_unique<OsMesaContext>();
 #endif

@@ -9,8 +9,8 @@ SOFTCONTACT_GL_FUNCS(SOFTCONTACT_GL_DEFINE)
 #undef SOFTCONTACT_GL_DEFINE
 
 std::string load(ProcLoader loader) {
-#define SOFTCONTACT_GL_LOAD(type, name)                                   \
-  name = reinterpret_cast<type>(loader("gl" #name));                      \
+#define SOFTCONTACT_GL_LOAD(type, name)              \
+  name = reinterpret_cast<type>(loader("gl" #name)); \
   if (!name) return "gl" #name;
   SOFTCONTACT_GL_FUNCS(SOFTCONTACT_GL_LOAD)
 #undef SOFTCONTACT_GL_LOAD

@@ -17,17 +17,20 @@ void build_hud(const std::vector<Panel>& panels, const RenderOptions& o, int col
     const sim::FrameSnapshot& f = *p.frame;
     char id[32];
     std::snprintf(id, sizeof id, "##panel%zu", i);
-    ImGui::SetNextWindowPos(ImVec2(float(int(i) % cols * pw) + 10.0f, float(int(i) / cols * ph) + 10.0f), ImGuiCond_Always);
+    ImGui::SetNextWindowPos(ImVec2(float(int(i) % cols * pw) + 10.0f, float(int(i) / cols * ph) + 10.0f),
+                            ImGuiCond_Always);
     ImGui::SetNextWindowBgAlpha(0.72f);
-    ImGui::Begin(id, nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings |
-                                  ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
+    ImGui::Begin(id, nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings |
+                     ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
     if (!p.label.empty()) ImGui::TextColored(ImVec4(1.0f, 0.85f, 0.3f, 1.0f), "%s", p.label.c_str());
     // A small panel (a compare grid's) gets a compact HUD that leaves the scene's centre free:
     // no scene line, no method line under a label that names it, a shorter force plot.
     const bool compact = ph < 480;
     if (o.hud) {
       if (!compact && !p.hud.scene.empty()) ImGui::Text("scene   %s", p.hud.scene.c_str());
-      if (!p.hud.method.empty() && !(compact && p.label == p.hud.method)) ImGui::Text("method  %s", p.hud.method.c_str());
+      if (!p.hud.method.empty() && !(compact && p.label == p.hud.method))
+        ImGui::Text("method  %s", p.hud.method.c_str());
       ImGui::Text("t = %.3f s   step %d", f.t, f.step);
       ImGui::TextColored(ImVec4(1.0f, 0.35f, 0.35f, 1.0f), "colliding %d", f.n_colliding);
       ImGui::SameLine();

@@ -71,9 +71,7 @@ Image decode_png(const std::string& bytes, const std::string& name) {
   return img;
 }
 
-Image read_png(const std::string& path) {
-  return decode_png(sim::read_binary_file(path), path);
-}
+Image read_png(const std::string& path) { return decode_png(sim::read_binary_file(path), path); }
 
 void write_png(const std::string& path, const Image& img) { sim::write_file_atomic(path, encode_png(img)); }
 

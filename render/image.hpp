@@ -16,17 +16,17 @@ struct Image {
 };
 
 // zlib level 1, no row filter; 8-bit RGB when every pixel is opaque (the renderer's frames),
-// RGBA otherwise — decoding gives back the same RGBA either way. On fig. 4 and fig. 6 frames this
-// encodes 2× faster than RGBA with the "up" filter, into 7–10 % smaller files (README, frame output).
+// RGBA otherwise — decoding gives back the same RGBA either way. On the shipped scenes' frames this
+// encodes faster than RGBA with the "up" filter, into smaller files (docs/performance.md).
 std::string encode_png(const Image& img, int compression_level = 1);
 Image decode_png(const std::string& bytes, const std::string& name);  // throws InputError-like runtime_error
 Image read_png(const std::string& path);
-void write_png(const std::string& path, const Image& img);            // atomic
+void write_png(const std::string& path, const Image& img);  // atomic
 
 struct DiffOptions {
-  int channel_tolerance = 24;       // a pixel differs if some channel differs by more
-  double max_fraction = 0.002;      // images match if at most this fraction of pixels differ
-  bool forgive_antialiasing = true; // a differing pixel that matches a 3×3 neighbour in the other image is forgiven
+  int channel_tolerance = 24;        // a pixel differs if some channel differs by more
+  double max_fraction = 0.002;       // images match if at most this fraction of pixels differ
+  bool forgive_antialiasing = true;  // a differing pixel that matches a 3×3 neighbour in the other image is forgiven
 };
 struct DiffResult {
   bool same_size = true;

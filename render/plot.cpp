@@ -27,7 +27,10 @@ void build_plot(const Plot& pl, int width, int height) {
     }
   if (!(x1 > x0)) x0 = (x0 < 1e299 ? x0 : 0) - 0.5, x1 = x0 + 1;
   if (!(y1 > y0)) y0 = (y0 < 1e299 ? y0 : 0) - (pl.log_y ? 0.5 : 0), y1 = y0 + 1;
-  if (pl.log_x) { const double m = 0.05 * (x1 - x0); x0 -= m, x1 += m; }
+  if (pl.log_x) {
+    const double m = 0.05 * (x1 - x0);
+    x0 -= m, x1 += m;
+  }
   if (pl.log_y) y0 -= 0.05 * (y1 - y0);
   y1 += 0.05 * (y1 - y0);
   const float L = 80, R = float(width) - 20, T = 40, B = float(height) - 50;

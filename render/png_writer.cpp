@@ -51,9 +51,7 @@ void PngWriter::run() {
     std::exception_ptr e;
     try {
       write_png(job.first, job.second);
-    } catch (...) {
-      e = std::current_exception();
-    }
+    } catch (...) { e = std::current_exception(); }
     const double ms = sim::ms_between(t0);
     l.lock();
     busy_ = false;

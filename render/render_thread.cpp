@@ -72,9 +72,7 @@ void RenderThread::run() {
     std::exception_ptr e;
     try {
       job(*renderer);
-    } catch (...) {
-      e = std::current_exception();
-    }
+    } catch (...) { e = std::current_exception(); }
     job = nullptr;  // what it captured goes now, not with the next job
     l.lock();
     busy_ = false;

@@ -153,7 +153,9 @@ struct Renderer::Impl {
   void set_mat(GLuint p, const char* name, const Mat4& m) {
     gl::UniformMatrix4fv(gl::GetUniformLocation(p, name), 1, GL_FALSE, m.data());
   }
-  void set_rgb(GLuint p, const char* name, const Rgb& c) { gl::Uniform3f(gl::GetUniformLocation(p, name), c[0], c[1], c[2]); }
+  void set_rgb(GLuint p, const char* name, const Rgb& c) {
+    gl::Uniform3f(gl::GetUniformLocation(p, name), c[0], c[1], c[2]);
+  }
 
   void draw_scene(const Panel& pn, const RenderOptions& o, int vx, int vy, int vw, int vh) {
     const sim::FrameSnapshot& f = *pn.frame;
@@ -162,7 +164,10 @@ struct Renderer::Impl {
     sim::Aabb box;
     for (auto& b : f.bodies)
       for (int i = 0; i < b.x.rows(); ++i) box.add(sim::row3(b.x, i));
-    if (f.has_probe) { box.add(f.probe_center.array() - f.probe_radius); box.add(f.probe_center.array() + f.probe_radius); }
+    if (f.has_probe) {
+      box.add(f.probe_center.array() - f.probe_radius);
+      box.add(f.probe_center.array() + f.probe_radius);
+    }
     const sim::Vec3 eye = pn.camera.position;
     double far_d = 1.0, near_d = 1e-3;
     if (!box.empty()) {
@@ -173,7 +178,8 @@ struct Renderer::Impl {
       near_d = std::max(d - 2 * r, far_d * 1e-3);
     }
     const Mat4 view = look_at(eye.cast<float>(), pn.camera.target.cast<float>(), pn.camera.up.cast<float>());
-    const Mat4 proj = perspective(float(pn.camera.fov_deg * M_PI / 180.0), float(vw) / float(vh), float(near_d), float(far_d));
+    const Mat4 proj =
+        perspective(float(pn.camera.fov_deg * M_PI / 180.0), float(vw) / float(vh), float(near_d), float(far_d));
     const Mat4 vp = proj * view;
     const V3f key = (view.block<3, 3>(0, 0).transpose() * V3f(0.5f, 0.8f, 1.0f)).normalized();  // camera-attached light
     const V3f fill = (view.block<3, 3>(0, 0).transpose() * V3f(-0.8f, -0.3f, 0.4f)).normalized();
@@ -229,8 +235,8 @@ struct Renderer::Impl {
     // Lines: wireframe and force arrows.
     std::vector<float> lines;
     auto add_line = [&](const sim::Vec3& a, const sim::Vec3& b, const std::array<float, 4>& c) {
-      lines.insert(lines.end(), {float(a.x()), float(a.y()), float(a.z()), c[0], c[1], c[2], c[3],
-                                 float(b.x()), float(b.y()), float(b.z()), c[0], c[1], c[2], c[3]});
+      lines.insert(lines.end(), {float(a.x()), float(a.y()), float(a.z()), c[0], c[1], c[2], c[3], float(b.x()),
+                                 float(b.y()), float(b.z()), c[0], c[1], c[2], c[3]});
     };
     for (const auto& b : f.bodies) {
       if (o.wireframe)
@@ -242,7 +248,8 @@ struct Renderer::Impl {
       if (o.force_arrows)
         for (int i = 0; i < b.force.rows(); ++i) {
           sim::Vec3 F = sim::row3(b.force, i);
-          if (F.squaredNorm() > 0) add_line(sim::row3(b.x, i), sim::row3(b.x, i) + o.force_arrow_scale * F, {0.05f, 0.05f, 0.05f, 1.0f});
+          if (F.squaredNorm() > 0)
+            add_line(sim::row3(b.x, i), sim::row3(b.x, i) + o.force_arrow_scale * F, {0.05f, 0.05f, 0.05f, 1.0f});
         }
     }
     if (!lines.empty()) {
@@ -315,15 +322,19 @@ struct Renderer::Impl {
     gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
     gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
     gl::EnableVertexAttribArray(0);
-    gl::VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert), reinterpret_cast<void*>(offsetof(ImDrawVert, pos)));
+    gl::VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert),
+                            reinterpret_cast<void*>(offsetof(ImDrawVert, pos)));
     gl::EnableVertexAttribArray(1);
-    gl::VertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert), reinterpret_cast<void*>(offsetof(ImDrawVert, uv)));
+    gl::VertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert),
+                            reinterpret_cast<void*>(offsetof(ImDrawVert, uv)));
     gl::EnableVertexAttribArray(2);
-    gl::VertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(ImDrawVert), reinterpret_cast<void*>(offsetof(ImDrawVert, col)));
+    gl::VertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(ImDrawVert),
+                            reinterpret_cast<void*>(offsetof(ImDrawVert, col)));
     for (int n = 0; n < dd->CmdListsCount; ++n) {
       const ImDrawList* cl = dd->CmdLists[n];
       gl::BufferData(GL_ARRAY_BUFFER, cl->VtxBuffer.Size * sizeof(ImDrawVert), cl->VtxBuffer.Data, GL_STREAM_DRAW);
-      gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, cl->IdxBuffer.Size * sizeof(ImDrawIdx), cl->IdxBuffer.Data, GL_STREAM_DRAW);
+      gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, cl->IdxBuffer.Size * sizeof(ImDrawIdx), cl->IdxBuffer.Data,
+                     GL_STREAM_DRAW);
       for (int c = 0; c < cl->CmdBuffer.Size; ++c) {
         const ImDrawCmd& cmd = cl->CmdBuffer[c];
         if (cmd.UserCallback) continue;
@@ -334,7 +345,8 @@ struct Renderer::Impl {
         // VtxOffset: draw lists with more than 64k vertices (long plots) under 16-bit indices.
         gl::DrawElementsBaseVertex(GL_TRIANGLES, static_cast<GLsizei>(cmd.ElemCount),
                                    sizeof(ImDrawIdx) == 2 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT,
-                                   reinterpret_cast<void*>(cmd.IdxOffset * sizeof(ImDrawIdx)), static_cast<GLint>(cmd.VtxOffset));
+                                   reinterpret_cast<void*>(cmd.IdxOffset * sizeof(ImDrawIdx)),
+                                   static_cast<GLint>(cmd.VtxOffset));
       }
     }
     gl::DisableVertexAttribArray(2);

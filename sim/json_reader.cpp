@@ -35,7 +35,10 @@ json parse_json_text(const std::string& text, const std::string& path, int max_d
     bool in_str = false, esc = false;
     for (char c : text) {
       ++col;
-      if (c == '\n') { ++line; col = 0; }
+      if (c == '\n') {
+        ++line;
+        col = 0;
+      }
       if (in_str) {
         if (esc) esc = false;
         else if (c == '\\') esc = true;
@@ -75,7 +78,8 @@ json parse_json_text(const std::string& text, const std::string& path, int max_d
     if (q != std::string::npos) lit = what.substr(q + 1, what.find('\'', q + 1) - q - 1);
     std::string where;
     if (const size_t off = lit.empty() ? std::string::npos : text.find(lit); off != std::string::npos) {
-      const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'));
+      const int line =
+          1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'));
       const size_t nl = text.rfind('\n', off);
       where = ":" + std::to_string(line) + ":" + std::to_string(off - (nl == std::string::npos ? 0 : nl + 1) + 1);
     }

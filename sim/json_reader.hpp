@@ -3,11 +3,11 @@
 // filled in) into a normalized copy, name the JSON pointer in every error and refuse unknown
 // keys; "--set POINTER=VALUE" overrides. Every error is one line, thrown as InputError.
 #pragma once
-#include <nlohmann/json.hpp>
 #include <algorithm>
 #include <cmath>
-#include <sstream>
+#include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -52,7 +52,8 @@ class JsonObject {
     return it == j_->end() ? nullptr : &*it;
   }
 
-  double number(const std::string& key, double def, double lo, double hi, const std::string& unit, bool lo_open = false) {
+  double number(const std::string& key, double def, double lo, double hi, const std::string& unit,
+                bool lo_open = false) {
     const json* v = raw(key);
     double x = def;
     if (v) {
@@ -62,8 +63,8 @@ class JsonObject {
     const bool ok = std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi;
     if (!ok) {
       std::ostringstream os;
-      os << "expected a number in " << (lo_open ? "(" : "[") << lo << ", " << hi << "]" << unit_text(unit)
-         << ", found " << (v ? json_type_name(*v) : std::to_string(x));
+      os << "expected a number in " << (lo_open ? "(" : "[") << lo << ", " << hi << "]" << unit_text(unit) << ", found "
+         << (v ? json_type_name(*v) : std::to_string(x));
       fail(key, os.str());
     }
     (*out_)[key] = x;
@@ -74,12 +75,14 @@ class JsonObject {
     long long x = def;
     if (v) {
       if (!v->is_number_integer() && !(v->is_number_float() && std::floor(v->get<double>()) == v->get<double>() &&
-                                        std::abs(v->get<double>()) < 1e15))
-        fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " + json_type_name(*v));
+                                       std::abs(v->get<double>()) < 1e15))
+        fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " +
+                      json_type_name(*v));
       x = v->is_number_integer() ? v->get<long long>() : static_cast<long long>(v->get<double>());
     }
     if (x < lo || x > hi)
-      fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " + std::to_string(x));
+      fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " +
+                    std::to_string(x));
     (*out_)[key] = x;
     return static_cast<int>(x);
   }
@@ -117,11 +120,13 @@ class JsonObject {
     return r;
   }
   Vec3 to_vec3(const json& v, const std::string& ptr, const std::string& unit) const {
-    if (!v.is_array() || v.size() != 3) fail_at(ptr, "expected an array of 3 numbers" + unit_text(unit) + ", found " + json_type_name(v));
+    if (!v.is_array() || v.size() != 3)
+      fail_at(ptr, "expected an array of 3 numbers" + unit_text(unit) + ", found " + json_type_name(v));
     Vec3 r;
     for (int i = 0; i < 3; ++i) {
       if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
-        fail_at(ptr + "/" + std::to_string(i), "expected a finite number" + unit_text(unit) + ", found " + json_type_name(v[i]));
+        fail_at(ptr + "/" + std::to_string(i),
+                "expected a finite number" + unit_text(unit) + ", found " + json_type_name(v[i]));
       r[i] = v[i].get<double>();
     }
     return r;

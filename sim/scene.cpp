@@ -21,7 +21,8 @@ std::string existing_file(JsonObject& o, const std::string& key, const std::stri
   std::filesystem::path p(o.required_string(key));
   if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
   std::error_code ec;
-  if (!std::filesystem::exists(p, ec)) o.fail(key, "expected an existing " + what + ", \"" + p.string() + "\" is missing");
+  if (!std::filesystem::exists(p, ec))
+    o.fail(key, "expected an existing " + what + ", \"" + p.string() + "\" is missing");
   return p.string();
 }
 
@@ -74,9 +75,7 @@ TetMesh read_body_mesh(JsonObject& m, const std::string& base_dir) {
   const int max_tets = m.integer("max_tets", 500000, 1, 20000000);
   try {
     return mesh_shape(s, std::min<long long>(max_tets, g_mesh_limit));
-  } catch (const InputError& e) {
-    m.fail_at(m.ptr(), e.what());
-  }
+  } catch (const InputError& e) { m.fail_at(m.ptr(), e.what()); }
 }
 
 Material read_material(JsonObject& o) {
@@ -164,9 +163,7 @@ Probe read_probe(JsonObject& o, const std::string& base_dir) {
   if (keys.empty()) path.fail_at(path.ptr(), "expected at least one keyframe");
   try {
     p.path = ProbePath(std::move(keys), interp == "linear" ? Interp::Linear : Interp::CatmullRom, loop);
-  } catch (const InputError& e) {
-    path.fail_at(path.ptr(), e.what());
-  }
+  } catch (const InputError& e) { path.fail_at(path.ptr(), e.what()); }
   path.finish();
   o.finish();
   return p;
@@ -179,7 +176,9 @@ int Scene::frames() const {
   return std::max(1, static_cast<int>(std::floor(duration * render.fps + 1e-9)));
 }
 
-int Scene::steps_per_frame() const { return std::max(1, static_cast<int>(std::llround(1.0 / (render.fps * world.dt)))); }
+int Scene::steps_per_frame() const {
+  return std::max(1, static_cast<int>(std::llround(1.0 / (render.fps * world.dt))));
+}
 
 Scene parse_scene(const json& doc, const std::string& file, const std::string& base_dir) {
   Scene s;
@@ -258,7 +257,8 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     const std::string node_name = b.string("node", "");
     if (!node_name.empty()) {
       auto it = node_by_name.find(node_name);
-      if (it == node_by_name.end()) b.fail("node", "expected the name of a node in /nodes, found \"" + node_name + "\"");
+      if (it == node_by_name.end())
+        b.fail("node", "expected the name of a node in /nodes, found \"" + node_name + "\"");
       node = it->second;
     }
     JsonObject m = b.child("mesh");
@@ -280,14 +280,16 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
       JsonObject a = b.child("attach");
       const std::string to = a.required_string("to");
       auto it = body_by_name.find(to);
-      if (it == body_by_name.end()) a.fail("to", "expected the name of a body listed before this one, found \"" + to + "\"");
+      if (it == body_by_name.end())
+        a.fail("to", "expected the name of a body listed before this one, found \"" + to + "\"");
       const double within = a.number("within", 0.0, 0, 1, "m beyond the target's surface");
       bc.attach_two_way = a.boolean("two_way", false);
       if (bc.attach_two_way && bc.model != "corotational")
         a.fail("two_way", "expected the corotational model for a two-way attachment (XPBD reports no reactions)");
       bc.attach_to = it->second;
       bc.attachments = bind_attachments(s.bodies[it->second], bc, within);
-      if (bc.attachments.empty()) a.fail_at(a.ptr(), "expected some vertices of this body inside or near \"" + to + "\"");
+      if (bc.attachments.empty())
+        a.fail_at(a.ptr(), "expected some vertices of this body inside or near \"" + to + "\"");
       a.finish();
     }
     b.finish();
@@ -322,7 +324,8 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
         idx[k] = it->second;
       }
     }
-    if (idx[0] == kProbe && idx[1] == kProbe) sim.fail_at(ptr, "expected at least one body (the probe cannot collide with itself)");
+    if (idx[0] == kProbe && idx[1] == kProbe)
+      sim.fail_at(ptr, "expected at least one body (the probe cannot collide with itself)");
     if (idx[0] == kProbe) std::swap(idx[0], idx[1]);
     s.pairs.emplace_back(idx[0], idx[1]);
     pout.push_back(pr);

@@ -15,8 +15,8 @@ namespace sim {
 
 // The scene's render settings: how frames are drawn, how many, and from where.
 struct RenderSpec : DrawOptions {
-  double fps = 30;  // frames per simulated second
-  int frames = 0;   // 0 = duration · fps
+  double fps = 30;               // frames per simulated second
+  int frames = 0;                // 0 = duration · fps
   std::optional<Camera> camera;  // none: frame all bodies and the probe
 };
 
@@ -38,7 +38,7 @@ struct Scene {
   double duration = 1.0;  // s
   RenderSpec render;
   int steps() const { return std::max(1, static_cast<int>(std::llround(duration / world.dt))); }
-  int frames() const;     // render.frames or duration · fps (at least 1)
+  int frames() const;  // render.frames or duration · fps (at least 1)
   // Simulation steps between two frames: round(1 / (fps · dt)), at least 1. The parser bounds
   // frames() · steps_per_frame() at 5e7, so the product fits an int.
   int steps_per_frame() const;
@@ -49,7 +49,8 @@ Scene parse_scene(const nlohmann::json& doc, const std::string& file, const std:
 // Reads, overrides and parses a scene file (errors carry the file and line for JSON syntax).
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
 // The same from the file's text (the fuzz target's entry): `path` names it and anchors relative paths.
-Scene parse_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides = {});
+Scene parse_scene_text(const std::string& text, const std::string& path,
+                       const std::vector<std::string>& overrides = {});
 
 // The pairs a world of this scene tests: the declared ones, plus [i, i] for every body not
 // wholly fixed when effects.self_collision is on.

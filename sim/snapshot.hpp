@@ -10,10 +10,10 @@ namespace sim {
 
 struct BodySnapshot {
   std::string name;
-  MatX3 x;                               // #V×3 current positions
-  std::shared_ptr<const MatX3i> faces;   // boundary triangles (shared, immutable)
+  MatX3 x;                              // #V×3 current positions
+  std::shared_ptr<const MatX3i> faces;  // boundary triangles (shared, immutable)
   std::vector<int> colliding, border, stage4;
-  MatX3 force;                           // #V×3 response forces (N)
+  MatX3 force;  // #V×3 response forces (N)
 };
 
 struct FrameSnapshot {

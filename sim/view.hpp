@@ -15,7 +15,7 @@ struct Camera {
 struct DrawOptions {
   int width = 1280, height = 720;  // px
   bool hud = true;
-  double point_size = 7;  // px
+  double point_size = 7;       // px
   bool show_colliding = true;  // red
   bool show_stage4 = true;     // blue
   bool show_border = false;    // green

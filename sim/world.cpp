@@ -7,8 +7,12 @@
 
 namespace sim {
 StageTimes& StageTimes::operator+=(const StageTimes& o) {
-  detect += o.detect; depth += o.depth; penalty += o.penalty;
-  stage3 += o.stage3; stage4 += o.stage4; integrate += o.integrate;
+  detect += o.detect;
+  depth += o.depth;
+  penalty += o.penalty;
+  stage3 += o.stage3;
+  stage4 += o.stage4;
+  integrate += o.integrate;
   model += o.model;
   return *this;
 }
@@ -46,7 +50,8 @@ int World::add_body(BodyConfig bc) {
   for (int t = 0; t < bc.mesh.T.rows(); ++t) {
     const std::array<Vec3, 4>& g = b->rest.grads[t];
     for (int a = 0; a < 4; ++a)
-      b->derived.k_diag[bc.mesh.T(t, a)] += b->rest.volume[t] * g[a].squaredNorm() * (mat.lame_lambda() + 4 * mat.lame_mu()) / 3.0;
+      b->derived.k_diag[bc.mesh.T(t, a)] +=
+          b->rest.volume[t] * g[a].squaredNorm() * (mat.lame_lambda() + 4 * mat.lame_mu()) / 3.0;
   }
   {
     const Aabb bb = bounds(bc.mesh.V);
@@ -420,7 +425,8 @@ HapticSample World::probe_feedback(double t) {
     if (b != kProbe) continue;
     const Body& A = *bodies_[a];
     const bool cached = cfg_.probe_candidates && A.scratch.probe_cand.covers(pos, probe_.radius);
-    probe_contacts(A.state.x, pos, probe_.radius, -v_probe, sphere_hits_, cached ? &A.scratch.probe_cand.verts : nullptr);
+    probe_contacts(A.state.x, pos, probe_.radius, -v_probe, sphere_hits_,
+                   cached ? &A.scratch.probe_cand.verts : nullptr);
     cs.clear();
     for (auto& h : sphere_hits_) cs.push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
     if (cs.empty()) continue;

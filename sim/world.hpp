@@ -9,13 +9,13 @@
 #include <exception>
 #include <memory>
 
-#include "sim/models/model_factory.hpp"
 #include "sim/base/parallel.hpp"
 #include "sim/contact/penalty.hpp"
 #include "sim/contact/probe.hpp"
 #include "sim/contact/redistribute.hpp"
 #include "sim/contact/response.hpp"
 #include "sim/mesh/embedding.hpp"
+#include "sim/models/model_factory.hpp"
 
 namespace sim {
 
@@ -41,10 +41,10 @@ struct BodyConfig {
 
 struct Effects {
   bool gravity = false;
-  Vec3 g = Vec3(0, 0, -9.81);  // m/s²
-  bool damping = true;         // Rayleigh damping (off: α = β = 0)
-  bool friction = true;        // the f term of eq. (2)
-  bool self_collision = false; // every body that is not wholly fixed also collides with itself
+  Vec3 g = Vec3(0, 0, -9.81);   // m/s²
+  bool damping = true;          // Rayleigh damping (off: α = β = 0)
+  bool friction = true;         // the f term of eq. (2)
+  bool self_collision = false;  // every body that is not wholly fixed also collides with itself
 };
 
 struct WorldConfig {
@@ -72,19 +72,19 @@ struct StageTimes {
 };
 
 struct StepReport {
-  int step = 0;                      // steps done after this one
-  double t = 0;                      // simulated time after the step, s
-  Vec3 probe_force = Vec3::Zero();   // haptic feedback on the probe, N
+  int step = 0;                     // steps done after this one
+  double t = 0;                     // simulated time after the step, s
+  Vec3 probe_force = Vec3::Zero();  // haptic feedback on the probe, N
   int n_colliding = 0, n_border = 0, n_stage4 = 0;
-  double max_depth = 0;              // deepest penetration this step, m
-  double conservation_error = 0;     // max over bodies: |ΣF after − ΣF before| / Σ|F| of redistribution
-  int momentum_capped = 0;           // bodies whose penalty impulse hit the momentum cap this step
-  int n_self = 0;                    // colliding points found by self-collision (before merging)
-  int depth_fallbacks = 0;           // colliding points whose close-feature depth fell back
-  bool probe_tunnelling = false;     // the probe moved more than its radius this step
+  double max_depth = 0;           // deepest penetration this step, m
+  double conservation_error = 0;  // max over bodies: |ΣF after − ΣF before| / Σ|F| of redistribution
+  int momentum_capped = 0;        // bodies whose penalty impulse hit the momentum cap this step
+  int n_self = 0;                 // colliding points found by self-collision (before merging)
+  int depth_fallbacks = 0;        // colliding points whose close-feature depth fell back
+  bool probe_tunnelling = false;  // the probe moved more than its radius this step
   int bodies_integrated = 0;
-  int solver_iterations = 0;         // CG (or XPBD) iterations summed over the integrated bodies
-  double max_residual = 0;           // largest relative CG residual left (0 for XPBD)
+  int solver_iterations = 0;  // CG (or XPBD) iterations summed over the integrated bodies
+  double max_residual = 0;    // largest relative CG residual left (0 for XPBD)
   StageTimes ms;
 };
 
@@ -105,10 +105,10 @@ struct BodyContact {
 
 // Constants the World derives from a body's configuration once, in add_body.
 struct BodyDerived {
-  Eigen::VectorXd k_diag;   // #V diagonal elastic stiffness (N/m), trace(K_ii)/3 at rest
-  double rest_diag = 0;     // rest bounding-box diagonal (m), for the divergence guard
-  double total_mass = 0;    // kg (with the mass of the bodies attached two way)
-  bool free_body = true;    // no fixed or attached vertex
+  Eigen::VectorXd k_diag;  // #V diagonal elastic stiffness (N/m), trace(K_ii)/3 at rest
+  double rest_diag = 0;    // rest bounding-box diagonal (m), for the divergence guard
+  double total_mass = 0;   // kg (with the mass of the bodies attached two way)
+  bool free_body = true;   // no fixed or attached vertex
   bool all_fixed = false;
 };
 
@@ -155,9 +155,9 @@ struct Body {
 class World {
  public:
   explicit World(WorldConfig cfg);
-  int add_body(BodyConfig b);                  // throws InputError
+  int add_body(BodyConfig b);  // throws InputError
   void set_probe(Probe p);
-  void add_pair(int a, int b);                 // b = kProbe for the probe, b = a for self-collision; throws InputError
+  void add_pair(int a, int b);  // b = kProbe for the probe, b = a for self-collision; throws InputError
   StepReport step();
 
   const std::vector<std::unique_ptr<Body>>& bodies() const { return bodies_; }

@@ -40,9 +40,7 @@ void World::integrate_bodies(StepReport& rep) {
             own_force_[i].setZero();
             reaction_[i].setZero();
           }
-        } catch (...) {
-          errors_[i] = std::current_exception();
-        }
+        } catch (...) { errors_[i] = std::current_exception(); }
       }
     };
     if (side_by_side) body_pool_->run(static_cast<int>(level.size()), run, 1);
@@ -98,7 +96,8 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   bool load_wakes = false;
   if (B.scratch.asleep && B.scratch.attach_load.size())
     for (int i = 0; i < B.num_vertices() && !load_wakes; ++i)
-      load_wakes = (B.scratch.attach_load.row(i) - B.scratch.load_applied.row(i)).norm() > B.rest.mass[i] * cfg_.sleep_velocity / dt;
+      load_wakes = (B.scratch.attach_load.row(i) - B.scratch.load_applied.row(i)).norm() >
+                   B.rest.mass[i] * cfg_.sleep_velocity / dt;
   MatX3 v_fixed;
   bool moving_attach = false;
   if (!B.cfg.attachments.empty()) {
@@ -128,19 +127,21 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   in.own_threads = own_threads;
   const StepStats ss = B.model->step(B.state, in);
   if (B.cfg.attach_two_way && has_force)  // and the external forces on the attached vertices
-    for (const Attachment& a : B.cfg.attachments) B.scratch.attach_reaction.row(a.vertex) += B.contact.response.row(a.vertex);
+    for (const Attachment& a : B.cfg.attachments)
+      B.scratch.attach_reaction.row(a.vertex) += B.contact.response.row(a.vertex);
   out = {true, ss.iterations, ss.residual, ss.ms};
   {
     // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
     // too stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.
     const Aabb bb = bounds(B.state.x);
     if (!((bb.hi - bb.lo).norm() <= 10.0 * B.derived.rest_diag))
-      throw NumericalError("body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
-                           " s: it grew to more than 10x its rest size (the response is too stiff for this time step" +
-                           (B.cfg.attach_two_way || B.scratch.attach_load.size()
-                                ? "; or its two-way attachment: the target feels the attached body a step late, "
-                                  "which a stiff attached body on light target vertices needs a smaller dt for — or attach one way)"
-                                : ")"));
+      throw NumericalError(
+          "body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
+          " s: it grew to more than 10x its rest size (the response is too stiff for this time step" +
+          (B.cfg.attach_two_way || B.scratch.attach_load.size()
+               ? "; or its two-way attachment: the target feels the attached body a step late, "
+                 "which a stiff attached body on light target vertices needs a smaller dt for — or attach one way)"
+               : ")"));
   }
   // The step's largest vertex displacement, for the probe candidates: the model's, plus the
   // round-off-sized correction that snaps attached vertices onto their targets.
@@ -159,7 +160,8 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   if (!has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity) {
     if (++B.scratch.slow_steps >= cfg_.sleep_steps) {
       B.scratch.asleep = true;
-      if (B.scratch.attach_load.size()) B.scratch.load_applied = B.scratch.attach_load;  // what this, its last step, had
+      if (B.scratch.attach_load.size())
+        B.scratch.load_applied = B.scratch.attach_load;  // what this, its last step, had
       B.state.v.setZero();
     }
   } else {

@@ -61,10 +61,8 @@ TEST(Validation, ParetoFront) {
 }
 
 // The shipped Hertz scene (sphere R = 10 mm pressed 2 mm into a 40×40×20 mm block, E = 20 kPa,
-// ν = 0.3) at two mesh spacings. Measured 2026-12-14 (after the approach-momentum fix,
-// sim/METHOD.md): force at the approach +13.8 % (h = 5 mm) and +1.1 % (3.2 mm) from Hertz; force
-// against the body's own largest displacement +192 % and +75 % (before the fix: −1.9 / −20.7 %
-// and +305 / +179 %). The paper's method leaves 0.85–0.93 mm of the 2 mm approach as residual
+// ν = 0.3) at two mesh spacings: the force at the approach nears Hertz as the mesh refines
+// (docs/validation.md has the numbers). The paper's method leaves 0.85–0.93 mm of the 2 mm approach as residual
 // penetration and stage 4 spreads the load over μN points, so only the body's response converges.
 TEST(Validation, HertzIndentationTrendAndLooseBound) {
   auto run = [](double h) {
@@ -75,7 +73,7 @@ TEST(Validation, HertzIndentationTrendAndLooseBound) {
   EXPECT_GT(fine.tets, 2 * coarse.tets);
   for (const auto* r : {&coarse, &fine}) {
     EXPECT_GT(r->hold_force, 0.0);
-    EXPECT_NEAR(r->hold_approach, 0.002, 2e-4);                 // the scene presses 2 mm
+    EXPECT_NEAR(r->hold_approach, 0.002, 2e-4);                     // the scene presses 2 mm
     EXPECT_LT(std::abs(r->rel_error), 0.35) << r->tets << " tets";  // loose bound at the approach
     EXPECT_GT(r->hold_depth, 0.0);
   }

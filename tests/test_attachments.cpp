@@ -70,7 +70,8 @@ TEST(World, TwoWayAttachmentCarriesTheAttachedBodysWeight) {
     EXPECT_LT(blk.state.v.rowwise().norm().maxCoeff(), 1e-7) << "not at rest";
     int top = 0;  // the block's vertex at the middle of its top, under the ball
     for (int i = 0; i < blk.num_vertices(); ++i)
-      if ((row3(blk.cfg.mesh.V, i) - Vec3(0, 0, 0.005)).norm() < (row3(blk.cfg.mesh.V, top) - Vec3(0, 0, 0.005)).norm()) top = i;
+      if ((row3(blk.cfg.mesh.V, i) - Vec3(0, 0, 0.005)).norm() < (row3(blk.cfg.mesh.V, top) - Vec3(0, 0, 0.005)).norm())
+        top = i;
     top_z[two_way] = blk.state.x(top, 2);
     if (!two_way) {
       EXPECT_EQ(blk.scratch.attach_load.size(), 0);
@@ -170,9 +171,9 @@ TEST(World, TwoWayAttachmentConservesMomentumWithTheLoadInTransit) {
     pmax = std::max(pmax, P.norm());
     worst = std::max(worst, (P + h * Vec3(blk.scratch.attach_load.colwise().sum().transpose()) - impulse).norm());
   }
-  std::printf("momentum with the load in transit, less the probe's impulse: worst %.3g (largest momentum %.3g kg m/s)\n",
-              worst, pmax);
+  std::printf(
+      "momentum with the load in transit, less the probe's impulse: worst %.3g (largest momentum %.3g kg m/s)\n", worst,
+      pmax);
   EXPECT_GT(pmax, 1e-7);  // the probe did push
   EXPECT_LT(worst, 1e-8 * pmax);
 }
-

@@ -48,15 +48,11 @@ TEST(BlockMatrix, ColoursSeparateNeighboursAndThePatternIsTheEdgeGraph) {
     ASSERT_EQ(A.row[r + 1] - A.row[r], 1 + static_cast<int>(rd.adj.of(i).size())) << r;
     EXPECT_EQ(A.col[A.diag[r]], r);
     for (int k = A.row[r]; k < A.row[r + 1]; ++k) {
-      if (k > A.row[r]) {
-        EXPECT_LT(A.col[k - 1], A.col[k]) << "row " << r << " not ascending";
-      }
+      if (k > A.row[r]) { EXPECT_LT(A.col[k - 1], A.col[k]) << "row " << r << " not ascending"; }
       const int c = A.col[k];
       EXPECT_EQ(A.col[A.mirror[k]], r);
       EXPECT_EQ(A.mirror[A.mirror[k]], k);
-      if (c != r) {
-        EXPECT_NE(colour[c], colour[r]) << "rows " << r << " and " << c << " share a colour and couple";
-      }
+      if (c != r) { EXPECT_NE(colour[c], colour[r]) << "rows " << r << " and " << c << " share a colour and couple"; }
     }
   }
   for (int r = 0; r < n; ++r)

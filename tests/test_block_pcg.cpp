@@ -96,9 +96,7 @@ TEST_P(Pcg, SolvesTheSystemAsADenseSolveDoesAndKeepsFixedRows) {
   const Eigen::VectorXd ref = dense_solve(s, rhs, x0, fixed);
   EXPECT_LT((flat(cg.x()) - ref).norm(), 1e-9 * ref.norm());
   for (int r = 0; r < n; ++r)
-    if (fixed[r]) {
-      EXPECT_EQ(cg.x().row(r), x0.row(r)) << r;
-    }
+    if (fixed[r]) { EXPECT_EQ(cg.x().row(r), x0.row(r)) << r; }
 }
 
 TEST_P(Pcg, AnyThreadCountGivesBitwiseTheSameSolution) {

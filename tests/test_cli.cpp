@@ -47,7 +47,10 @@ void expect_run_json(const json& j, int steps) {
 }  // namespace
 
 TEST(Cli, RunEachShippedSceneForAFewFrames) {
-  struct S { const char* file; int steps_per_frame; };
+  struct S {
+    const char* file;
+    int steps_per_frame;
+  };
   for (S s : {S{"fig4_two_tumours.json", 33}, S{"fig5_force_continuity.json", 33}, S{"fig6_kidney_probe.json", 33}}) {
     const std::string out = tmp(s.file);
     const CliResult r = cli("run " + kScenes + s.file + " --frames 3 --no-images --quiet --out " + out, out);
@@ -78,13 +81,18 @@ TEST(Cli, SameSceneSameStateHash) {
 #ifdef SOFTCONTACT_HAVE_RENDER
 TEST(Cli, RunWritesFramesAndCompareWritesTheContinuityFigure) {
   const std::string out = tmp("frames");
-  CliResult r = cli("run " + kScenes + "fig5_force_continuity.json --frames 2 --width 320 --height 180 -q --out " + out, out);
+  CliResult r =
+      cli("run " + kScenes + "fig5_force_continuity.json --frames 2 --width 320 --height 180 -q --out " + out, out);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(out + "/frame_00000.png"));
   EXPECT_TRUE(fs::exists(out + "/frame_00001.png"));
   EXPECT_FALSE(fs::exists(out + "/frame_00002.png"));
   const std::string cmp = tmp("compare");
-  r = cli("compare " + kScenes + "fig5_force_continuity.json --methods paper,linear,exponential --frames 3 --width 480 --height 180 -q --out " + cmp, cmp);
+  r = cli(
+      "compare " + kScenes +
+          "fig5_force_continuity.json --methods paper,linear,exponential --frames 3 --width 480 --height 180 -q --out " +
+          cmp,
+      cmp);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"forces_paper.csv", "forces_linear.csv", "forces_exponential.csv", "force_continuity.png",
                         "force_continuity.csv", "frame_00002.png", "run.json"})
@@ -98,7 +106,10 @@ TEST(Cli, RunWritesFramesAndCompareWritesTheContinuityFigure) {
 
 TEST(Cli, DiffExitCodes) {
   const std::string out = tmp("diff");
-  ASSERT_EQ(cli("run " + kScenes + "fig5_force_continuity.json --frames 2 --width 160 --height 120 -q --out " + out, out).code, 0);
+  ASSERT_EQ(
+      cli("run " + kScenes + "fig5_force_continuity.json --frames 2 --width 160 --height 120 -q --out " + out, out)
+          .code,
+      0);
   const std::string f0 = out + "/frame_00000.png", f1 = out + "/frame_00001.png";
   EXPECT_EQ(cli("diff " + f0 + " " + f0, out + "/d0").code, 0);
   const CliResult d = cli("diff " + f0 + " " + out + "/run.json", out + "/d2");
@@ -111,7 +122,9 @@ TEST(Cli, DiffExitCodes) {
 TEST(Cli, BadInputIsOneLineAndExitCode2) {
   const std::string out = tmp("bad");
   fs::create_directories(out);
-  struct C { std::string args, expect; };
+  struct C {
+    std::string args, expect;
+  };
   const std::vector<C> cases = {
       {"run " + out + "/missing.json --out " + out, "missing.json"},
       {"run " + kScenes + "fig4_two_tumours.json --set /bodies/0/material/young_modulus=-1 --out " + out,
@@ -127,11 +140,13 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"run " + out + "/garbage.json --out " + out + "/o", "garbage.json:1: expected a text file"},
       {"run " + out + "/empty.json --out " + out + "/o", "empty.json:1:1: expected valid JSON"},
       {"run " + out + "/deep.json --out " + out + "/o", "deep.json:1:65: expected at most 64 levels of nesting"},
-      {"run " + out + "/overflow.json --out " + out + "/o", "overflow.json:2:22: expected a number within double range, found 1e999"},
+      {"run " + out + "/overflow.json --out " + out + "/o",
+       "overflow.json:2:22: expected a number within double range, found 1e999"},
       {"run " + out + "/huge.json --out " + out + "/o", "huge.json: expected a file of at most"},
       {"run " + kScenes + "fig4_two_tumours.json --set /bodies/0/material/density=0 --out " + out + "/o",
        "/bodies/0/material/density: expected a number in (0"},
-      {"run " + kScenes + "fig4_two_tumours.json --set /simulation/dt=NaN --out " + out + "/o", "/simulation/dt: expected a number"},
+      {"run " + kScenes + "fig4_two_tumours.json --set /simulation/dt=NaN --out " + out + "/o",
+       "/simulation/dt: expected a number"},
   };
   fs::create_directories(out + "/dir.msh");
   testutil_write(out + "/trunc.json", "{\"bodies\": [{\"name\": \"a\", \"mesh\": {\"sha");
@@ -180,7 +195,7 @@ TEST_P(CliSignal, StopsCleanlyAndSaysSo) {
     _exit(127);
   }
   // Wait until the run is under way: resume.json is written once the scene has loaded, after the
-  // handler is installed (a fixed sleep was too short on a loaded machine under ASan).
+  // handler is installed (a fixed sleep is too short on a loaded machine under ASan).
   const auto t0 = std::chrono::steady_clock::now();
   while (!fs::exists(out + "/resume.json") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -214,8 +229,8 @@ TEST(Cli, KilledRunLeavesOnlyCompleteFilesAndResumesToTheSameImages) {
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     freopen("/dev/null", "w", stderr);
-    execl(SOFTCONTACT_CLI, SOFTCONTACT_CLI, "run", scene.c_str(), "--out", out.c_str(), "--frames", "60", "--width", "160",
-          "--height", "90", "-q", (char*)nullptr);
+    execl(SOFTCONTACT_CLI, SOFTCONTACT_CLI, "run", scene.c_str(), "--out", out.c_str(), "--frames", "60", "--width",
+          "160", "--height", "90", "-q", (char*)nullptr);
     _exit(127);
   }
   // SIGKILL (no chance to clean up) once a few frames are out.
@@ -237,7 +252,8 @@ TEST(Cli, KilledRunLeavesOnlyCompleteFilesAndResumesToTheSameImages) {
   EXPECT_GE(frames, 5);
   EXPECT_LT(frames, 60);
   // --resume with another command line is refused, touching nothing.
-  const CliResult bad = cli("run " + scene + " --out " + out + opts + " --resume --set /simulation/dt=0.002", out + "_bad");
+  const CliResult bad =
+      cli("run " + scene + " --out " + out + opts + " --resume --set /simulation/dt=0.002", out + "_bad");
   EXPECT_EQ(bad.code, 2) << bad.err;
   EXPECT_NE(bad.err.find("resume.json"), std::string::npos) << bad.err;
   EXPECT_EQ(lines(bad.err).size(), 1u) << bad.err;
@@ -261,8 +277,8 @@ TEST(Cli, FullDiskOrUnwritableFolderIsAClearErrorAndExitCode1) {
   fs::create_directories(out);
   // A 20 KiB file-size limit (SIGXFSZ ignored) makes writes fail with EFBIG like a full disk.
   const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 20; exec '" SOFTCONTACT_CLI "' run '" + kScenes +
-                          "fig4_two_tumours.json' --out '" + out + "/run' --frames 10 --width 320 --height 180 -q\" 2>'" +
-                          out + "/err' </dev/null";
+                          "fig4_two_tumours.json' --out '" + out +
+                          "/run' --frames 10 --width 320 --height 180 -q\" 2>'" + out + "/err' </dev/null";
   const int st = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(st));
   EXPECT_EQ(WEXITSTATUS(st), 1);
@@ -272,13 +288,12 @@ TEST(Cli, FullDiskOrUnwritableFolderIsAClearErrorAndExitCode1) {
   for (const auto& e : fs::directory_iterator(out + "/run")) {  // no partial frame, no temp file
     const std::string n = e.path().filename().string();
     EXPECT_EQ(n.find(".tmp"), std::string::npos) << n;
-    if (n.rfind("frame_", 0) == 0) {
-      EXPECT_TRUE(complete_png(e.path().string())) << n;
-    }
+    if (n.rfind("frame_", 0) == 0) { EXPECT_TRUE(complete_png(e.path().string())) << n; }
   }
   // An output folder that cannot be created (a path under a regular file).
   testutil_write(out + "/file", "x");
-  const CliResult r = cli("run " + kScenes + "fig4_two_tumours.json --out " + out + "/file/sub --frames 2 -q", out + "/unw");
+  const CliResult r =
+      cli("run " + kScenes + "fig4_two_tumours.json --out " + out + "/file/sub --frames 2 -q", out + "/unw");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("cannot create the output folder"), std::string::npos) << r.err;
   EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
@@ -296,14 +311,19 @@ std::vector<std::string> split_csv(const std::string& line) {
 TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   // A coarse Hertz block for 0.3 s (the probe touches at ~0.12 s): two knobs, small values.
   const std::string out = tmp("study");
-  CliResult r = cli("study " + kScenes + "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
-                    "--knobs dt,lambda --values dt=2,1 --values lambda=0.25,1 -q --out " + out, out);
+  CliResult r = cli("study " + kScenes +
+                        "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
+                        "--knobs dt,lambda --values dt=2,1 --values lambda=0.25,1 -q --out " +
+                        out,
+                    out);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto rows = lines(slurp(out + "/study.csv"));
   // reference + dt {2, 1} + lambda {0.25, 1, 0.5 (the scene's, appended)}.
   ASSERT_EQ(rows.size(), 1u + 1 + 2 + 3);
   const auto head = split_csv(rows[0]);
-  auto col = [&](const std::string& n) { return static_cast<size_t>(std::find(head.begin(), head.end(), n) - head.begin()); };
+  auto col = [&](const std::string& n) {
+    return static_cast<size_t>(std::find(head.begin(), head.end(), n) - head.begin());
+  };
   for (const char* c : {"knob", "value", "ms_step", "ms_contact", "force_error", "displacement_error", "max_depth_m",
                         "force_jump", "pareto", "tets", "dt", "ms_integrate", "ms_rotate", "ms_assemble", "ms_solve"})
     ASSERT_LT(col(c), head.size()) << c;
@@ -321,14 +341,13 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
     EXPECT_GT(de, 0.0) << rows[i];
     EXPECT_GT(std::stod(c[col("ms_step")]), 0.0);
     // The integration's phases are measured (medians over the steps, per phase).
-    const double phases = std::stod(c[col("ms_rotate")]) + std::stod(c[col("ms_assemble")]) + std::stod(c[col("ms_solve")]);
+    const double phases =
+        std::stod(c[col("ms_rotate")]) + std::stod(c[col("ms_assemble")]) + std::stod(c[col("ms_solve")]);
     EXPECT_GT(phases, 0.0) << rows[i];
     EXPECT_GT(std::stoi(c[col("tets")]), 0);
     pareto += c[col("pareto")] == "1";
     if (c[col("baseline")] == "1") {
-      if (base_err >= 0) {
-        EXPECT_EQ(fe, base_err) << "the scene's own configuration recurs in every series";
-      }
+      if (base_err >= 0) { EXPECT_EQ(fe, base_err) << "the scene's own configuration recurs in every series"; }
       base_err = fe;
     }
   }
@@ -349,16 +368,20 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   // Bad options: one line, exit code 2, nothing run.
   // --error displacement: the same rows, the front by displacement error.
   const std::string out2 = tmp("study_disp");
-  r = cli("study " + kScenes + "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
-          "--knobs lambda,theta --values lambda=0.25,1 --values theta=0.5 --error displacement --no-images -q --out " + out2, out2);
+  r = cli(
+      "study " + kScenes +
+          "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
+          "--knobs lambda,theta --values lambda=0.25,1 --values theta=0.5 --error displacement --no-images -q --out " +
+          out2,
+      out2);
   ASSERT_EQ(r.code, 0) << r.err;
   // lambda {0.25, 1, 0.5} + theta {0.5, 1 (the scene's, appended)} after the reference.
   EXPECT_EQ(lines(slurp(out2 + "/study.csv")).size(), 1u + 1 + 3 + 2);
   EXPECT_NE(slurp(out2 + "/study.csv").find("theta,0.5"), std::string::npos);
   EXPECT_NE(slurp(out2 + "/study.md").find("displacement error; `--error` chooses"), std::string::npos);
   for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt",
-                          "--error speed", "--values lambda=abc", "--values mu=0.5x", "--values theta=1.5", "--values reuse=-1",
-                          "--values precond=cholesky"}) {
+                          "--error speed", "--values lambda=abc", "--values mu=0.5x", "--values theta=1.5",
+                          "--values reuse=-1", "--values precond=cholesky"}) {
     const std::string o = tmp("study_bad");
     r = cli("study " + kScenes + "hertz_indentation.json " + bad + " -q --out " + o, o);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
@@ -369,8 +392,11 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
 
 TEST(Cli, HertzWritesTheComparisonPerMeshSpacing) {
   const std::string out = tmp("hertz");
-  CliResult r = cli("hertz --h 0.006,0.005 --set /simulation/duration=0.4 --set '/probe/path/keys/1/t=0.3' "
-                    "--set '/probe/path/keys/2/t=0.4' -q --out " + out, out);
+  CliResult r =
+      cli("hertz --h 0.006,0.005 --set /simulation/duration=0.4 --set '/probe/path/keys/1/t=0.3' "
+          "--set '/probe/path/keys/2/t=0.4' -q --out " +
+              out,
+          out);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto rows = lines(slurp(out + "/hertz.csv"));
   ASSERT_EQ(rows.size(), 3u);
@@ -386,8 +412,11 @@ TEST(Cli, HertzWritesTheComparisonPerMeshSpacing) {
 TEST(Cli, HapticRateWritesTheFeedbackForceAtThatRate) {
   // Deformation at 4 ms, feedback force at 1 kHz.
   const std::string out = tmp("haptic");
-  CliResult r = cli("run " + kScenes + "fig5_force_continuity.json --set /simulation/dt=0.004 --frames 30 "
-                    "--haptic-rate 1000 --no-images -q --out " + out, out);
+  CliResult r = cli("run " + kScenes +
+                        "fig5_force_continuity.json --set /simulation/dt=0.004 --frames 30 "
+                        "--haptic-rate 1000 --no-images -q --out " +
+                        out,
+                    out);
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(slurp(out + "/run.json"));
   const int steps = j["steps"].get<int>();
@@ -412,7 +441,8 @@ TEST(Cli, HapticRateWritesTheFeedbackForceAtThatRate) {
     last_t = t;
   }
   EXPECT_GT(touching, 100);
-  r = cli("run " + kScenes + "fig4_two_tumours.json --haptic-rate 1000 --no-images -q --out " + tmp("haptic_bad"), tmp("haptic_bad"));
+  r = cli("run " + kScenes + "fig4_two_tumours.json --haptic-rate 1000 --no-images -q --out " + tmp("haptic_bad"),
+          tmp("haptic_bad"));
   EXPECT_EQ(r.code, 2) << r.err;  // no probe
   EXPECT_FALSE(fs::exists(tmp("haptic_bad") + "/run.json"));
 }

@@ -27,16 +27,18 @@ TEST(FemKernel, FourLaneTetKernelIsBitwiseTheScalarOne) {
   std::vector<Eigen::Quaterniond> q0(nt);
   for (int t = 0; t < nt; ++t) {
     Mat3 Dm;
-    do Dm = Mat3::Random() * 0.01; while (std::abs(Dm.determinant()) < 1e-7);
+    do Dm = Mat3::Random() * 0.01;
+    while (std::abs(Dm.determinant()) < 1e-7);
     Dm_inv[t] = Dm.inverse();
     vol[t] = std::abs(Dm.determinant()) / 6;
     Mat3 F;
     switch (t % 7) {
-      case 0: case 1: F = stretched(rng, random_rotation(rng, 3.1), 0.2); break;  // warm below
-      case 2: F = stretched(rng, random_rotation(rng, 3.1), 0.4); break;           // cold start
+      case 0:
+      case 1: F = stretched(rng, random_rotation(rng, 3.1), 0.2); break;                 // warm below
+      case 2: F = stretched(rng, random_rotation(rng, 3.1), 0.4); break;                 // cold start
       case 3: F = random_rotation(rng, 3.1) * Vec3(1.1, 0.9, -0.4).asDiagonal(); break;  // inverted
       case 4: F = random_rotation(rng, 3.1) * Vec3(1, 1, 0).asDiagonal(); break;         // flattened
-      case 5: F = t % 2 ? Mat3::Zero() : Mat3(Mat3::Random() * 1e4); break;  // collapsed / huge
+      case 5: F = t % 2 ? Mat3::Zero() : Mat3(Mat3::Random() * 1e4); break;              // collapsed / huge
       default: F = Mat3::Random() * 1e-6;
     }
     q0[t] = Eigen::Quaterniond::Identity();

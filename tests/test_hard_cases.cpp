@@ -129,8 +129,11 @@ TEST(HardCases, SliverTetsPressedByTheProbe) {
 TEST(HardCases, ViolentCompressionAndCrushingAgainstAFixedBase) {
   World w{WorldConfig{}};
   const int id = w.add_body(block("block", Vec3(-0.01, -0.01, 0), Vec3(0.01, 0.01, 0.01), 6, 6, 3, 2e3));
-  w.set_probe(probe_path(0.02, {{0, Vec3(0, 0, 0.0305)}, {0.02, Vec3(0, 0, 0.0265)}, {0.2, Vec3(0, 0, 0.0205)},
-                                {0.4, Vec3(0, 0, 0.0205)}, {0.6, Vec3(0, 0, 0.04)}}));
+  w.set_probe(probe_path(0.02, {{0, Vec3(0, 0, 0.0305)},
+                                {0.02, Vec3(0, 0, 0.0265)},
+                                {0.2, Vec3(0, 0, 0.0205)},
+                                {0.4, Vec3(0, 0, 0.0205)},
+                                {0.6, Vec3(0, 0, 0.04)}}));
   w.add_pair(id, kProbe);
   const Watch s = run(w, 700);
   EXPECT_LT(s.max_growth, 3.0);
@@ -163,17 +166,17 @@ TEST_P(HardParams, Fig5RunsToTheEnd) {
   EXPECT_LT(s.max_growth, 2.0);
   EXPECT_LT(s.max_speed, 50.0);
 }
-INSTANTIATE_TEST_SUITE_P(
-    Extremes, HardParams,
-    testing::Values(std::vector<std::string>{"/simulation/dt=0.01"},  // 10× the scene's step
-                    std::vector<std::string>{"/bodies/0/material/young_modulus=1e7"},
-                    std::vector<std::string>{"/bodies/0/material/young_modulus=100"},
-                    std::vector<std::string>{"/bodies/0/material/friction=0", "/probe/friction=0"},
-                    std::vector<std::string>{"/bodies/0/material/friction=30", "/probe/friction=30"},
-                    std::vector<std::string>{"/simulation/response/mu=0"},
-                    std::vector<std::string>{"/simulation/response/mu=1"},
-                    std::vector<std::string>{"/simulation/response/attenuation=0"},
-                    std::vector<std::string>{"/simulation/response/attenuation=1"}));
+INSTANTIATE_TEST_SUITE_P(Extremes, HardParams,
+                         testing::Values(std::vector<std::string>{"/simulation/dt=0.01"},  // 10× the scene's step
+                                         std::vector<std::string>{"/bodies/0/material/young_modulus=1e7"},
+                                         std::vector<std::string>{"/bodies/0/material/young_modulus=100"},
+                                         std::vector<std::string>{"/bodies/0/material/friction=0", "/probe/friction=0"},
+                                         std::vector<std::string>{"/bodies/0/material/friction=30",
+                                                                  "/probe/friction=30"},
+                                         std::vector<std::string>{"/simulation/response/mu=0"},
+                                         std::vector<std::string>{"/simulation/response/mu=1"},
+                                         std::vector<std::string>{"/simulation/response/attenuation=0"},
+                                         std::vector<std::string>{"/simulation/response/attenuation=1"}));
 
 // The paper's large initial penetration (fig4) at several depths, up to half a tumour.
 class HardDepth : public testing::TestWithParam<double> {};

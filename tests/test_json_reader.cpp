@@ -14,9 +14,7 @@ namespace {
 std::string error_of(const std::function<void()>& f) {
   try {
     f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
+  } catch (const InputError& e) { return e.what(); }
   return "no error";
 }
 
@@ -28,9 +26,7 @@ TEST(JsonReader, SyntaxErrorsGiveFileLineAndColumn) {
   try {
     load_scene(path);
     FAIL() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(path + ":3:"), std::string::npos) << e.what();
-  }
+  } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find(path + ":3:"), std::string::npos) << e.what(); }
 }
 
 TEST(JsonReader, NestingDeeperThanTheBoundIsRefusedWithItsLine) {

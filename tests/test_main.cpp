@@ -1,7 +1,7 @@
 // Test main: floating-point exceptions trap (invalid, divide-by-zero, overflow), so a NaN is
 // caught where it is made, not where it is noticed.
-#include <cfenv>
 #include <gtest/gtest.h>
+#include <cfenv>
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);

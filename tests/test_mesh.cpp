@@ -19,7 +19,8 @@ TEST(Mesh, ReorientsNegativeTetsAndCountsThem) {
   m.T << 0, 2, 1, 3;  // negative
   auto rep = validate_mesh(m, "t");
   EXPECT_EQ(rep.reoriented_tets, 1);
-  EXPECT_GT(tet_signed_volume(row3(m.V, m.T(0, 0)), row3(m.V, m.T(0, 1)), row3(m.V, m.T(0, 2)), row3(m.V, m.T(0, 3))), 0);
+  EXPECT_GT(tet_signed_volume(row3(m.V, m.T(0, 0)), row3(m.V, m.T(0, 1)), row3(m.V, m.T(0, 2)), row3(m.V, m.T(0, 3))),
+            0);
 }
 
 TEST(Mesh, RejectsBadIndicesRepeatsAndDegenerateTets) {

@@ -98,9 +98,7 @@ void expect_cube(const LoadedMesh& lm) {
 std::string error_of(const std::string& path) {
   try {
     read_mesh(path);
-  } catch (const InputError& e) {
-    return e.what();
-  }
+  } catch (const InputError& e) { return e.what(); }
   return "";
 }
 }  // namespace
@@ -148,17 +146,56 @@ TEST(MeshIO, MalformedInputGivesFileLineAndExpectation) {
   std::string v = to_vtk(cube());
   std::vector<Case> cases = {
       {"trunc.msh", g.substr(0, g.size() / 2), "trunc.msh:"},
-      {"count.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n9\n1 0 0 0\n$EndNodes\n", "count.msh:7: expected a node tag"},
-      {"huge.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n1000000000000\n1 0 0 0\n", "huge.msh:5: expected the number of nodes that fits the file size"},
-      {"range.msh", [&] { auto s = g; auto p = s.rfind(" 20"); s.replace(p, 3, " 99"); return s; }(), "expected a defined node tag, found 99"},
-      {"nonnum.vtk", [&] { auto s = v; auto p = s.find("POINTS 8 double\n") + 16; s.replace(p, 1, "x"); return s; }(), "nonnum.vtk:6: expected a coordinate (a number), found 'x"},
-      {"nan.vtk", [&] { auto s = v; auto p = s.find("POINTS 8 double\n") + 16; s.replace(p, 1, "nan"); return s; }(), "nan.vtk:6: expected a coordinate (a finite number"},
-      {"big.vtk", [&] { auto s = v; auto p = s.find("POINTS 8 double\n") + 16; s.replace(p, 1, "1e308"); return s; }(), "big.vtk:6: expected a coordinate (a finite number"},
-      {"idx.vtk", [&] { auto s = v; auto p = s.find("\n4 ", s.find("CELLS")); s.replace(p + 3, 1, "42"); return s; }(), "expected point index in [0, 8) in cell 0, found 42"},
+      {"count.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n9\n1 0 0 0\n$EndNodes\n",
+       "count.msh:7: expected a node tag"},
+      {"huge.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n1000000000000\n1 0 0 0\n",
+       "huge.msh:5: expected the number of nodes that fits the file size"},
+      {"range.msh",
+       [&] {
+         auto s = g;
+         auto p = s.rfind(" 20");
+         s.replace(p, 3, " 99");
+         return s;
+       }(),
+       "expected a defined node tag, found 99"},
+      {"nonnum.vtk",
+       [&] {
+         auto s = v;
+         auto p = s.find("POINTS 8 double\n") + 16;
+         s.replace(p, 1, "x");
+         return s;
+       }(),
+       "nonnum.vtk:6: expected a coordinate (a number), found 'x"},
+      {"nan.vtk",
+       [&] {
+         auto s = v;
+         auto p = s.find("POINTS 8 double\n") + 16;
+         s.replace(p, 1, "nan");
+         return s;
+       }(),
+       "nan.vtk:6: expected a coordinate (a finite number"},
+      {"big.vtk",
+       [&] {
+         auto s = v;
+         auto p = s.find("POINTS 8 double\n") + 16;
+         s.replace(p, 1, "1e308");
+         return s;
+       }(),
+       "big.vtk:6: expected a coordinate (a finite number"},
+      {"idx.vtk",
+       [&] {
+         auto s = v;
+         auto p = s.find("\n4 ", s.find("CELLS"));
+         s.replace(p + 3, 1, "42");
+         return s;
+       }(),
+       "expected point index in [0, 8) in cell 0, found 42"},
       {"empty.vtk", "", "empty.vtk:1: expected '# vtk DataFile"},
       {"binary.msh", std::string("$MeshFormat\n\0\x01\x02", 16), "binary.msh:1: expected a text file"},
       {"bin41.msh", "$MeshFormat\n4.1 1 8\n", "bin41.msh:2: expected an ASCII file"},
-      {"notet.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0 0\n2 1 0 0\n3 0 1 0\n$EndNodes\n$Elements\n1\n1 2 0 1 2 3\n$EndElements\n", "notet.msh: expected at least one tetrahedron"},
+      {"notet.msh",
+       "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0 0\n2 1 0 0\n3 0 1 0\n$EndNodes\n$Elements\n1\n1 2 0 1 2 3\n$EndElements\n",
+       "notet.msh: expected at least one tetrahedron"},
       {"x.node", "8 3 0 0\n0 0 0 0\n", "x.node:3: expected a point index, found end of file"},
       {"wrong.stl", "solid", "wrong.stl: expected a mesh file ending in"},
   };

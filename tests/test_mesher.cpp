@@ -52,9 +52,9 @@ TEST(Mesher, RejectsUnknownShapesAndHugeCounts) {
   // Counts beyond any integer type (a huge box; a spacing whose cube underflows; huge over huge; a
   // thin axis that would hide a huge one from a volume estimate): each the same one-line error, and
   // no floating-point exception on the way (the test main traps overflow and invalid).
-  for (const ShapeSpec& s : {ShapeSpec{"box", Vec3(1e300, 1e300, 1e300), 0.01}, ShapeSpec{"sphere", Vec3(1, 1, 1), 1e-300},
-                             ShapeSpec{"box", Vec3(1e300, 1e300, 1e300), 1e-300},
-                             ShapeSpec{"box", Vec3(1e12, 1e-12, 1e-12), 0.01}}) {
+  for (const ShapeSpec& s :
+       {ShapeSpec{"box", Vec3(1e300, 1e300, 1e300), 0.01}, ShapeSpec{"sphere", Vec3(1, 1, 1), 1e-300},
+        ShapeSpec{"box", Vec3(1e300, 1e300, 1e300), 1e-300}, ShapeSpec{"box", Vec3(1e12, 1e-12, 1e-12), 0.01}}) {
     try {
       mesh_shape(s);
       ADD_FAILURE() << "no error for h = " << s.h;

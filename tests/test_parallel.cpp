@@ -21,10 +21,13 @@ namespace {
 std::vector<std::pair<int, int>> chunks_of(ThreadPool& pool, int n, int min_items) {
   std::mutex m;
   std::vector<std::pair<int, int>> out;
-  pool.run(n, [&](int b, int e) {
-    std::lock_guard<std::mutex> lk(m);
-    out.emplace_back(b, e);
-  }, min_items);
+  pool.run(
+      n,
+      [&](int b, int e) {
+        std::lock_guard<std::mutex> lk(m);
+        out.emplace_back(b, e);
+      },
+      min_items);
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -37,10 +40,14 @@ TEST(ThreadPool, EveryItemRunsOnceInContiguousChunksThatDependOnlyOnNAndSize) {
     for (int n : {1, 2, 3, 7, 64, 255, 256, 511, 512, 1000, 4097}) {
       for (int min_items : {1, 16, 256}) {
         std::vector<std::atomic<int>> hits(n);
-        pool.run(n, [&](int b, int e) {
-          for (int i = b; i < e; ++i) hits[i].fetch_add(1);
-        }, min_items);
-        for (int i = 0; i < n; ++i) ASSERT_EQ(hits[i].load(), 1) << "threads " << threads << " n " << n << " item " << i;
+        pool.run(
+            n,
+            [&](int b, int e) {
+              for (int i = b; i < e; ++i) hits[i].fetch_add(1);
+            },
+            min_items);
+        for (int i = 0; i < n; ++i)
+          ASSERT_EQ(hits[i].load(), 1) << "threads " << threads << " n " << n << " item " << i;
         // The chunks tile [0, n) and match the documented split.
         const auto c = chunks_of(pool, n, min_items);
         const int expect = std::clamp(n / min_items, 1, threads);
@@ -64,11 +71,14 @@ TEST(ThreadPool, EmptyRangeCallsNothingAndFewItemsRunOnTheCaller) {
   EXPECT_EQ(calls, 0);
   const auto caller = std::this_thread::get_id();
   std::thread::id ran_on;
-  pool.run(511, [&](int b, int e) {
-    EXPECT_EQ(b, 0);
-    EXPECT_EQ(e, 511);
-    ran_on = std::this_thread::get_id();
-  }, 256);  // 511 / 256 = 1 chunk: serial
+  pool.run(
+      511,
+      [&](int b, int e) {
+        EXPECT_EQ(b, 0);
+        EXPECT_EQ(e, 511);
+        ran_on = std::this_thread::get_id();
+      },
+      256);  // 511 / 256 = 1 chunk: serial
   EXPECT_EQ(ran_on, caller);
 }
 
@@ -80,9 +90,12 @@ TEST(ThreadPool, ManyHandOffsInARowWithSpinningAndSleepingWorkers) {
   for (int round = 0; round < 20000; ++round) {
     // Every 2000th round the workers have run out of spins and sleep on the condition variable.
     if (round % 2000 == 1999) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    pool.run(n, [&](int b, int e) {
-      for (int i = b; i < e; ++i) out[i] = round + i;
-    }, 16);
+    pool.run(
+        n,
+        [&](int b, int e) {
+          for (int i = b; i < e; ++i) out[i] = round + i;
+        },
+        16);
     sum += static_cast<long long>(out[0]) + static_cast<long long>(out[n - 1]);
   }
   long long expect = 0;
@@ -96,26 +109,27 @@ TEST(ThreadPool, AnExceptionInAnyChunkReachesTheCallerAfterEveryChunkFinished) {
   for (int bad_chunk : {0, 1}) {  // 0: the caller's chunk; 1: the worker's
     std::atomic<int> done{0};
     try {
-      pool.run(n, [&](int b, int e) {
-        if ((b == 0) == (bad_chunk == 0)) throw std::runtime_error("chunk " + std::to_string(bad_chunk));
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));  // finishes after the throw
-        done.fetch_add(e - b);
-      }, 1);
+      pool.run(
+          n,
+          [&](int b, int e) {
+            if ((b == 0) == (bad_chunk == 0)) throw std::runtime_error("chunk " + std::to_string(bad_chunk));
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));  // finishes after the throw
+            done.fetch_add(e - b);
+          },
+          1);
       ADD_FAILURE() << "run() returned normally";
-    } catch (const std::runtime_error& e) {
-      EXPECT_EQ(std::string(e.what()), "chunk " + std::to_string(bad_chunk));
-    }
+    } catch (const std::runtime_error& e) { EXPECT_EQ(std::string(e.what()), "chunk " + std::to_string(bad_chunk)); }
     EXPECT_EQ(done.load(), n / 2) << "run() returned before the other chunk finished";
   }
   // Both chunks throw: the caller's exception wins, and the worker's does not reach the next run.
   try {
-    pool.run(n, [&](int b, int) { throw std::runtime_error(b == 0 ? "caller" : "worker"); }, 1);
+    pool.run(
+        n, [&](int b, int) { throw std::runtime_error(b == 0 ? "caller" : "worker"); }, 1);
     ADD_FAILURE() << "run() returned normally";
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "caller");
-  }
+  } catch (const std::runtime_error& e) { EXPECT_EQ(std::string(e.what()), "caller"); }
   std::atomic<int> items{0};
-  EXPECT_NO_THROW(pool.run(n, [&](int b, int e) { items.fetch_add(e - b); }, 1));
+  EXPECT_NO_THROW(pool.run(
+      n, [&](int b, int e) { items.fetch_add(e - b); }, 1));
   EXPECT_EQ(items.load(), n);
 }
 
@@ -125,9 +139,12 @@ TEST(ThreadPool, EveryItemOnceForAnyThreadCountAndSize) {
     for (int n : {0, 1, 7, 255, 256, 1000, 4097}) {
       for (int rep = 0; rep < 20; ++rep) {
         std::vector<int> hit(static_cast<size_t>(n), 0);
-        pool.run(n, [&](int b, int e) {
-          for (int i = b; i < e; ++i) ++hit[static_cast<size_t>(i)];
-        }, 1);
+        pool.run(
+            n,
+            [&](int b, int e) {
+              for (int i = b; i < e; ++i) ++hit[static_cast<size_t>(i)];
+            },
+            1);
         for (int i = 0; i < n; ++i) ASSERT_EQ(hit[static_cast<size_t>(i)], 1) << threads << " threads, n " << n;
       }
     }

@@ -63,7 +63,7 @@ TEST(Penalty, ApproachMomentumUsesTheBareMass) {
   in.v_point = Vec3(0, 0, -0.3);
   in.mass = 5.0;
   in.momentum_mass = 1.0;
-  // Against the kinematic probe: F = (5 · 0.1 + 1 · 0.3) / 0.01 = 80 N (it was 5 · 0.4 / 0.01 = 200).
+  // Against the kinematic probe: F = (5 · 0.1 + 1 · 0.3) / 0.01 = 80 N.
   EXPECT_NEAR(momentum_penalty(in, p).z(), 80.0, 1e-12);
   in.momentum_mass = 0;  // not given: the approach at M, as with the bare mass alone
   EXPECT_NEAR(momentum_penalty(in, p).z(), 200.0, 1e-12);

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "sim/mesh/mesher.hpp"
 #include "sim/contact/penetration.hpp"
+#include "sim/mesh/mesher.hpp"
 
 using namespace sim;
 

@@ -17,11 +17,13 @@ TEST(ProbePath, LinearHandComputed) {
 
 TEST(ProbePath, CatmullRomHandComputedAndVelocityIsTheDerivative) {
   // Keys on a line at uniform spacing: Catmull–Rom reproduces the line exactly.
-  ProbePath line({{0, Vec3(0, 0, 0)}, {1, Vec3(1, 0, 0)}, {2, Vec3(2, 0, 0)}, {3, Vec3(3, 0, 0)}}, Interp::CatmullRom, false);
+  ProbePath line({{0, Vec3(0, 0, 0)}, {1, Vec3(1, 0, 0)}, {2, Vec3(2, 0, 0)}, {3, Vec3(3, 0, 0)}}, Interp::CatmullRom,
+                 false);
   EXPECT_TRUE(line.position(1.25).isApprox(Vec3(1.25, 0, 0), 1e-12));
   EXPECT_TRUE(line.velocity(1.25).isApprox(Vec3(1, 0, 0), 1e-12));
   // Middle segment of (0,0),(1,1),(2,0),(3,1) at u = 0.5: 0.5·(2p1 + (p2−p0)/2 ... ) = (1.5, 0.5).
-  ProbePath zig({{0, Vec3(0, 0, 0)}, {1, Vec3(1, 1, 0)}, {2, Vec3(2, 0, 0)}, {3, Vec3(3, 1, 0)}}, Interp::CatmullRom, false);
+  ProbePath zig({{0, Vec3(0, 0, 0)}, {1, Vec3(1, 1, 0)}, {2, Vec3(2, 0, 0)}, {3, Vec3(3, 1, 0)}}, Interp::CatmullRom,
+                false);
   EXPECT_TRUE(zig.position(1.5).isApprox(Vec3(1.5, 0.5, 0), 1e-12));
   const double h = 1e-6;
   for (double t : {0.3, 1.5, 2.7}) {

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "sim/mesh/mesher.hpp"
 #include "sim/contact/redistribute.hpp"
+#include "sim/mesh/mesher.hpp"
 
 using namespace sim;
 
@@ -9,7 +9,10 @@ namespace {
 // Adjacency from an explicit edge list.
 Adjacency graph(int n, std::vector<std::pair<int, int>> edges) {
   std::vector<std::vector<int>> l(n);
-  for (auto [a, b] : edges) { l[a].push_back(b); l[b].push_back(a); }
+  for (auto [a, b] : edges) {
+    l[a].push_back(b);
+    l[b].push_back(a);
+  }
   Adjacency adj;
   adj.offsets.push_back(0);
   for (auto& v : l) {
@@ -104,7 +107,9 @@ TEST(Stage4, BudgetBoundsTheBluePointsAndConserves) {
     EXPECT_EQ(budget, std::max(0LL, static_cast<long long>(std::floor(mu * m.V.rows() - col.size()))));
     stage4(m.V, rd.adj, col, border, 0.6, budget, rd.mean_edge, G, s, reached);
     EXPECT_LE(static_cast<long long>(reached.size()), budget);
-    if (budget > 0) { EXPECT_EQ(static_cast<long long>(reached.size()), std::min<long long>(budget, m.V.rows() - col.size())); }
+    if (budget > 0) {
+      EXPECT_EQ(static_cast<long long>(reached.size()), std::min<long long>(budget, m.V.rows() - col.size()));
+    }
     for (int v : reached) EXPECT_LT(m.V(v, 2), 0.99);
     EXPECT_LT((total(G) - before).norm(), 1e-12 * before.norm());
   }

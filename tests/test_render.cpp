@@ -11,9 +11,9 @@
 #include "render/png_writer.hpp"
 #include "render/renderer.hpp"
 #include "render_test_util.hpp"
+#include "sim/base/types.hpp"
 #include "sim/scene.hpp"
 #include "sim/snapshot.hpp"
-#include "sim/base/types.hpp"
 
 using namespace render;
 namespace fs = std::filesystem;

@@ -74,9 +74,7 @@ TEST(RenderThread, AJobsErrorReachesTheCallerOnceAndDropsTheJobsQueuedBehindIt) 
   try {
     rt.finish();
     FAIL() << "the job's error was lost";
-  } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(), "frame 7: disk full");
-  }
+  } catch (const std::runtime_error& e) { EXPECT_STREQ(e.what(), "frame 7: disk full"); }
   EXPECT_EQ(ran, 0);
   EXPECT_NO_THROW(rt.finish());  // reported once
   rt.post([&](Renderer&) { ++ran; });

@@ -19,9 +19,7 @@ Mat3 polar_svd(const Mat3& A) {
   return svd.matrixU() * svd.matrixV().transpose();
 }
 
-double angle_between(const Mat3& A, const Mat3& B) {
-  return Eigen::AngleAxisd(A.transpose() * B).angle();
-}
+double angle_between(const Mat3& A, const Mat3& B) { return Eigen::AngleAxisd(A.transpose() * B).angle(); }
 
 }  // namespace
 
@@ -83,10 +81,10 @@ TEST(Rotation, HardCasesStayFiniteUnitRotations) {
   std::vector<Mat3> cases;
   cases.push_back(Mat3::Zero());
   cases.push_back(Mat3::Identity() * 1e-30);
-  cases.push_back(-Mat3::Identity());                                         // inverted through the centre
-  cases.push_back(Vec3(1, 1, -1).asDiagonal());                               // reflected
-  cases.push_back(Vec3(1, 1, 0).asDiagonal());                                // flattened to a plane
-  cases.push_back(Vec3(1, 0, 0).asDiagonal());                                // collapsed to a line
+  cases.push_back(-Mat3::Identity());                                                // inverted through the centre
+  cases.push_back(Vec3(1, 1, -1).asDiagonal());                                      // reflected
+  cases.push_back(Vec3(1, 1, 0).asDiagonal());                                       // flattened to a plane
+  cases.push_back(Vec3(1, 0, 0).asDiagonal());                                       // collapsed to a line
   cases.push_back(Eigen::AngleAxisd(3.14159265, Vec3::UnitZ()).toRotationMatrix());  // half turn
   cases.push_back(Vec3(1e6, 1e-6, 1).asDiagonal());
   for (int k = 0; k < 200; ++k) cases.push_back(Mat3::Random() * 1e3);  // anything, inverted half the time

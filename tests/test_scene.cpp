@@ -4,8 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
-#include <set>
 #include <fstream>
+#include <set>
 
 #include "sim/scene.hpp"
 
@@ -58,9 +58,7 @@ json full_scene() {
 std::string error_of(const json& doc) {
   try {
     parse_scene(doc, "t.json", ".");
-  } catch (const InputError& e) {
-    return e.what();
-  }
+  } catch (const InputError& e) { return e.what(); }
   return "";
 }
 
@@ -141,8 +139,10 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
       {"/simulation/pairs/2", "[\"probe\", \"probe\"]", "/simulation/pairs/2: expected at least one body"},
       {"/simulation/response/share_ramp", "1.5", "/simulation/response/share_ramp: expected a number in [0, 1]"},
       {"/simulation/effects/self_collision", "1", "/simulation/effects/self_collision: expected true or false"},
-      {"/simulation/solver/warm_start_history", "9", "/simulation/solver/warm_start_history: expected an integer in [0, 8]"},
-      {"/bodies/0/mesh/file", "\"missing.msh\"", "/bodies/0/mesh: expected exactly one of \"file\" or \"shape\", found both"},
+      {"/simulation/solver/warm_start_history", "9",
+       "/simulation/solver/warm_start_history: expected an integer in [0, 8]"},
+      {"/bodies/0/mesh/file", "\"missing.msh\"",
+       "/bodies/0/mesh: expected exactly one of \"file\" or \"shape\", found both"},
       {"/bodies/1/attach/to", "\"nobody\"", "/bodies/1/attach/to: expected the name of a body listed before"},
       {"/bodies/1/attach/two_way", "true", "/bodies/1/attach/two_way: expected the corotational model"},
       {"/bodies/1/attach/two_way", "1", "/bodies/1/attach/two_way: expected true or false"},
@@ -168,7 +168,8 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
   // A missing mesh file (relative to the scene's folder).
   json doc = full_scene();
   doc["bodies"][0]["mesh"] = {{"file", "no_such_mesh.msh"}};
-  EXPECT_NE(error_of(doc).find("/bodies/0/mesh/file: expected an existing mesh file"), std::string::npos) << error_of(doc);
+  EXPECT_NE(error_of(doc).find("/bodies/0/mesh/file: expected an existing mesh file"), std::string::npos)
+      << error_of(doc);
   // A missing CSV path.
   doc = full_scene();
   doc["probe"]["path"] = {{"csv", "nope.csv"}};
@@ -193,7 +194,7 @@ TEST(Scene, OverridesByPointerOrDottedPath) {
   EXPECT_TRUE(s.render.hud);
   EXPECT_THROW(apply_override(doc, "no_equals_sign"), InputError);
   EXPECT_THROW(apply_override(doc, "/bodies/7/name=x"), InputError);  // index out of range
-  apply_override(doc, "/simulation/typo_key=1");                        // created, then rejected:
+  apply_override(doc, "/simulation/typo_key=1");                      // created, then rejected:
   EXPECT_NE(error_of(doc).find("/simulation/typo_key: unknown key"), std::string::npos);
 }
 
@@ -218,8 +219,10 @@ TEST(Scene, AttachedTumourBaseStaysOnTheDeformingKidney) {
   doc["simulation"]["effects"]["gravity"] = false;
   doc["simulation"]["effects"]["damping"] = true;
   doc["bodies"][0]["fixed"] = json::array({json{{"region", "box"}, {"min", {-1, -1, -1}}, {"max", {-0.015, 1, 1}}}});
-  doc["probe"]["path"] = json{{"interp", "linear"}, {"loop", false},
-                              {"keys", json::array({json{{"t", 0}, {"p", {0.01, 0, 0.01}}}, json{{"t", 0.1}, {"p", {0.01, 0, 0.004}}}})}};
+  doc["probe"]["path"] =
+      json{{"interp", "linear"},
+           {"loop", false},
+           {"keys", json::array({json{{"t", 0}, {"p", {0.01, 0, 0.01}}}, json{{"t", 0.1}, {"p", {0.01, 0, 0.004}}}})}};
   doc["simulation"]["pairs"] = json::array({json::array({"base", "probe"})});
   const Scene s = parse_scene(doc, "t.json", ".");
   World w = build_world(s);

@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include "sim/mesh/mesher.hpp"
 #include "sim/contact/spatial_hash.hpp"
+#include "sim/mesh/mesher.hpp"
 
 using namespace sim;
 

@@ -1,8 +1,8 @@
 #pragma once
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace testutil {
 inline std::filesystem::path temp_dir(const std::string& name) {

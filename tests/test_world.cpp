@@ -4,9 +4,9 @@
 #include <cmath>
 #include <iterator>
 
+#include "app/analysis/metrics.hpp"
 #include "sim/mesh/mesher.hpp"
 #include "sim/scene.hpp"
-#include "app/analysis/metrics.hpp"
 #include "sim/world.hpp"
 #include "world_test_util.hpp"
 
@@ -126,10 +126,8 @@ TEST(World, ProbePushesAndFeelsTheReaction) {
   for (int s = 0; s < 300; ++s) r = w.step();
   EXPECT_GT(r.probe_force.z(), 0);  // the tissue pushes the probe back up
   EXPECT_GT(r.n_colliding, 0);
-  // The residual penetration stays well below the 4 mm of indentation: 1.04 mm (it was 1.1 mm
-  // with the first effective mass, which chattered; 1.87 mm with the neighbour share that
-  // stopped the chatter, for which the bound had been raised to 2 mm; the bare-mass approach
-  // term stops it without the share — sim/METHOD.md).
+  // The residual penetration stays well below the 4 mm of indentation (the bare-mass approach
+  // term keeps the press free of chatter — sim/METHOD.md).
   EXPECT_LT(r.max_depth, 0.0015);
   const Body& B = w.body(t);
   EXPECT_FALSE(B.contact.stage4.empty());
@@ -156,10 +154,10 @@ TEST(World, StepReportsIntegratePhasesWithinIntegrate) {
   EXPECT_GT(sum.model.solve, 0);
 }
 
-// fig4's two tumours come to rest pressed together. With the approach momentum taken at the
-// effective mass (before the fix) this contact never settled: from step ~300 one point per
-// tumour joined and left the colliding set on alternate steps, the fastest vertex stayed at
-// 36 mm/s and CG spent ~30 iterations per tumour per step chasing the cycle (sim/METHOD.md).
+// fig4's two tumours come to rest pressed together: the same colliding points every step, the
+// bodies at rest and CG warm-starting from the settled state. (With the approach momentum at the
+// effective mass a point per tumour would join and leave the colliding set on alternate steps;
+// sim/METHOD.md.)
 TEST(World, Fig4RestingBodyContactSettles) {
   const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json", {});
   World w = build_world(sc);
@@ -174,15 +172,15 @@ TEST(World, Fig4RestingBodyContactSettles) {
       for (auto& b : w.bodies()) vmax = std::max(vmax, b->state.v.rowwise().norm().maxCoeff());
     }
   }
-  EXPECT_GT(counts.front(), 0);  // still in contact
-  for (int c : counts) EXPECT_EQ(c, counts.front());  // the same colliding points every step
-  EXPECT_LT(vmax, 1e-3);  // at rest: < 1 mm/s (measured 0.07; 36 before the fix)
-  EXPECT_LT(double(iterations) / counts.size(), 10.0);  // CG warm-starts from a settled state (3.3; 64 before)
+  EXPECT_GT(counts.front(), 0);                         // still in contact
+  for (int c : counts) EXPECT_EQ(c, counts.front());    // the same colliding points every step
+  EXPECT_LT(vmax, 1e-3);                                // at rest: < 1 mm/s
+  EXPECT_LT(double(iterations) / counts.size(), 10.0);  // CG warm-starts from a settled state
 }
 
 // fig5 with the eq. 2 friction at λ = 1 (λ_iλ_j = 1 N·s/m: the friction cap binds). With the cap
-// at the effective mass the force chattered (RMS jump / mean 3.11, mean 0.46 N); with the bare
-// mass it is as smooth as at the scene's λ = 0.1 (measured 0.016 both; sim/METHOD.md, eq. 2).
+// at the bare mass it is as smooth as at the scene's λ = 0.1 (sim/METHOD.md, eq. 2); at the
+// effective mass it would chatter.
 TEST(World, Fig5ForceSmoothWithFrictionOne) {
   const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json",
                               {"/bodies/0/material/friction=1", "/probe/friction=1"});
@@ -199,7 +197,10 @@ TEST(World, Fig5ForceSmoothWithFrictionOne) {
 // the colliding set every few steps, each time moving a share of the contact force with them.
 // Ramped in over 0.1 of the mean edge, far fewer set changes and a smoother feedback force.
 TEST(World, Fig5ShareRampCalmsTheCollidingSetAndTheForce) {
-  struct Out { long changes = 0; double rms_over_mean = 0, mean = 0; };
+  struct Out {
+    long changes = 0;
+    double rms_over_mean = 0, mean = 0;
+  };
   auto run = [](const char* ramp) {
     const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json",
                                 {std::string("/simulation/response/share_ramp=") + ramp});
@@ -265,7 +266,8 @@ TEST(World, MomentumConservedWithoutDampingFixedVerticesOrGravity) {
   for (int s = 0; s < 100; ++s) {
     w.step();
     for (auto& body : w.bodies())
-      for (int i = 0; i < body->num_vertices(); ++i) pmax = std::max(pmax, body->rest.mass[i] * body->state.v.row(i).norm());
+      for (int i = 0; i < body->num_vertices(); ++i)
+        pmax = std::max(pmax, body->rest.mass[i] * body->state.v.row(i).norm());
     drift = std::max(drift, momentum(w).norm());
   }
   EXPECT_GT(pmax, 0);
@@ -446,12 +448,14 @@ TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
       World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/" + scene, sets));
       if (w.bodies().size() == 3) {
         Body& kidney = w.body(0);
-        for (int i = 0; i < kidney.num_vertices(); ++i) kidney.state.v(i, 2) = 0.02 * std::sin(300.0 * kidney.state.x(i, 0));
+        for (int i = 0; i < kidney.num_vertices(); ++i)
+          kidney.state.v(i, 2) = 0.02 * std::sin(300.0 * kidney.state.x(i, 0));
         kidney.scratch.asleep = false;
       }
       int stepped = 0;
       for (int k = 0; k < steps; ++k) stepped += w.step().bodies_integrated;
-      EXPECT_GE(stepped, static_cast<int>(w.bodies().size()) * steps) << scene << ": the bodies were not all integrated";
+      EXPECT_GE(stepped, static_cast<int>(w.bodies().size()) * steps)
+          << scene << ": the bodies were not all integrated";
       return w.state_hash();
     };
     const uint64_t one = run(1);
@@ -467,9 +471,10 @@ TEST(World, TwoThreadsGiveBitwiseTheSameStateAsOne) {
   // Both preconditioners: block Jacobi's matrix-vector products split across the threads too.
   for (const char* pc : {"ssor", "block_jacobi"}) {
     auto run = [pc](int threads) {
-      World w = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json",
-                                       {"/bodies/0/mesh/h=0.005", "/simulation/solver/threads=" + std::to_string(threads),
-                                        std::string("/simulation/solver/preconditioner=") + pc}));
+      World w =
+          build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json",
+                                 {"/bodies/0/mesh/h=0.005", "/simulation/solver/threads=" + std::to_string(threads),
+                                  std::string("/simulation/solver/preconditioner=") + pc}));
       double f = 0;
       for (int k = 0; k < 400; ++k) f = std::max(f, w.step().probe_force.norm());
       EXPECT_GT(f, 0.0);

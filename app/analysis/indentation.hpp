@@ -28,8 +28,8 @@ struct IndentationSample {
 
 struct IndentationResult {
   int vertices = 0, tets = 0;
-  double mean_edge = 0;          // m
-  double R = 0, E_star = 0;      // m, Pa
+  double mean_edge = 0;      // m
+  double R = 0, E_star = 0;  // m, Pa
   std::vector<IndentationSample> samples;
   // Over the hold (the last `hold_fraction` of the run): means of force, indentation, Hertz force.
   double hold_force = 0, hold_indentation = 0, hold_hertz = 0, hold_approach = 0, hold_depth = 0;

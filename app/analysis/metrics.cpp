@@ -68,5 +68,4 @@ Continuity force_continuity(const std::vector<Vec3>& f) {
   return c;
 }
 
-
 }  // namespace analysis

@@ -39,7 +39,7 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
   n_ = n;
   chunks_ = chunks;
   pending_.store(static_cast<int>(workers_.size()));  // every worker acknowledges every generation
-  generation_.fetch_add(1);  // publishes job_, n_, chunks_ (seq_cst)
+  generation_.fetch_add(1);                           // publishes job_, n_, chunks_ (seq_cst)
   if (sleepers_.load() > 0) {
     std::lock_guard<std::mutex> lk(m_);
     go_.notify_all();
@@ -47,9 +47,7 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
   std::exception_ptr caller_error;
   try {
     f(0, n / chunks);  // chunk 0
-  } catch (...) {
-    caller_error = std::current_exception();
-  }
+  } catch (...) { caller_error = std::current_exception(); }
   while (pending_.load() != 0) SIM_PAUSE();  // f's captures must outlive every chunk
   job_ = nullptr;
   std::exception_ptr worker_error;

@@ -20,8 +20,7 @@ namespace sim {
 class RangeFn {
  public:
   template <class F>
-    requires(!std::is_same_v<std::decay_t<F>, RangeFn>)
-  RangeFn(F&& f)  // NOLINT: implicit, like std::function
+  requires(!std::is_same_v<std::decay_t<F>, RangeFn>) RangeFn(F&& f)  // NOLINT: implicit, like std::function
       : obj_(const_cast<void*>(static_cast<const void*>(&f))),
         call_([](void* o, int b, int e) { (*static_cast<std::remove_reference_t<F>*>(o))(b, e); }) {}
   void operator()(int b, int e) const { call_(obj_, b, e); }
@@ -56,7 +55,7 @@ class ThreadPool {
   std::atomic<unsigned long long> generation_{0};
   std::atomic<int> pending_{0}, sleepers_{0};
   std::atomic<bool> stop_{false};
-  std::exception_ptr worker_error_;  // the first exception a worker caught this run (under m_)
+  std::exception_ptr worker_error_;         // the first exception a worker caught this run (under m_)
   std::atomic<bool> worker_failed_{false};  // worker_error_ is set
 };
 

@@ -37,7 +37,10 @@ inline double ms_between(Clock::time_point a, Clock::time_point b = Clock::now()
 constexpr uint64_t kFnvOffset = 1469598103934665603ull;
 inline uint64_t fnv1a(const void* p, size_t n, uint64_t h = kFnvOffset) {
   const unsigned char* c = static_cast<const unsigned char*>(p);
-  for (size_t i = 0; i < n; ++i) { h ^= c[i]; h *= 1099511628211ull; }
+  for (size_t i = 0; i < n; ++i) {
+    h ^= c[i];
+    h *= 1099511628211ull;
+  }
   return h;
 }
 

@@ -56,7 +56,8 @@ Vec3 momentum_penalty(const PenaltyInputs& in, const ResponseParams& p) {
 
 Vec3 baseline_penalty(const PenaltyInputs& in, const ResponseParams& p) {
   const double d = std::max(0.0, in.depth);
-  double mag = p.method == Method::Linear ? p.stiffness * d : p.stiffness / p.alpha * std::expm1(std::min(p.alpha * d, 50.0));
+  double mag =
+      p.method == Method::Linear ? p.stiffness * d : p.stiffness / p.alpha * std::expm1(std::min(p.alpha * d, 50.0));
   // (k/α)(e^{αd} − 1): the same slope k as `linear` at d = 0, stiffening with depth.
   return mag * in.dir;
 }

@@ -9,13 +9,13 @@
 namespace sim {
 
 struct PenaltyInputs {
-  double dt = 1e-3;          // s
-  double depth = 0;          // m, >= 0
-  Vec3 dir = Vec3::UnitZ();  // unit
+  double dt = 1e-3;               // s
+  double depth = 0;               // m, >= 0
+  Vec3 dir = Vec3::UnitZ();       // unit
   Vec3 v_point = Vec3::Zero();    // V(p_i), m/s
   Vec3 v_contact = Vec3::Zero();  // V(c): barycentric velocity of the other body, or the probe's
-  double mass = 1;           // M_i: the point's effective mass m_i + θΔt²k_ii (kg), the inertia a push meets
-  double mass_other = 0;     // effective mass at the contact point (kg); 0 = kinematic (the probe)
+  double mass = 1;                // M_i: the point's effective mass m_i + θΔt²k_ii (kg), the inertia a push meets
+  double mass_other = 0;          // effective mass at the contact point (kg); 0 = kinematic (the probe)
   // The bare lumped masses (kg) whose momentum the point carries into the step; 0 = the same as
   // mass / mass_other (no effective mass). The push changes the velocity against M, the
   // approach velocity to cancel is carried by m (sim/METHOD.md, "Which mass").
@@ -30,7 +30,7 @@ Vec3 baseline_penalty(const PenaltyInputs& in, const ResponseParams& p);
 
 inline Vec3 penalty_force(const PenaltyInputs& in, const ResponseParams& p) {
   return (p.method == Method::Linear || p.method == Method::Exponential) ? baseline_penalty(in, p)
-                                                                          : momentum_penalty(in, p);
+                                                                         : momentum_penalty(in, p);
 }
 
 }  // namespace sim

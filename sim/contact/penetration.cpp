@@ -5,8 +5,8 @@
 
 namespace sim {
 
-void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir, std::vector<SphereHit>& out,
-                    const std::vector<int>* subset) {
+void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir,
+                    std::vector<SphereHit>& out, const std::vector<int>* subset) {
   out.clear();
   const double r2 = radius * radius;
   Vec3 fb = fallback_dir.squaredNorm() > 0 ? Vec3(fallback_dir.normalized()) : Vec3::UnitZ();
@@ -53,7 +53,9 @@ DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double el
       const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
       if (touches_ring(idx, 3, self_vertex, *self_adj)) continue;
     }
-    best = d2; bf = f; bq = q;
+    best = d2;
+    bf = f;
+    bq = q;
   }
   DepthResult r;
   if (bf < 0) return r;
@@ -112,7 +114,8 @@ void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, con
       const Vec3 q = row3(XA, u);
       // The crossing nearest the outside vertex q (largest t).
       Aabb sb;
-      sb.add(p); sb.add(q);
+      sb.add(p);
+      sb.add(q);
       Eigen::Vector3i lo = th.cell_of(sb.lo), hi = th.cell_of(sb.hi);
       ++query;
       double best_t = -1;
@@ -156,7 +159,10 @@ void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, con
     for (int h : ring)
       for (int u : adj.of(hits[h].vertex)) {
         int l = local(u);
-        if (l >= 0 && !done[l] && !in_next[l]) { in_next[l] = 1; next.push_back(l); }
+        if (l >= 0 && !done[l] && !in_next[l]) {
+          in_next[l] = 1;
+          next.push_back(l);
+        }
       }
     std::sort(next.begin(), next.end());
     std::vector<DepthResult> vals(next.size());
@@ -173,7 +179,10 @@ void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, con
         msum += m;
         dsum += m * ((pj - p).dot(out[l].dir) + out[l].depth);
         rsum += m * out[l].dir;
-        if (m > mbest) { mbest = m; rbest = out[l].dir; }
+        if (m > mbest) {
+          mbest = m;
+          rbest = out[l].dir;
+        }
       }
       vals[k].depth = std::max(0.0, dsum / msum);
       vals[k].dir = rsum.squaredNorm() > 1e-24 * msum * msum ? Vec3(rsum.normalized()) : rbest;
@@ -188,7 +197,8 @@ void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, con
   // 4. Points no border reaches (total containment, no crossing found): closest surface.
   for (int h = 0; h < nh; ++h)
     if (!done[h]) {
-      out[h] = closest_surface_depth(row3(XA, hits[h].vertex), B, ell, self ? hits[h].vertex : -1, self ? &adj : nullptr);
+      out[h] =
+          closest_surface_depth(row3(XA, hits[h].vertex), B, ell, self ? hits[h].vertex : -1, self ? &adj : nullptr);
       out[h].fallback = true;
     }
 }

@@ -4,9 +4,9 @@
 // breadth-first propagation inward), or the simpler "closest surface" (nearest boundary triangle).
 // Invariants: d >= 0 and finite, |r| = 1; every weight 1/‖·‖² is clamped at (1e-6·ℓ)⁻².
 #pragma once
+#include "sim/contact/spatial_hash.hpp"
 #include "sim/mesh/geometry.hpp"
 #include "sim/mesh/mesh.hpp"
-#include "sim/contact/spatial_hash.hpp"
 
 namespace sim {
 
@@ -26,8 +26,8 @@ struct SphereHit {
 };
 // `subset` (ascending vertex indices), when given, limits the test to those vertices — the same
 // hits in the same order as the full pass whenever it holds every vertex inside the sphere.
-void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir, std::vector<SphereHit>& out,
-                    const std::vector<int>* subset = nullptr);
+void probe_contacts(const MatX3& XA, const Vec3& c, double radius, const Vec3& fallback_dir,
+                    std::vector<SphereHit>& out, const std::vector<int>* subset = nullptr);
 // Vertices of XA strictly within `reach` of c, ascending (one pass over every vertex).
 void vertices_within(const MatX3& XA, const Vec3& c, double reach, std::vector<int>& out);
 
@@ -43,8 +43,8 @@ struct SurfaceView {
 // out[k] corresponds to hits[k]. self: A is B (self-collision); triangles touching a point's
 // 1-ring are not crossings for it (its own surface patch).
 void close_feature_depths(const MatX3& XA, const Adjacency& adjA, double ell, const std::vector<PointInTet>& hits,
-                          const SurfaceView& B, const Aabb& region, SpatialHash& tri_hash, std::vector<DepthResult>& out,
-                          bool self = false);
+                          const SurfaceView& B, const Aabb& region, SpatialHash& tri_hash,
+                          std::vector<DepthResult>& out, bool self = false);
 
 // Distance to B's nearest boundary triangle; direction toward it (the face normal when the
 // distance is below 1e-9·ℓ). Self-collision: with self_adj given, p is B's own vertex

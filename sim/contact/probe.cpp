@@ -23,7 +23,13 @@ ProbePath::ProbePath(std::vector<Keyframe> keys, Interp interp, bool loop)
 void ProbePath::locate(double t, int& seg, double& u, double& dts, bool& outside) const {
   const int n = static_cast<int>(keys_.size());
   outside = false;
-  if (n == 1) { seg = 0; u = 0; dts = 1; outside = true; return; }
+  if (n == 1) {
+    seg = 0;
+    u = 0;
+    dts = 1;
+    outside = true;
+    return;
+  }
   const double t0 = keys_.front().t, t1 = keys_.back().t;
   if (loop_) {
     double period = t1 - t0;
@@ -78,7 +84,8 @@ Vec3 ProbePath::velocity(double t) const {
   if (outside) return Vec3::Zero();
   if (interp_ == Interp::Linear) return (keys_[s + 1].p - keys_[s].p) / dts;
   const Vec3 p0 = key(s - 1), p1 = key(s), p2 = key(s + 1), p3 = key(s + 2);
-  const Vec3 dpdu = 0.5 * ((-p0 + p2) + 2 * (2 * p0 - 5 * p1 + 4 * p2 - p3) * u + 3 * (-p0 + 3 * p1 - 3 * p2 + p3) * u * u);
+  const Vec3 dpdu =
+      0.5 * ((-p0 + p2) + 2 * (2 * p0 - 5 * p1 + 4 * p2 - p3) * u + 3 * (-p0 + 3 * p1 - 3 * p2 + p3) * u * u);
   return dpdu / dts;
 }
 
@@ -98,11 +105,17 @@ std::vector<Keyframe> read_path_csv(const std::string& path) {
     for (int k = 0; k < 4 && ok; ++k) {
       while (pos < line.size() && line[pos] == ' ') ++pos;
       auto r = std::from_chars(line.data() + pos, line.data() + line.size(), v[k]);
-      if (r.ec != std::errc() || !std::isfinite(v[k])) { ok = false; break; }
+      if (r.ec != std::errc() || !std::isfinite(v[k])) {
+        ok = false;
+        break;
+      }
       pos = static_cast<size_t>(r.ptr - line.data());
       while (pos < line.size() && line[pos] == ' ') ++pos;
       if (k < 3) {
-        if (pos >= line.size() || line[pos] != ',') { ok = false; break; }
+        if (pos >= line.size() || line[pos] != ',') {
+          ok = false;
+          break;
+        }
         ++pos;
       } else if (pos != line.size()) {
         ok = false;

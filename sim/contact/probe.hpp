@@ -40,8 +40,8 @@ class ProbePath {
 std::vector<Keyframe> read_path_csv(const std::string& path);
 
 struct Probe {
-  double radius = 0.01;    // m
-  double friction = 1.0;   // λ_j of eq. (2) for contacts with the probe
+  double radius = 0.01;   // m
+  double friction = 1.0;  // λ_j of eq. (2) for contacts with the probe
   ProbePath path;
 };
 

@@ -37,13 +37,17 @@ void pass_on(const MatX3& X, int p, const std::vector<int>& kids, double lambda,
 
 }  // namespace
 
-void border_points(const Adjacency& adj, const std::vector<int>& colliding, RedistScratch& s, std::vector<int>& border) {
+void border_points(const Adjacency& adj, const std::vector<int>& colliding, RedistScratch& s,
+                   std::vector<int>& border) {
   s.colliding.reset(adj.num_vertices());
   for (int v : colliding) s.colliding.set(v);
   border.clear();
   for (int v : colliding)
     for (int u : adj.of(v))
-      if (!s.colliding.get(u)) { border.push_back(v); break; }
+      if (!s.colliding.get(u)) {
+        border.push_back(v);
+        break;
+      }
 }
 
 void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<double>& depth,
@@ -68,7 +72,10 @@ void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
     region.set(v0);
     for (size_t k = first; k < members.size(); ++k)
       for (int u : adj.of(members[k]))
-        if (s.colliding.get(u) && !region.get(u)) { region.set(u); members.push_back(u); }
+        if (s.colliding.get(u) && !region.get(u)) {
+          region.set(u);
+          members.push_back(u);
+        }
     starts.push_back(static_cast<int>(members.size()));
   }
   // depth is indexed like `colliding`; look up by vertex.
@@ -84,7 +91,10 @@ void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
     double best = depth_of(root);
     for (int v : reg) {
       double d = depth_of(v);
-      if (d > best || (d == best && v < root)) { best = d; root = v; }
+      if (d > best || (d == best && v < root)) {
+        best = d;
+        root = v;
+      }
     }
     roots.push_back(root);
     if (lambda >= 1.0) continue;
@@ -153,11 +163,17 @@ void stage4(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
       const int j = q[first + k];
       const double c = s.w[k] / wsum;
       const double sx = px * c, sy = py * c, sz = pz * c;
-      f[3 * j] += sx; f[3 * j + 1] += sy; f[3 * j + 2] += sz;
-      gx += sx; gy += sy; gz += sz;
+      f[3 * j] += sx;
+      f[3 * j + 1] += sy;
+      f[3 * j + 2] += sz;
+      gx += sx;
+      gy += sy;
+      gz += sz;
       reached.push_back(j);
     }
-    f[3 * p] -= gx; f[3 * p + 1] -= gy; f[3 * p + 2] -= gz;
+    f[3 * p] -= gx;
+    f[3 * p + 1] -= gy;
+    f[3 * p + 2] -= gz;
   }
 }
 

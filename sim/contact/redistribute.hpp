@@ -14,7 +14,10 @@ class Marks {
  public:
   void reset(size_t n) {
     if (s_.size() < n) s_.resize(n, 0);
-    if (++gen_ == 0) { std::fill(s_.begin(), s_.end(), 0u); gen_ = 1; }
+    if (++gen_ == 0) {
+      std::fill(s_.begin(), s_.end(), 0u);
+      gen_ = 1;
+    }
   }
   bool get(int i) const { return s_[i] == gen_; }
   void set(int i) { s_[i] = gen_; }

@@ -23,7 +23,7 @@ struct ResponseParams {
   double stiffness = 200.0;  // k of the linear / exponential baselines, N/m
   double alpha = 300.0;      // α of the exponential baseline, 1/m
   DepthMethod depth = DepthMethod::CloseFeatures;
-  bool friction = true;      // the friction/damping term f of eq. (2) (an effect a scene may drop)
+  bool friction = true;  // the friction/damping term f of eq. (2) (an effect a scene may drop)
   // m_i of eq. (1): "point" = the lumped vertex mass (the paper as printed); "effective" = the
   // point's inertia in an implicit step, m_i + Δt²·k_ii (k_ii: its diagonal elastic stiffness).
   bool effective_mass = true;
@@ -34,8 +34,8 @@ struct ResponseParams {
   // it. 0 = eq. (3)–(4) as printed (sim/METHOD.md, Listing 1, 7.).
   double share_ramp = 0.0;
   // Effects a scene may switch off (they only matter for the paper's method).
-  bool stage3_on = true;     // redistribution among the colliding points
-  bool stage4_on = true;     // diffusion into the non-colliding points
+  bool stage3_on = true;  // redistribution among the colliding points
+  bool stage4_on = true;  // diffusion into the non-colliding points
   bool stage3() const { return method == Method::Paper && stage3_on; }
   bool stage4() const { return method == Method::Paper && stage4_on; }
 };

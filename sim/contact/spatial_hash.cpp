@@ -73,7 +73,10 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
   for (int t = 0; t < TB.rows(); ++t) {
     Vec3 a = row3(XB, TB(t, 0)), b = row3(XB, TB(t, 1)), c = row3(XB, TB(t, 2)), d = row3(XB, TB(t, 3));
     Aabb box;
-    box.add(a); box.add(b); box.add(c); box.add(d);
+    box.add(a);
+    box.add(b);
+    box.add(c);
+    box.add(d);
     if (!box.overlaps(region)) continue;
     box = box.intersect(region);
     Eigen::Vector3i lo = hash.cell_of(box.lo), hi = hash.cell_of(box.hi);
@@ -89,9 +92,14 @@ void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, c
       if (self_adj && (v == TB(t, 0) || v == TB(t, 1) || v == TB(t, 2) || v == TB(t, 3))) return;
       if (!have_inverse) {
         Mat3 M;
-        M.col(0) = b - a; M.col(1) = c - a; M.col(2) = d - a;
+        M.col(0) = b - a;
+        M.col(1) = c - a;
+        M.col(2) = d - a;
         double det = M.determinant();
-        if (!(std::abs(det) > vol_eps)) { degenerate = true; return; }
+        if (!(std::abs(det) > vol_eps)) {
+          degenerate = true;
+          return;
+        }
         Minv = M.inverse();
         have_inverse = true;
       }
@@ -128,7 +136,8 @@ void detect_points_in_tets_brute(const MatX3& XA, const MatX3& XB, const MatX4i&
   for (int v = 0; v < XA.rows(); ++v)
     for (int t = 0; t < TB.rows(); ++t) {
       if (self_adj && tet_touches_ring(TB, t, v, *self_adj)) continue;
-      auto w = barycentric(row3(XA, v), row3(XB, TB(t, 0)), row3(XB, TB(t, 1)), row3(XB, TB(t, 2)), row3(XB, TB(t, 3)), vol_eps);
+      auto w = barycentric(row3(XA, v), row3(XB, TB(t, 0)), row3(XB, TB(t, 1)), row3(XB, TB(t, 2)), row3(XB, TB(t, 3)),
+                           vol_eps);
       if (w && inside_bary(*w)) {
         out.push_back({v, t, *w});
         break;

@@ -57,9 +57,9 @@ struct PointInTet {
 // ascending vertex order. `scratch` is per-A-size scratch storage reused across calls.
 // self_adj: null for two bodies; for self-collision (XA = XB) A's edge adjacency, and tets
 // sharing a vertex with the point's 1-ring {v} ∪ N(v) are skipped (see sim/METHOD.md).
-void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, const Aabb& region,
-                           double cell_size, double vol_eps, SpatialHash& hash, std::vector<int>& scratch,
-                           std::vector<PointInTet>& out, const Adjacency* self_adj = nullptr);
+void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, const Aabb& region, double cell_size,
+                           double vol_eps, SpatialHash& hash, std::vector<int>& scratch, std::vector<PointInTet>& out,
+                           const Adjacency* self_adj = nullptr);
 // Same answer by brute force (every vertex against every tet): the tests' reference.
 void detect_points_in_tets_brute(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double vol_eps,
                                  std::vector<PointInTet>& out, const Adjacency* self_adj = nullptr);

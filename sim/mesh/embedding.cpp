@@ -16,10 +16,15 @@ std::vector<PointEmbedding> embed_points(const MatX3& XT, const MatX4i& TT, cons
     double best = -1e300;
     PointEmbedding a{v, -1, Vec4::Zero()};
     for (int t = 0; t < TT.rows(); ++t) {
-      auto w = barycentric(p, row3(XT, TT(t, 0)), row3(XT, TT(t, 1)), row3(XT, TT(t, 2)), row3(XT, TT(t, 3)), 1e-12 * ell * ell * ell);
+      auto w = barycentric(p, row3(XT, TT(t, 0)), row3(XT, TT(t, 1)), row3(XT, TT(t, 2)), row3(XT, TT(t, 3)),
+                           1e-12 * ell * ell * ell);
       if (!w) continue;
       double m = w->minCoeff();
-      if (m > best) { best = m; a.tet = t; a.bary = *w; }
+      if (m > best) {
+        best = m;
+        a.tet = t;
+        a.bary = *w;
+      }
     }
     if (a.tet >= 0) out.push_back(a);
   }

@@ -13,7 +13,8 @@ Aabb bounds(const MatX3& X) {
   return b;
 }
 
-std::optional<Vec4> barycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, double vol_eps) {
+std::optional<Vec4> barycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d,
+                                double vol_eps) {
   Mat3 M;
   M.col(0) = b - a;
   M.col(1) = c - a;

@@ -25,17 +25,15 @@ ValidationReport validate_mesh(TetMesh& m, const std::string& src, double vol_re
   for (int i = 0; i < nv; ++i)
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(m.V(i, k)) || std::abs(m.V(i, k)) > 1e9)
-        throw InputError(src + ": vertex " + std::to_string(i) +
-                         ": expected a finite coordinate of magnitude <= 1e9");
+        throw InputError(src + ": vertex " + std::to_string(i) + ": expected a finite coordinate of magnitude <= 1e9");
   for (int t = 0; t < m.T.rows(); ++t) {
     for (int a = 0; a < 4; ++a) {
       if (m.T(t, a) < 0 || m.T(t, a) >= nv)
-        throw InputError(src + ": tet " + std::to_string(t) + ": vertex index " +
-                         std::to_string(m.T(t, a)) + " out of range [0, " + std::to_string(nv) + ")");
+        throw InputError(src + ": tet " + std::to_string(t) + ": vertex index " + std::to_string(m.T(t, a)) +
+                         " out of range [0, " + std::to_string(nv) + ")");
       for (int b = 0; b < a; ++b)
         if (m.T(t, a) == m.T(t, b))
-          throw InputError(src + ": tet " + std::to_string(t) + ": repeated vertex index " +
-                           std::to_string(m.T(t, a)));
+          throw InputError(src + ": tet " + std::to_string(t) + ": repeated vertex index " + std::to_string(m.T(t, a)));
     }
   }
   // Drop vertices that no tet references (Gmsh files carry surface-only nodes).
@@ -57,12 +55,11 @@ ValidationReport validate_mesh(TetMesh& m, const std::string& src, double vol_re
   const double l = mean_edge_length(m.V, m.T);
   const double eps = vol_rel * l * l * l;
   for (int t = 0; t < m.T.rows(); ++t) {
-    double vol = tet_signed_volume(row3(m.V, m.T(t, 0)), row3(m.V, m.T(t, 1)), row3(m.V, m.T(t, 2)),
-                                   row3(m.V, m.T(t, 3)));
+    double vol =
+        tet_signed_volume(row3(m.V, m.T(t, 0)), row3(m.V, m.T(t, 1)), row3(m.V, m.T(t, 2)), row3(m.V, m.T(t, 3)));
     if (!(std::abs(vol) > eps))
-      throw InputError(src + ": tet " + std::to_string(t) +
-                       ": expected a non-degenerate tetrahedron (|volume| " + std::to_string(vol) +
-                       " m^3 <= " + std::to_string(eps) + ")");
+      throw InputError(src + ": tet " + std::to_string(t) + ": expected a non-degenerate tetrahedron (|volume| " +
+                       std::to_string(vol) + " m^3 <= " + std::to_string(eps) + ")");
     if (vol < 0) {
       std::swap(m.T(t, 2), m.T(t, 3));
       ++rep.reoriented_tets;
@@ -86,9 +83,8 @@ MatX3i boundary_faces(const MatX4i& T) {
       std::sort(s.begin(), s.end());
       keys.push_back({s, t, f});
     }
-  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    return a.s != b.s ? a.s < b.s : a.tet < b.tet;
-  });
+  std::sort(keys.begin(), keys.end(),
+            [](const Key& a, const Key& b) { return a.s != b.s ? a.s < b.s : a.tet < b.tet; });
   std::vector<std::array<int, 3>> out;
   for (size_t i = 0; i < keys.size();) {
     size_t j = i + 1;

@@ -50,16 +50,16 @@ std::array<double, 6> dihedral_angles(const Vec3& a, const Vec3& b, const Vec3& 
 
 // Immutable rest data of a body (computed once from rest positions).
 struct RestData {
-  MatX3i faces;                   // boundary triangles
-  std::vector<int> surface_verts; // vertices on the boundary, ascending
-  Adjacency adj;                  // edge adjacency
-  std::vector<double> volume;     // #T rest volumes (m³)
-  std::vector<Mat3> Dm_inv;       // #T inverse rest edge matrices
+  MatX3i faces;                    // boundary triangles
+  std::vector<int> surface_verts;  // vertices on the boundary, ascending
+  Adjacency adj;                   // edge adjacency
+  std::vector<double> volume;      // #T rest volumes (m³)
+  std::vector<Mat3> Dm_inv;        // #T inverse rest edge matrices
   // #T×4 rest shape-function gradients g_a (1/m): rows 1–3 of Dm⁻¹ for corners 1–3, g_0 = −Σ the others.
   std::vector<std::array<Vec3, 4>> grads;
-  Eigen::VectorXd mass;           // #V lumped masses (kg)
-  double mean_edge = 0;           // m
-  double total_volume = 0;        // m³
+  Eigen::VectorXd mass;     // #V lumped masses (kg)
+  double mean_edge = 0;     // m
+  double total_volume = 0;  // m³
 };
 RestData compute_rest_data(const TetMesh& mesh, double density);
 

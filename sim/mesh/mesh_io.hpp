@@ -15,13 +15,13 @@ struct LoadedMesh {
   ValidationReport report;
 };
 
-LoadedMesh read_mesh(const std::string& path);            // dispatch on the extension
+LoadedMesh read_mesh(const std::string& path);             // dispatch on the extension
 TetMesh read_tetgen(const std::string& node_or_ele_path);  // .node + .ele beside it
 TetMesh read_gmsh(const std::string& path);
 TetMesh read_vtk(const std::string& path);
 // Parsers over in-memory text (used by the readers and the fuzz targets); `name` prefixes errors.
-TetMesh parse_tetgen(const std::string& node_text, const std::string& ele_text,
-                     const std::string& node_name, const std::string& ele_name);
+TetMesh parse_tetgen(const std::string& node_text, const std::string& ele_text, const std::string& node_name,
+                     const std::string& ele_name);
 TetMesh parse_gmsh(const std::string& text, const std::string& name);
 TetMesh parse_vtk(const std::string& text, const std::string& name);
 

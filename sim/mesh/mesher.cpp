@@ -92,9 +92,18 @@ TetMesh mesh_sdf(const Sdf& sdf, const Vec3& lo_in, const Vec3& hi_in, const Mes
           for (int m = 0; m < 4; ++m) {
             int du = (m == 1 || m == 2), dv = (m >= 2);
             int ci = i + 1 * (ax == 0), cj = j + (ax == 1), ck = k + (ax == 2);
-            if (ax == 0) { cj = j + du; ck = k + dv; }
-            if (ax == 1) { ci = i + du; ck = k + dv; }
-            if (ax == 2) { ci = i + du; cj = j + dv; }
+            if (ax == 0) {
+              cj = j + du;
+              ck = k + dv;
+            }
+            if (ax == 1) {
+              ci = i + du;
+              ck = k + dv;
+            }
+            if (ax == 2) {
+              ci = i + du;
+              cj = j + dv;
+            }
             q[m] = corner_id(ci, cj, ck);
           }
           for (int m = 0; m < 4; ++m) {
@@ -194,14 +203,12 @@ TetMesh mesh_shape(const ShapeSpec& s, long long max_tets) {
   }
   if (!(log10_est <= std::log10(static_cast<double>(max_tets)))) {
     char count[40];
-    if (log10_est < 300)
-      std::snprintf(count, sizeof count, "about %.3g", std::pow(10.0, log10_est));
-    else
-      std::snprintf(count, sizeof count, "more than 1e300");
+    if (log10_est < 300) std::snprintf(count, sizeof count, "about %.3g", std::pow(10.0, log10_est));
+    else std::snprintf(count, sizeof count, "more than 1e300");
     std::ostringstream hs;
     hs << s.h;
-    throw InputError("shape: spacing h=" + hs.str() + " gives a lattice of " + count + " tets before cutting; expected at most " +
-                     std::to_string(max_tets));
+    throw InputError("shape: spacing h=" + hs.str() + " gives a lattice of " + count +
+                     " tets before cutting; expected at most " + std::to_string(max_tets));
   }
   MesherOptions o;
   o.h = s.h;
@@ -234,7 +241,8 @@ TetMesh grid_box(const Vec3& lo, const Vec3& hi, int nx, int ny, int nz) {
             c[p[s]] = 1;
             m.T(t, s + 1) = id(i + c[0], j + c[1], k + c[2]);
           }
-          if (tet_signed_volume(row3(m.V, m.T(t, 0)), row3(m.V, m.T(t, 1)), row3(m.V, m.T(t, 2)), row3(m.V, m.T(t, 3))) < 0)
+          if (tet_signed_volume(row3(m.V, m.T(t, 0)), row3(m.V, m.T(t, 1)), row3(m.V, m.T(t, 2)),
+                                row3(m.V, m.T(t, 3))) < 0)
             std::swap(m.T(t, 2), m.T(t, 3));
           ++t;
         }

@@ -31,7 +31,7 @@ Vec3 kidney_half_extent(double scale = 1.0);
 double sdf_box(const Vec3& p, const Vec3& half);
 
 struct ShapeSpec {
-  std::string shape = "sphere";  // sphere | ellipsoid | kidney | box
+  std::string shape = "sphere";        // sphere | ellipsoid | kidney | box
   Vec3 size = Vec3(0.01, 0.01, 0.01);  // sphere: radius in x; ellipsoid: radii; box: half extents; kidney: scale in x
   double h = 0.005;
 };

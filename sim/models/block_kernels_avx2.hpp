@@ -51,7 +51,8 @@ struct AvxBlocks {
     b[8] += e8 + d;
   }
   static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
-    add_entries(B, k0(la) * c0(gb) + k0(gb) * c0(ma), k1(la) * c1(gb) + k1(gb) * c1(ma), la[2] * gb[2] + gb[2] * ma[2], d);
+    add_entries(B, k0(la) * c0(gb) + k0(gb) * c0(ma), k1(la) * c1(gb) + k1(gb) * c1(ma), la[2] * gb[2] + gb[2] * ma[2],
+                d);
   }
   static SIM_INLINE void update_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& lo, const Vec3& mo,
                                       const Vec3& gb, const Vec3& ob, double d) {
@@ -60,6 +61,5 @@ struct AvxBlocks {
                 (la[2] * gb[2] - lo[2] * ob[2]) + (gb[2] * ma[2] - ob[2] * mo[2]), d);
   }
 };
-
 
 }  // namespace sim

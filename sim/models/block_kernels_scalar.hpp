@@ -40,11 +40,13 @@ struct ScalarBlocks {
       }
   }
   static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
-    add_entries(B, [&](int k, int c) { return la[k] * gb[c] + gb[k] * ma[c]; }, d);
+    add_entries(
+        B, [&](int k, int c) { return la[k] * gb[c] + gb[k] * ma[c]; }, d);
   }
   static SIM_INLINE void update_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& lo, const Vec3& mo,
                                       const Vec3& gb, const Vec3& ob, double d) {
-    add_entries(B, [&](int k, int c) { return (la[k] * gb[c] - lo[k] * ob[c]) + (gb[k] * ma[c] - ob[k] * mo[c]); }, d);
+    add_entries(
+        B, [&](int k, int c) { return (la[k] * gb[c] - lo[k] * ob[c]) + (gb[k] * ma[c] - ob[k] * mo[c]); }, d);
   }
 };
 

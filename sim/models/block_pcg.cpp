@@ -115,7 +115,7 @@ void BlockPcg::warm_start(double scale2, double& rr) {
 // sweep forms it.
 template <class B>
 SIM_INLINE void BlockPcg::ssor_update(int r0, int r1, double alpha, double* red, double* red2, double* gamma2,
-                            double* rr) {
+                                      double* rr) {
   using CMap = Eigen::Map<const Vec3>;
   using VMap = Eigen::Map<Vec3>;
   const Mat3* A = A_.blocks.data();
@@ -141,7 +141,7 @@ SIM_INLINE void BlockPcg::ssor_update(int r0, int r1, double alpha, double* red,
 template <class B>
 SIM_INLINE void BlockPcg::ssor_start(int r0, int r1, double* red, double* sum) {
   using CMap = Eigen::Map<const Vec3>;
-  const double *R = r_.data();
+  const double* R = r_.data();
   double *RHO = rho_.data(), *DRHO = drho_.data();
   double g = 0;
   for (int r = r0; r < r1; ++r) {
@@ -198,12 +198,16 @@ SIM_INLINE void BlockPcg::ssor_forward(int r0, int r1, double* red, double* sum)
 }
 
 SIM_AVX2_FN void BlockPcg::ssor_update_avx(int r0, int r1, double alpha, double* red, double* red2, double* gamma2,
-                                 double* rr) {
+                                           double* rr) {
   ssor_update<AvxBlocks>(r0, r1, alpha, red, red2, gamma2, rr);
 }
-SIM_AVX2_FN void BlockPcg::ssor_start_avx(int r0, int r1, double* red, double* sum) { ssor_start<AvxBlocks>(r0, r1, red, sum); }
+SIM_AVX2_FN void BlockPcg::ssor_start_avx(int r0, int r1, double* red, double* sum) {
+  ssor_start<AvxBlocks>(r0, r1, red, sum);
+}
 SIM_AVX2_FN void BlockPcg::ssor_backward_avx(int r0, int r1, double beta) { ssor_backward<AvxBlocks>(r0, r1, beta); }
-SIM_AVX2_FN void BlockPcg::ssor_forward_avx(int r0, int r1, double* red, double* sum) { ssor_forward<AvxBlocks>(r0, r1, red, sum); }
+SIM_AVX2_FN void BlockPcg::ssor_forward_avx(int r0, int r1, double* red, double* sum) {
+  ssor_forward<AvxBlocks>(r0, r1, red, sum);
+}
 
 // The CG's row loops, through rows(r0, r1, red, red2, sum, sum2) over all positions [0, nv):
 // serially (red = red2 = nullptr; each row's parts go to *sum and *sum2 in position order), or —
@@ -213,7 +217,7 @@ SIM_AVX2_FN void BlockPcg::ssor_forward_avx(int r0, int r1, double* red, double*
 // the serial loop's order: bitwise the same sums for any thread count. sum2 may be null.
 template <class Rows>
 void BlockPcg::by_rows(int min_items, const std::vector<int>& bounds, bool descending, Rows&& rows, double* sum,
-             double* sum2) {
+                       double* sum2) {
   const int nv = bounds.back();
   if (!(pool_ && own_threads_ && nv >= 2 * min_items)) {
     rows(0, nv, nullptr, nullptr, sum, sum2);
@@ -225,7 +229,8 @@ void BlockPcg::by_rows(int min_items, const std::vector<int>& bounds, bool desce
   for (int k = 0; k < nb; ++k) {
     const int c = descending ? nb - 1 - k : k;
     const int c0 = bounds[c];
-    par(bounds[c + 1] - c0, [&](int a, int b) { rows(c0 + a, c0 + b, red_.data(), red2_.data(), nullptr, nullptr); },
+    par(
+        bounds[c + 1] - c0, [&](int a, int b) { rows(c0 + a, c0 + b, red_.data(), red2_.data(), nullptr, nullptr); },
         min_items);
   }
   for (int r = 0; r < nv; ++r) {
@@ -261,7 +266,9 @@ double BlockPcg::sweep(Sweep which, double beta) {
 // Block-Jacobi PCG on vp_ from the residual r_ (‖r_‖² = rr); returns the iterations and ‖r‖ / scale'.
 CgStats BlockPcg::cg_jacobi(double rr, double scale2) {
   const int nv = static_cast<int>(vp_.rows());
-  z_.resize(nv, 3); p_.resize(nv, 3); q_v_.resize(nv, 3);
+  z_.resize(nv, 3);
+  p_.resize(nv, 3);
+  q_v_.resize(nv, 3);
   precondition(r_, z_);
   p_ = z_;
   double rz = (r_.array() * z_.array()).sum();
@@ -313,10 +320,13 @@ CgStats BlockPcg::cg_ssor(double rr, double scale2) {
     const double alpha = gamma / delta;
     double gamma2 = 0;
     rr = 0;
-    by_rows(kUpdateItems, all_rows, false, [&](int r0, int r1, double* red, double* red2, double* g, double* n) {
-      if (avx) ssor_update_avx(r0, r1, alpha, red, red2, g, n);
-      else ssor_update<ScalarBlocks>(r0, r1, alpha, red, red2, g, n);
-    }, &gamma2, &rr);
+    by_rows(
+        kUpdateItems, all_rows, false,
+        [&](int r0, int r1, double* red, double* red2, double* g, double* n) {
+          if (avx) ssor_update_avx(r0, r1, alpha, red, red2, g, n);
+          else ssor_update<ScalarBlocks>(r0, r1, alpha, red, red2, g, n);
+        },
+        &gamma2, &rr);
     beta = gamma2 / gamma;
     gamma = gamma2;
     ++st.iterations;

@@ -48,8 +48,7 @@ class BlockPcg {
   CgStats cg_jacobi(double rr, double scale2);
   CgStats cg_ssor(double rr, double scale2);
   template <class Rows>
-  void by_rows(int min_items, const std::vector<int>& bounds, bool descending, Rows&& rows, double* sum,
-               double* sum2);
+  void by_rows(int min_items, const std::vector<int>& bounds, bool descending, Rows&& rows, double* sum, double* sum2);
   enum class Sweep { Start, Backward, Forward };
   double sweep(Sweep which, double beta = 0);
   template <class B>
@@ -68,12 +67,12 @@ class BlockPcg {
   const BlockMatrix& A_;
   SolverOptions opt_;
   ThreadPool* pool_;
-  bool own_threads_ = true;                // this solve may use pool_
-  std::vector<char> fixed_p_;              // fixed flags, by position
-  std::vector<Mat3> Pinv_;                 // inverse diagonal blocks
-  std::vector<MatX3> hist_, dir_, adir_;   // warm starts of the last solves; extrapolation directions, A times them
+  bool own_threads_ = true;               // this solve may use pool_
+  std::vector<char> fixed_p_;             // fixed flags, by position
+  std::vector<Mat3> Pinv_;                // inverse diagonal blocks
+  std::vector<MatX3> hist_, dir_, adir_;  // warm starts of the last solves; extrapolation directions, A times them
   MatX3 vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
-  std::vector<double> red_, red2_;         // per-row parts of the SSOR sums (threads), by position
+  std::vector<double> red_, red2_;                       // per-row parts of the SSOR sums (threads), by position
 };
 
 }  // namespace sim

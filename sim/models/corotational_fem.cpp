@@ -11,10 +11,8 @@ namespace sim {
 namespace {
 
 // A·x for a 3×3 block, inline, entry by entry in the order Eigen 3.4's (out-of-line) 3×3 product
-// takes — rows 0 and 1 (p0 + p1) + p2, row 2 p0 + (p1 + p2) — so the state stays bitwise what it
-// was with Eigen's call (the pinned hash), without the call: a turned tet's four rotated
-// gradients (and, until the CG update took the block product, its Dρ) were ~31k calls a fig6 step
-// (1.7 % of its instructions).
+// takes — rows 0 and 1 (p0 + p1) + p2, row 2 p0 + (p1 + p2) — so the result is bitwise Eigen's
+// (the pinned state hash) without a call per turned tet's gradient.
 SIM_INLINE Vec3 mul3(const Mat3& A, const Vec3& x) {
   return Vec3((A(0, 0) * x[0] + A(0, 1) * x[1]) + A(0, 2) * x[2], (A(1, 0) * x[0] + A(1, 1) * x[1]) + A(1, 2) * x[2],
               A(2, 0) * x[0] + (A(2, 1) * x[1] + A(2, 2) * x[2]));
@@ -23,9 +21,16 @@ SIM_INLINE Vec3 mul3(const Mat3& A, const Vec3& x) {
 }  // namespace
 
 CorotationalFEM::CorotationalFEM(const TetMesh& rest, const RestData& rd, const Material& mat, const SolverOptions& opt)
-    : T_(rest.T), rd_(rd), mu_(mat.lame_mu()), lambda_(mat.lame_lambda()), alpha_(mat.rayleigh_alpha),
-      beta_(mat.rayleigh_beta), opt_(opt), A_(rd.adj),
-      pool_(opt.threads > 1 ? std::make_unique<ThreadPool>(opt.threads) : nullptr), cg_(A_, opt, pool_.get()) {
+    : T_(rest.T),
+      rd_(rd),
+      mu_(mat.lame_mu()),
+      lambda_(mat.lame_lambda()),
+      alpha_(mat.rayleigh_alpha),
+      beta_(mat.rayleigh_beta),
+      opt_(opt),
+      A_(rd.adj),
+      pool_(opt.threads > 1 ? std::make_unique<ThreadPool>(opt.threads) : nullptr),
+      cg_(A_, opt, pool_.get()) {
   const int nv = static_cast<int>(rest.V.rows()), nt = static_cast<int>(T_.rows());
   q_.assign(nt, Eigen::Quaterniond::Identity());
   // Per (tet, corner a), by tet: the slots of blocks (a, b), and which b sit on or above a's row
@@ -51,7 +56,7 @@ CorotationalFEM::CorotationalFEM(const TetMesh& rest, const RestData& rd, const 
       for (int a = 0; a < 4; ++a) inc_[fill[T_(t, a)]++] = t * 4 + a;
   }
   // The slots and upper masks in incidence order, so the per-vertex assembly streams through
-  // them (by tet, each row's ~17 tets meant ~17 scattered cache lines: the profile's hottest loads).
+  // them (stored by tet, a row's ~17 tets would be ~17 scattered cache lines).
   slot_.resize(static_cast<size_t>(nt) * 16);
   upper_.resize(static_cast<size_t>(nt) * 4);
   for (size_t m = 0; m < inc_.size(); ++m) {
@@ -104,8 +109,8 @@ SIM_INLINE void CorotationalFEM::assemble_rows(int i0, int i1, double h, double 
     for (int m = inc_row_[i]; m < inc_row_[i + 1]; ++m) turned += stale_[inc_[m] >> 2];
     row_stale_[r] = turned > 0;
     // Afresh when at least half the row's tets turned (the update would cost as much).
-    const bool afresh = rebuild_all || (turned > 0 && !opt_.stiffness_incremental) ||
-                        2 * turned >= inc_row_[i + 1] - inc_row_[i];
+    const bool afresh =
+        rebuild_all || (turned > 0 && !opt_.stiffness_incremental) || 2 * turned >= inc_row_[i + 1] - inc_row_[i];
     if (afresh)
       for (int k = A_.diag[r]; k < A_.row[r + 1]; ++k) A_.blocks[k].setZero();
     Vec3 f = Vec3::Zero();
@@ -174,18 +179,21 @@ StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
   const double half_sin = std::sin(0.5 * opt_.stiffness_reuse);
   // R is formed for the turned tets only (rotation_matrix: bitwise the kernel's R).
   const TetKernel tk = kernel(s.x, opt_.rotation_iterations, opt_.rotation_tolerance);
-  par(nt, [&](int t0, int t1) {
-    corotate_tets(tk, t0, t1, q_.data(), nullptr, PV_.data(), opt_.simd);
-    for (int t = t0; t < t1; ++t) {
-      const bool turned = rebuild_all || (q_built_[t].conjugate() * q_[t]).vec().norm() > half_sin;
-      stale_[t] = turned;
-      if (!turned) continue;
-      q_built_[t] = q_[t];
-      if (!rebuild_all) G_old_[t] = G_[t];
-      const Mat3 R = rotation_matrix(q_[t]);
-      for (int a = 0; a < 4; ++a) G_[t][a] = mul3(R, rd_.grads[t][a]);
-    }
-  }, 512);
+  par(
+      nt,
+      [&](int t0, int t1) {
+        corotate_tets(tk, t0, t1, q_.data(), nullptr, PV_.data(), opt_.simd);
+        for (int t = t0; t < t1; ++t) {
+          const bool turned = rebuild_all || (q_built_[t].conjugate() * q_[t]).vec().norm() > half_sin;
+          stale_[t] = turned;
+          if (!turned) continue;
+          q_built_[t] = q_[t];
+          if (!rebuild_all) G_old_[t] = G_[t];
+          const Mat3 R = rotation_matrix(q_[t]);
+          for (int a = 0; a < 4; ++a) G_[t][a] = mul3(R, rd_.grads[t][a]);
+        }
+      },
+      512);
   const Clock::time_point t_assemble = Clock::now();
   // Per vertex, independent (a gather over the tets at vertex i, in ascending tet order, in
   // vertex order for the tets' locality): the elastic force f_i = −Σ V·P·g_a and the stiffness
@@ -200,12 +208,16 @@ StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
   // taking off those at the rotation they were built with (G_old_). A row with no turned tet
   // keeps its blocks (and its preconditioner block).
   const bool avx = use_avx();
-  par(nv, [&](int i0, int i1) {
-    if (avx) assemble_rows_avx(i0, i1, h, cK, rebuild_all);
-    else assemble_rows<ScalarBlocks>(i0, i1, h, cK, rebuild_all);
-  }, 256);
+  par(
+      nv,
+      [&](int i0, int i1) {
+        if (avx) assemble_rows_avx(i0, i1, h, cK, rebuild_all);
+        else assemble_rows<ScalarBlocks>(i0, i1, h, cK, rebuild_all);
+      },
+      256);
   // The blocks below the diagonal, as transposes, from the rows that rebuilt theirs.
-  par(nv, [&](int r0, int r1) { A_.mirror_lower(row_stale_, r0, r1); }, 256);
+  par(
+      nv, [&](int r0, int r1) { A_.mirror_lower(row_stale_, r0, r1); }, 256);
   const Clock::time_point t_solve = Clock::now();
   rhs_.resize(nv, 3);
   const auto& M = rd_.mass;

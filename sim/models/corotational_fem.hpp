@@ -50,9 +50,9 @@ class CorotationalFEM final : public DeformableModel {
   double mu_, lambda_, alpha_, beta_;
   SolverOptions opt_;
   std::vector<Eigen::Quaterniond> q_, q_built_;  // current rotation; the one its stiffness was built with
-  std::vector<char> stale_, row_stale_;           // this step rebuilds the tet's / row's (by position) stiffness
-  double h_built_ = -1;                           // Δt the stiffness blocks were built for
-  BlockMatrix A_;                                 // the system matrix, in the sweep order
+  std::vector<char> stale_, row_stale_;          // this step rebuilds the tet's / row's (by position) stiffness
+  double h_built_ = -1;                          // Δt the stiffness blocks were built for
+  BlockMatrix A_;                                // the system matrix, in the sweep order
   std::vector<int> slot_;             // per incidence m (tet t, corner a), 4 each: the slot of block (a, b) in A_
   std::vector<unsigned char> upper_;  // per incidence: bit b set when b's position ≥ a's (the blocks a row sums)
   std::vector<int> inc_row_, inc_;    // (tet, corner) pairs at each vertex

@@ -6,8 +6,8 @@
 #pragma once
 #include <memory>
 
-#include "sim/models/material.hpp"
 #include "sim/mesh/mesh.hpp"
+#include "sim/models/material.hpp"
 
 namespace sim {
 
@@ -21,13 +21,13 @@ struct BodyState {
 };
 
 struct StepInputs {
-  double dt = 1e-3;                       // s
-  const MatX3* f_ext = nullptr;           // #V×3 external forces (N), may be null
+  double dt = 1e-3;                             // s
+  const MatX3* f_ext = nullptr;                 // #V×3 external forces (N), may be null
   const std::vector<uint8_t>* fixed = nullptr;  // #V flags, may be null
-  const MatX3* v_fixed = nullptr;         // prescribed velocities of fixed vertices, null = 0
-  Vec3 gravity = Vec3::Zero();            // m/s², applied when gravity_on
+  const MatX3* v_fixed = nullptr;               // prescribed velocities of fixed vertices, null = 0
+  Vec3 gravity = Vec3::Zero();                  // m/s², applied when gravity_on
   bool gravity_on = false;
-  bool own_threads = true;                // the model may use its threads (false: bodies run side by side)
+  bool own_threads = true;  // the model may use its threads (false: bodies run side by side)
   // Out, if set (co-rotational FEM only; XPBD throws; needs `fixed`): #V×3, at each fixed vertex
   // the elastic force (N) of the implicit step, f_e − Δt·K·v⁺, from its tets that have a free
   // vertex — what the free part of the body pulls on it with (no damping, no f_ext, no weight or

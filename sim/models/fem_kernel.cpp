@@ -46,8 +46,8 @@ void corotate_one(const TetKernel& k, int t, Eigen::Quaterniond& q, Mat3* R, Mat
 }
 
 // The four lanes of a, b, c, d transposed in registers: a = (a0, b0, c0, d0), b = (a1, …), … .
-// (Lanes built by scalar stores into a vector's memory and read back as one vector stalled store
-// forwarding: the lane gather and scatter were 40 % of this function in perf.)
+// (Lanes built by scalar stores into a vector's memory and read back as one vector stall store
+// forwarding.)
 SIM_AVX2 void transpose4(d4& a, d4& b, d4& c, d4& d) {
   const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b), t2 = _mm256_unpacklo_pd(c, d),
                 t3 = _mm256_unpackhi_pd(c, d);

@@ -18,11 +18,10 @@ struct TetKernel {
   const std::vector<double>& volume;
   double mu, lambda;  // Lamé parameters (Pa)
   int max_iter;
-  double tol;         // rad
+  double tol;  // rad
 };
 // R may be null: then no R is stored (a caller that needs R for a few tets only gets it from
 // rotation_matrix, bitwise the one the kernel used).
-void corotate_tets(const TetKernel& k, int t0, int t1, Eigen::Quaterniond* q, Mat3* R, Mat3* PV,
-                   bool simd = true);
+void corotate_tets(const TetKernel& k, int t0, int t1, Eigen::Quaterniond* q, Mat3* R, Mat3* PV, bool simd = true);
 
 }  // namespace sim

@@ -8,8 +8,7 @@
 namespace sim {
 
 // "corotational" (implicit co-rotational linear FEM) or "xpbd" (XPBD edge + volume constraints).
-std::unique_ptr<DeformableModel> make_model(const std::string& kind, const TetMesh& rest,
-                                            const RestData& rd, const Material& mat,
-                                            const SolverOptions& opt);
+std::unique_ptr<DeformableModel> make_model(const std::string& kind, const TetMesh& rest, const RestData& rd,
+                                            const Material& mat, const SolverOptions& opt);
 
 }  // namespace sim

@@ -16,7 +16,7 @@ using namespace simd;
 
 // cos(w/2) and sin(w/2)/w for w² = dd: Taylor to w⁴ below w² = 1e-4 (the first term left out is
 // w⁶/46080 < 2.2e-17 in cos(w/2), w⁶/645120 < 1.6e-18 in sin(w/2)/w: under round-off; a warm-
-// started update is almost always that small, and sin/cos were a third of its cost), else libm,
+// started update is almost always that small, and libm's sin and cos are not cheap), else libm,
 // lane by lane.
 SIM_INLINE void half_angle(double dd, double& c, double& s) {
   if (dd < 1e-4) {

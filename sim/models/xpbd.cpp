@@ -14,7 +14,11 @@ class XPBD final : public DeformableModel {
     std::vector<double> ev;  // edge share of volume
     for (int i = 0; i < nv; ++i)
       for (int j : rd.adj.of(i))
-        if (j > i) { ei_.push_back(i); ej_.push_back(j); L0_.push_back((rest.V.row(i) - rest.V.row(j)).norm()); }
+        if (j > i) {
+          ei_.push_back(i);
+          ej_.push_back(j);
+          L0_.push_back((rest.V.row(i) - rest.V.row(j)).norm());
+        }
     ev.assign(ei_.size(), 0.0);
     static constexpr int E[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
     for (int t = 0; t < T_.rows(); ++t)

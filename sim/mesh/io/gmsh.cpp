@@ -67,7 +67,8 @@ TetMesh parse_gmsh(const std::string& text, const std::string& name) {
   Tokens tk(text, name);
   auto first = tk.next("$MeshFormat or $NOD");
   if (first == "$NOD") return gmsh_v1(tk);
-  if (first != "$MeshFormat") tk.fail("'$MeshFormat' or '$NOD' (a Gmsh .msh file), found '" + std::string(first.substr(0, 32)) + "'");
+  if (first != "$MeshFormat")
+    tk.fail("'$MeshFormat' or '$NOD' (a Gmsh .msh file), found '" + std::string(first.substr(0, 32)) + "'");
   double version = tk.real("the format version");
   long long ftype = tk.integer("the file type");
   tk.integer("the data size");

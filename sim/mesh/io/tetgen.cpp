@@ -11,8 +11,8 @@ namespace sim {
 
 using namespace mesh_io;
 
-TetMesh parse_tetgen(const std::string& node_text, const std::string& ele_text,
-                     const std::string& node_name, const std::string& ele_name) {
+TetMesh parse_tetgen(const std::string& node_text, const std::string& ele_text, const std::string& node_name,
+                     const std::string& ele_name) {
   Tokens nt(node_text, node_name, '#');
   long long n = nt.count("the number of points");
   long long dim = nt.integer("the dimension");
@@ -47,7 +47,8 @@ TetMesh parse_tetgen(const std::string& node_text, const std::string& ele_text,
   for (long long i = 0; i < ne; ++i) {
     long long id = et.integer("a tetrahedron index");
     if (i == 0) efirst = id;
-    else if (id != efirst + i) et.fail("tetrahedron index " + std::to_string(efirst + i) + ", found " + std::to_string(id));
+    else if (id != efirst + i)
+      et.fail("tetrahedron index " + std::to_string(efirst + i) + ", found " + std::to_string(id));
     for (long long k = 0; k < npt; ++k) {
       long long v = et.integer("a node index");
       int idx = to_index(v, et, first, first + n - 1, "a node index");
@@ -70,10 +71,12 @@ void write_tetgen(const std::string& base, const TetMesh& m, int first) {
   std::ostringstream n, e;
   n.precision(17);
   n << m.V.rows() << " 3 0 0\n";
-  for (int i = 0; i < m.V.rows(); ++i) n << i + first << ' ' << m.V(i, 0) << ' ' << m.V(i, 1) << ' ' << m.V(i, 2) << '\n';
+  for (int i = 0; i < m.V.rows(); ++i)
+    n << i + first << ' ' << m.V(i, 0) << ' ' << m.V(i, 1) << ' ' << m.V(i, 2) << '\n';
   e << m.T.rows() << " 4 0\n";
   for (int t = 0; t < m.T.rows(); ++t)
-    e << t + first << ' ' << m.T(t, 0) + first << ' ' << m.T(t, 1) + first << ' ' << m.T(t, 2) + first << ' ' << m.T(t, 3) + first << '\n';
+    e << t + first << ' ' << m.T(t, 0) + first << ' ' << m.T(t, 1) + first << ' ' << m.T(t, 2) + first << ' '
+      << m.T(t, 3) + first << '\n';
   write_file_atomic(base + ".node", n.str());
   write_file_atomic(base + ".ele", e.str());
 }

@@ -34,7 +34,7 @@ class Tokens {
     if (pos_ >= s_.size()) fail(std::string(what) + ", found end of file");
     size_t b = pos_;
     // (comment_ == 0 means no comment character: a NUL byte is then part of a token, not an
-    // empty token forever — found by fuzz_gmsh.)
+    // empty token forever.)
     while (pos_ < s_.size() && !isspace_(s_[pos_]) && (comment_ == 0 || s_[pos_] != comment_)) ++pos_;
     return std::string_view(s_).substr(b, pos_ - b);
   }
@@ -61,8 +61,7 @@ class Tokens {
     if (r.ec != std::errc() || r.ptr != t.data() + t.size())
       fail(std::string(what) + " (a number), found '" + std::string(t.substr(0, 32)) + "'");
     if (!std::isfinite(v) || std::abs(v) > 1e9)
-      fail(std::string(what) + " (a finite number of magnitude <= 1e9), found '" +
-           std::string(t.substr(0, 32)) + "'");
+      fail(std::string(what) + " (a finite number of magnitude <= 1e9), found '" + std::string(t.substr(0, 32)) + "'");
     return v;
   }
   // A count that must fit in the remaining bytes (each item needs >= min_bytes characters).
@@ -105,8 +104,8 @@ class Tokens {
 
 inline int to_index(long long v, Tokens& tk, long long lo, long long hi, const char* what) {
   if (v < lo || v > hi)
-    tk.fail(std::string(what) + " in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-            "], found " + std::to_string(v));
+    tk.fail(std::string(what) + " in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " +
+            std::to_string(v));
   return static_cast<int>(v);
 }
 

@@ -83,7 +83,9 @@ TetMesh parse_vtk(const std::string& text, const std::string& name) {
     for (int k = 0; k < 4; ++k) {
       long long v = cells[o + 1 + k];
       if (v < 0 || v >= npts)
-        fail("point index in [0, " + std::to_string(npts) + ") in cell " + std::to_string(c) + ", found " + std::to_string(v), body.line());
+        fail("point index in [0, " + std::to_string(npts) + ") in cell " + std::to_string(c) + ", found " +
+                 std::to_string(v),
+             body.line());
       tets.push_back(static_cast<int>(v));
     }
   }
@@ -95,10 +97,12 @@ TetMesh read_vtk(const std::string& path) { return parse_vtk(read_text_file(path
 std::string to_vtk(const TetMesh& m) {
   std::ostringstream o;
   o.precision(17);
-  o << "# vtk DataFile Version 3.0\nsoftcontact mesh\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS " << m.V.rows() << " double\n";
+  o << "# vtk DataFile Version 3.0\nsoftcontact mesh\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS " << m.V.rows()
+    << " double\n";
   for (int i = 0; i < m.V.rows(); ++i) o << m.V(i, 0) << ' ' << m.V(i, 1) << ' ' << m.V(i, 2) << '\n';
   o << "CELLS " << m.T.rows() << ' ' << m.T.rows() * 5 << '\n';
-  for (int t = 0; t < m.T.rows(); ++t) o << "4 " << m.T(t, 0) << ' ' << m.T(t, 1) << ' ' << m.T(t, 2) << ' ' << m.T(t, 3) << '\n';
+  for (int t = 0; t < m.T.rows(); ++t)
+    o << "4 " << m.T(t, 0) << ' ' << m.T(t, 1) << ' ' << m.T(t, 2) << ' ' << m.T(t, 3) << '\n';
   o << "CELL_TYPES " << m.T.rows() << '\n';
   for (int t = 0; t < m.T.rows(); ++t) o << "10\n";
   return o.str();
