@@ -27,3 +27,8 @@ if(BULLET_FOUND)
     PASS_REGULAR_EXPRESSION "ratio Bullet / softcontact: median step [0-9.]+, mean step [0-9.]+, max penetration [0-9.]+"
     FAIL_REGULAR_EXPRESSION "non-finite" TIMEOUT 600 LABELS peer)
 endif()
+
+# docs/performance.md, as make bench writes it: its tables parse and name every benchmark.
+add_test(NAME PerformanceDoc.TablesParseAndNameEveryBenchmark
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_perf_doc.py ${PROJECT_SOURCE_DIR}/docs/performance.md
+    $<TARGET_FILE:softcontact_bench>)

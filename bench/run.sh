@@ -7,7 +7,7 @@ OUT="$BUILD/bench"
 mkdir -p "$OUT"
 "$BUILD/bin/softcontact_bench" --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
   --benchmark_out="$OUT/bench.json" --benchmark_out_format=json "${@:2}" | tee "$OUT/console.txt"
-python3 - "$OUT" <<'PY'
+/usr/bin/python3 - "$OUT" <<'PY'
 import csv, json, sys, platform, os
 out = sys.argv[1]
 d = json.load(open(f"{out}/bench.json"))
@@ -76,5 +76,9 @@ if [ -x "$BUILD/bin/softcontact_bullet_peer" ]; then
     | grep -v '^\(Nodes\|Links\|Faces\|Tetras\):' | sed 's/^softcontact (paper)  /softcontact, 2 threads/' \
     | tee -a "$OUT/bullet_peer.txt"
   cat "$OUT/bullet_peer.txt" >> "$OUT/summary.txt"
+fi
+# The tables of docs/performance.md from this run (only a full run: a filtered one would drop rows).
+if [ $# -le 1 ]; then
+  /usr/bin/python3 "$(dirname "$0")/report.py" "$OUT" "$(dirname "$0")/performance.md.in" "$(dirname "$0")/../docs/performance.md"
 fi
 echo "bench: results in $OUT/bench.csv, $OUT/bench.json, $OUT/summary.txt"

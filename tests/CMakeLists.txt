@@ -1,4 +1,4 @@
-add_executable(sim_tests test_main.cpp test_hard_cases.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp
+add_executable(sim_tests test_main.cpp test_hard_cases.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp test_corotational.cpp
   test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp
   test_scene.cpp test_analysis.cpp test_rotation.cpp test_parallel.cpp test_atomic_file.cpp test_snapshot.cpp
   test_fem_kernel.cpp test_block_matrix.cpp test_block_pcg.cpp test_json_reader.cpp test_attachments.cpp)
@@ -34,3 +34,11 @@ target_link_libraries(long_tests PRIVATE sim analysis GTest::gtest softcontact_w
 target_include_directories(long_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(long_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(long_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 5400 LABELS long)
+
+# The README's how-tos, each block run as written (tests/readme_examples.sh).
+if(TARGET render)
+  add_test(NAME Readme.HowTosRunAsWritten
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_examples.sh ${PROJECT_SOURCE_DIR}/README.md
+      $<TARGET_FILE_DIR:softcontact> ${PROJECT_SOURCE_DIR}/scenes)
+  set_tests_properties(Readme.HowTosRunAsWritten PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+endif()
