@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "sim/contact/redistribute.hpp"
 #include "sim/mesh/mesher.hpp"
 
@@ -228,4 +230,65 @@ TEST(Stage3, ShareRampConservesTheTotalWithPointsAtZeroDepth) {
   stage3(m.V, rd.adj, col, depth, 0.5, rd.mean_edge, F, s, roots, 0.03);
   EXPECT_TRUE(F.allFinite());
   EXPECT_LT((total(F) - before).norm(), 1e-12 * before.norm());
+}
+
+// Listing 1's order, on a square 0–1, 0–2, 1–3, 2–3 rooted at 0 (the deepest): breadth first,
+// point 3 is reached from 1 (the first of ring {1, 2}) and from no one else. A last-in-first-out
+// order would reach it from 2; letting a point have several parents would pass 2's force to it
+// too. Only 1 and 2 carry a force, so each outcome is a different F.
+TEST(Stage3, EachPointReceivesOnceFromItsBreadthFirstParent) {
+  const Adjacency adj = graph(4, {{0, 1}, {0, 2}, {1, 3}, {2, 3}});
+  MatX3 X(4, 3);
+  X << 0, 0, 0, 1, 0, 0, 0, 1.5, 0, 1, 1.5, 0;
+  MatX3 F = MatX3::Zero(4, 3);
+  F.row(1) << 1, 0, 0;
+  F.row(2) << 0, 1, 0;
+  const double lambda = 0.25;
+  RedistScratch s;
+  std::vector<int> roots;
+  stage3(X, adj, {0, 1, 2, 3}, {0.4, 0.1, 0.2, 0.3}, lambda, 1.0, F, s, roots);
+  ASSERT_EQ(roots, std::vector<int>{0});
+  EXPECT_EQ(F.row(0), Eigen::RowVector3d(0, 0, 0));          // the root had nothing to pass
+  EXPECT_EQ(F.row(1), Eigen::RowVector3d(lambda, 0, 0));     // 1 passes (1 − λ) of its force …
+  EXPECT_EQ(F.row(3), Eigen::RowVector3d(1 - lambda, 0, 0));  // … to 3, its only kid
+  EXPECT_EQ(F.row(2), Eigen::RowVector3d(0, 1, 0));          // 2 reaches no one: 3 has its parent
+}
+
+// Listing 2's budget counts the points that receive, not the points popped: a border point with
+// ten non-colliding neighbours and a budget of 3 gives exactly three receivers (popping once would
+// admit all ten), the first three in the mesh's order.
+TEST(Stage4, TheBudgetCountsReceiversNotPops) {
+  std::vector<std::pair<int, int>> star;
+  for (int j = 1; j <= 10; ++j) star.emplace_back(0, j);
+  const Adjacency adj = graph(11, star);
+  MatX3 X = MatX3::Zero(11, 3);
+  for (int j = 1; j <= 10; ++j) X.row(j) << std::cos(0.6 * j), std::sin(0.6 * j), 0;
+  MatX3 F = MatX3::Zero(11, 3);
+  F.row(0) << 0, 0, -1;
+  RedistScratch s;
+  std::vector<int> border, reached;
+  border_points(adj, {0}, s, border);
+  ASSERT_EQ(border, std::vector<int>{0});
+  stage4(X, adj, {0}, border, 0.5, 3, 1.0, F, s, reached);
+  EXPECT_EQ(reached, (std::vector<int>{1, 2, 3}));
+  for (int j = 4; j <= 10; ++j) EXPECT_EQ(F.row(j).norm(), 0.0) << j;
+  EXPECT_EQ(stage4_budget(0.3, 11, 1), 2);  // ⌊μN − N_c⌋
+}
+
+// Listing 2's shares weigh by 1/d² like stage 3's: two receivers at distances 1 and 2 take 4/5
+// and 1/5 of (1 − λ)·F (uniform weights would give half each).
+TEST(Stage4, SharesWeighByInverseSquareDistance) {
+  const Adjacency adj = graph(3, {{0, 1}, {0, 2}});
+  MatX3 X(3, 3);
+  X << 0, 0, 0, 1, 0, 0, 0, 2, 0;
+  MatX3 F = MatX3::Zero(3, 3);
+  F.row(0) << 0, 0, -10;
+  RedistScratch s;
+  std::vector<int> border, reached;
+  border_points(adj, {0}, s, border);
+  stage4(X, adj, {0}, border, 0.5, 10, 1.0, F, s, reached);
+  EXPECT_EQ(reached, (std::vector<int>{1, 2}));
+  EXPECT_NEAR(F(1, 2), -4.0, 1e-12);
+  EXPECT_NEAR(F(2, 2), -1.0, 1e-12);
+  EXPECT_NEAR(F(0, 2), -5.0, 1e-12);
 }

@@ -485,3 +485,24 @@ TEST(World, TwoThreadsGiveBitwiseTheSameStateAsOne) {
     EXPECT_EQ(run(3), one) << pc;
   }
 }
+
+// Stage 4's N is the pressed body's own point count (the paper's "total number of points" of
+// the object), not the scene's: a large second body elsewhere does not raise the budget.
+TEST(World, Stage4BudgetUsesTheBodysOwnPointCount) {
+  WorldConfig cfg;
+  cfg.response.mu = 0.1;
+  World w(cfg);
+  const int ball = pressed_ball(w, 0.011, 0.1);
+  w.add_body(sphere_body("far", 0.02, 0.003, Vec3(1, 0, 0)));
+  const int n_ball = w.bodies()[ball]->num_vertices();
+  ASSERT_GT(w.bodies()[1]->num_vertices(), 2 * n_ball);
+  int checked = 0;
+  for (int k = 0; k < 120; ++k) {
+    const StepReport r = w.step();
+    if (r.n_colliding == 0) continue;
+    const long long budget = stage4_budget(cfg.response.mu, n_ball, r.n_colliding);
+    EXPECT_EQ(r.n_stage4, budget) << "step " << k;
+    ++checked;
+  }
+  EXPECT_GT(checked, 10);
+}
