@@ -1,6 +1,8 @@
 # Thin wrapper over CMake presets. `make demo` and `make test` do all set-up.
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD := build
+# The build's own progress lines only, not make's "Entering directory" noise.
+MAKEFLAGS += --no-print-directory
 
 .PHONY: deps configure build demo test bench asan fuzz clean goldens
 deps:

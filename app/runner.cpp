@@ -194,8 +194,11 @@ class Run {
         tr->last = tr->world.step();
       } catch (const sim::NumericalError& e) {
         tr->failed = e.what();
-        if (!opt.quiet) std::cerr << "\nsoftcontact: method " << tr->name << " stopped: " << e.what() << "\n";
-        if (!opt.compare) throw;
+        if (!opt.compare) throw;  // the run fails, and says so once
+        if (!opt.quiet) {
+          progress->abort_line();
+          std::cerr << "softcontact: method " << tr->name << " stopped: " << e.what() << "\n";
+        }
         continue;
       }
       const sim::StepReport& r = tr->last;
@@ -404,7 +407,7 @@ class Run {
     }
     if (stopped) {
       std::cerr << "softcontact: interrupted after " << frames_done << " frames; " << (out / "run.json").string()
-                << " says so\n";
+                << " says so; continue it with the same command line and --resume\n";
       return 1;
     }
     if (!opt.quiet)

@@ -101,6 +101,8 @@ void read_fixed(JsonObject& body, const MatX3& V_local, std::vector<uint8_t>& fi
       std::fill(fixed.begin(), fixed.end(), 1);
       count = static_cast<int>(fixed.size());
     } else if (kind == "box") {
+      for (const char* corner : {"min", "max"})
+        if (!f.has(corner)) f.fail(corner, "expected the box's corner [x, y, z] in m (required: a box needs both)");
       const Vec3 lo = f.vec3("min", Vec3::Zero(), "m, local"), hi = f.vec3("max", Vec3::Zero(), "m, local");
       if (!(lo.array() <= hi.array()).all()) f.fail("max", "expected max >= min in every coordinate");
       for (int v = 0; v < V_local.rows(); ++v) {
@@ -155,6 +157,8 @@ Probe read_probe(JsonObject& o, const std::string& base_dir) {
       Keyframe kf;
       kf.t = k.number("t", 0, -1e9, 1e9, "s");
       kf.p = k.vec3("p", Vec3::Zero(), "m");
+      if (!(kf.p.cwiseAbs().maxCoeff() <= kMaxCoordinate))
+        k.fail("p", "expected coordinates of magnitude <= 1e9 m, as mesh coordinates are");
       if (!keys.empty() && !(kf.t > keys.back().t)) k.fail("t", "expected key times to increase strictly");
       keys.push_back(kf);
       k.finish();
@@ -383,6 +387,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
 Scene parse_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
   json doc = parse_json_text(text, path);
+  if (!doc.is_object()) throw InputError(path + ": expected the scene to be a JSON object, found " + json_type_name(doc));
   for (const auto& o : overrides) apply_override(doc, o);
   std::string base = std::filesystem::path(path).parent_path().string();
   if (base.empty()) base = ".";

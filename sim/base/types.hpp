@@ -26,6 +26,9 @@ struct InputError : std::runtime_error {
 
 inline Vec3 row3(const MatX3& M, int i) { return M.row(i).transpose(); }
 
+// The largest coordinate magnitude (m) any input may give: mesh files, probe keys, probe paths.
+constexpr double kMaxCoordinate = 1e9;
+
 // Wall time in milliseconds from a to b (b: now by default), steady clock: the stage, phase,
 // render and encode times.
 using Clock = std::chrono::steady_clock;

@@ -125,6 +125,8 @@ std::vector<Keyframe> read_path_csv(const std::string& path) {
       if (keys.empty() && ln == 1 && line.find('t') != std::string::npos) continue;  // header
       throw InputError(path + ":" + std::to_string(ln) + ": expected four finite numbers t,x,y,z");
     }
+    if (!(std::max({std::abs(v[1]), std::abs(v[2]), std::abs(v[3])}) <= kMaxCoordinate))
+      throw InputError(path + ":" + std::to_string(ln) + ": expected coordinates of magnitude <= 1e9 m");
     keys.push_back({v[0], Vec3(v[1], v[2], v[3])});
   }
   if (keys.empty()) throw InputError(path + ":1: expected at least one row t,x,y,z");

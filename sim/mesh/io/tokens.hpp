@@ -60,7 +60,7 @@ class Tokens {
     auto r = std::from_chars(t.data(), t.data() + t.size(), v);
     if (r.ec != std::errc() || r.ptr != t.data() + t.size())
       fail(std::string(what) + " (a number), found '" + std::string(t.substr(0, 32)) + "'");
-    if (!std::isfinite(v) || std::abs(v) > 1e9)
+    if (!std::isfinite(v) || std::abs(v) > kMaxCoordinate)
       fail(std::string(what) + " (a finite number of magnitude <= 1e9), found '" + std::string(t.substr(0, 32)) + "'");
     return v;
   }
