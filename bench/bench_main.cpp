@@ -70,27 +70,12 @@ void BM_ModelStep(benchmark::State& st, Method m, double share_ramp) {
 // Lattice spacings 11, 7, 4.4, 2.8 mm: about 1k, 4k, 16k and 64k tets (`make bench` prints the
 // log–log slope of each method's four sizes in summary.txt).
 // paper_ramp: stage 3's share ramp at 0.1 of the mean edge (sim/METHOD.md, Listing 1, 7.).
-BENCHMARK_CAPTURE(BM_ModelStep, paper, Method::Paper, 0.0)
-    ->Arg(110)
-    ->Arg(70)
-    ->Arg(44)
-    ->Arg(28)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(200);
-BENCHMARK_CAPTURE(BM_ModelStep, paper_ramp, Method::Paper, 0.1)
-    ->Arg(110)
-    ->Arg(70)
-    ->Arg(44)
-    ->Arg(28)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(200);
-BENCHMARK_CAPTURE(BM_ModelStep, intersected, Method::Intersected, 0.0)
-    ->Arg(110)
-    ->Arg(70)
-    ->Arg(44)
-    ->Arg(28)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(200);
+void ball_sizes(benchmark::internal::Benchmark* b) {
+  b->Arg(110)->Arg(70)->Arg(44)->Arg(28)->Unit(benchmark::kMillisecond)->Iterations(200);
+}
+BENCHMARK_CAPTURE(BM_ModelStep, paper, Method::Paper, 0.0)->Apply(ball_sizes);
+BENCHMARK_CAPTURE(BM_ModelStep, paper_ramp, Method::Paper, 0.1)->Apply(ball_sizes);
+BENCHMARK_CAPTURE(BM_ModelStep, intersected, Method::Intersected, 0.0)->Apply(ball_sizes);
 
 // Contact stages only (detect → depth → penalty → stages 3, 4) on the shipped scenes, per method:
 // the time the paper's accuracy costs over the baselines, the model integration excluded.

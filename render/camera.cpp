@@ -31,8 +31,7 @@ Mat4 perspective(float fovy, float aspect, float n, float f) {
   return m;
 }
 
-Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect, const sim::Vec3& view_dir,
-                 const sim::Vec3& up) {
+sim::Aabb snapshot_bounds(const sim::FrameSnapshot& f) {
   sim::Aabb box;
   for (auto& b : f.bodies)
     for (int i = 0; i < b.x.rows(); ++i) box.add(sim::row3(b.x, i));
@@ -40,6 +39,12 @@ Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect, con
     box.add(f.probe_center.array() - f.probe_radius);
     box.add(f.probe_center.array() + f.probe_radius);
   }
+  return box;
+}
+
+Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect, const sim::Vec3& view_dir,
+                 const sim::Vec3& up) {
+  const sim::Aabb box = snapshot_bounds(f);
   Camera c;
   c.fov_deg = fov_deg;
   c.up = up;

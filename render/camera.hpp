@@ -2,6 +2,7 @@
 #pragma once
 #include <Eigen/Core>
 
+#include "sim/mesh/geometry.hpp"
 #include "sim/snapshot.hpp"
 #include "sim/view.hpp"
 
@@ -15,6 +16,8 @@ using V3f = Eigen::Vector3f;
 Mat4 look_at(const V3f& eye, const V3f& at, const V3f& up);
 // OpenGL perspective projection; fovy in radians, n and f the near and far planes.
 Mat4 perspective(float fovy, float aspect, float n, float f);
+// The box around every body and the probe of a snapshot.
+sim::Aabb snapshot_bounds(const sim::FrameSnapshot& f);
 // A camera that frames every body and the probe from `view_dir` (from the target toward the eye).
 Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect,
                  const sim::Vec3& view_dir = sim::Vec3(0.35, -1.0, 0.75), const sim::Vec3& up = sim::Vec3::UnitZ());

@@ -161,13 +161,7 @@ struct Renderer::Impl {
     const sim::FrameSnapshot& f = *pn.frame;
     gl::Viewport(vx, vy, vw, vh);
     // Near/far planes from the scene's extent around the camera.
-    sim::Aabb box;
-    for (auto& b : f.bodies)
-      for (int i = 0; i < b.x.rows(); ++i) box.add(sim::row3(b.x, i));
-    if (f.has_probe) {
-      box.add(f.probe_center.array() - f.probe_radius);
-      box.add(f.probe_center.array() + f.probe_radius);
-    }
+    const sim::Aabb box = snapshot_bounds(f);
     const sim::Vec3 eye = pn.camera.position;
     double far_d = 1.0, near_d = 1e-3;
     if (!box.empty()) {
