@@ -197,7 +197,7 @@ TEST(Cli, InfoDescribesScenes) {
 
 class CliSignal : public testing::TestWithParam<int> {};
 
-// Ctrl-C (SIGINT) and SIGTERM (a job scheduler, `kill`) both stop after the current frame.
+// Ctrl-C (SIGINT) and SIGTERM (a job scheduler, `kill`) each end the run after the current frame.
 TEST_P(CliSignal, StopsCleanlyAndSaysSo) {
   const int sig = GetParam();
   const std::string out = tmp("signal" + std::to_string(sig));
