@@ -387,7 +387,8 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
 Scene parse_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
   json doc = parse_json_text(text, path);
-  if (!doc.is_object()) throw InputError(path + ": expected the scene to be a JSON object, found " + json_type_name(doc));
+  if (!doc.is_object())
+    throw InputError(path + ": expected the scene to be a JSON object, found " + json_type_name(doc));
   for (const auto& o : overrides) apply_override(doc, o);
   std::string base = std::filesystem::path(path).parent_path().string();
   if (base.empty()) base = ".";

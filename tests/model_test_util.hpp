@@ -30,7 +30,7 @@ inline TetMesh twisted_ball_mesh() { return mesh_shape(ShapeSpec{"sphere", Vec3(
 // `set` leaves (gravity on if asked). Returns the state; `iterations`, if given, the CG iterations
 // summed over the steps.
 inline BodyState twisted_ball(double rate, int steps, const std::function<void(SolverOptions&)>& set,
-                       bool gravity = false, long* iterations = nullptr) {
+                              bool gravity = false, long* iterations = nullptr) {
   const TetMesh m = twisted_ball_mesh();
   const int n = static_cast<int>(m.V.rows());
   std::vector<uint8_t> fixed(n, 0);

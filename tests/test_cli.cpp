@@ -1,8 +1,8 @@
 // The CLI end to end, as users run it: each shipped scene for a few frames, run.json and
 // forces.csv contents, compare outputs, bad input → exit 2 with one line, diff, Ctrl-C.
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -149,12 +149,15 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"run " + kScenes + "fig4_two_tumours.json --set /simulation/dt=NaN --out " + out + "/o",
        "/simulation/dt: expected a number"},
       // Special files are refused before anything reads them (a FIFO would block forever).
-      {"run " + out + "/fifo.json --out " + out + "/o", "fifo.json: expected a regular file, found a named pipe (FIFO)"},
+      {"run " + out + "/fifo.json --out " + out + "/o",
+       "fifo.json: expected a regular file, found a named pipe (FIFO)"},
       {"info " + out + "/fifo.msh", "fifo.msh: expected a regular file, found a named pipe (FIFO)"},
       {"run /dev/null --out " + out + "/o", "/dev/null: expected a regular file, found a device"},
       // The scene must be an object: the error names the scene, not an option the user never gave.
-      {"run " + out + "/null.json --out " + out + "/o --frames 3", "null.json: expected the scene to be a JSON object, found null"},
-      {"run " + out + "/array.json --out " + out + "/o", "array.json: expected the scene to be a JSON object, found an array"},
+      {"run " + out + "/null.json --out " + out + "/o --frames 3",
+       "null.json: expected the scene to be a JSON object, found null"},
+      {"run " + out + "/array.json --out " + out + "/o",
+       "array.json: expected the scene to be a JSON object, found an array"},
       {"run " + kScenes + "fig6_kidney_probe.json --set /probe/path/keys/0/p=[1e30,0,0] --out " + out + "/o",
        "/probe/path/keys/0/p: expected coordinates of magnitude <= 1e9 m"},
       {"run " + out + "/boxnomax.json --out " + out + "/o", "/bodies/0/fixed/0/max: expected the box's corner"},
@@ -163,7 +166,8 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
   ASSERT_EQ(::mkfifo((out + "/fifo.msh").c_str(), 0600), 0);
   testutil_write(out + "/null.json", "null\n");
   testutil_write(out + "/array.json", "[1, 2]\n");
-  testutil_write(out + "/boxnomax.json", R"({"bodies": [{"name": "a", "fixed": [{"region": "box", "min": [-1, -1, -1]}]}]})");
+  testutil_write(out + "/boxnomax.json",
+                 R"({"bodies": [{"name": "a", "fixed": [{"region": "box", "min": [-1, -1, -1]}]}]})");
   fs::create_directories(out + "/dir.msh");
   testutil_write(out + "/trunc.json", "{\"bodies\": [{\"name\": \"a\", \"mesh\": {\"sha");
   testutil_write(out + "/garbage.json", std::string("\x7f\x45\x4c\x46\x02\x01\x01\x00\x00\xff\xfe", 11));

@@ -25,7 +25,8 @@ TEST(Corotational, PatchTestAffineDeformationGivesUniformStress) {
   std::vector<char> surf(x.rows(), 0);
   for (int v : f.rd.surface_verts) surf[v] = 1;
   double max_int = 0, max_bnd = 0;
-  for (int i = 0; i < x.rows(); ++i) (surf[i] ? max_bnd : max_int) = std::max(surf[i] ? max_bnd : max_int, fe.row(i).norm());
+  for (int i = 0; i < x.rows(); ++i)
+    (surf[i] ? max_bnd : max_int) = std::max(surf[i] ? max_bnd : max_int, fe.row(i).norm());
   EXPECT_GT(max_bnd, 0);
   EXPECT_LT(max_int, 1e-9 * max_bnd);
 }
@@ -132,7 +133,9 @@ TEST(Corotational, SsorAndBlockJacobiSolveTheSameSystem) {
   const MatX3 x0 = (m.V * Vec3(1.1, 1.0, 0.95).asDiagonal()) * R.transpose();
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> U(-1, 1);
-  auto rnd = [&](double a) { return MatX3(MatX3::NullaryExpr(n, 3, [&](Eigen::Index, Eigen::Index) { return a * U(rng); })); };
+  auto rnd = [&](double a) {
+    return MatX3(MatX3::NullaryExpr(n, 3, [&](Eigen::Index, Eigen::Index) { return a * U(rng); }));
+  };
   const MatX3 v0 = rnd(0.02), vfix = rnd(0.01), fext = rnd(1e-3);
   std::vector<uint8_t> fixed(n, 0);
   int nfixed = 0;
@@ -157,14 +160,16 @@ TEST(Corotational, SsorAndBlockJacobiSolveTheSameSystem) {
   const auto [vs, its] = solve(Preconditioner::Ssor, 1e-12);
   const auto [vj, itj] = solve(Preconditioner::BlockJacobi, 1e-12);
   const double diff = (vs - vj).cwiseAbs().maxCoeff(), size = vj.cwiseAbs().maxCoeff();
-  std::printf("SSOR vs block Jacobi at 1e-12: %d / %d iterations, max |Δv| %.3e of max |v| %.3e\n", its, itj, diff, size);
+  std::printf("SSOR vs block Jacobi at 1e-12: %d / %d iterations, max |Δv| %.3e of max |v| %.3e\n", its, itj, diff,
+              size);
   EXPECT_LT(diff, 1e-9 * size);
   for (int i = 0; i < n; ++i)
     if (fixed[i]) {
       EXPECT_EQ(vs.row(i), vfix.row(i));
       EXPECT_EQ(vj.row(i), vfix.row(i));
     }
-  const int ssor_default = solve(Preconditioner::Ssor, 1e-3).second, jacobi_default = solve(Preconditioner::BlockJacobi, 1e-3).second;
+  const int ssor_default = solve(Preconditioner::Ssor, 1e-3).second,
+            jacobi_default = solve(Preconditioner::BlockJacobi, 1e-3).second;
   std::printf("at 1e-3: SSOR %d, block Jacobi %d iterations\n", ssor_default, jacobi_default);
   EXPECT_GT(ssor_default, 0);
   EXPECT_LT(ssor_default, jacobi_default);
@@ -178,11 +183,13 @@ TEST(Corotational, SsorAndBlockJacobiSolveTheSameSystem) {
 TEST(Corotational, IncrementalStiffnessUpdateEqualsSummingAfresh) {
   const MatX3 V0 = twisted_ball_mesh().V;
   auto run = [&](bool incremental) {
-    return twisted_ball(2.0, 40, [&](SolverOptions& o) {
-      o.stiffness_incremental = incremental;
-      o.cg_tolerance = 1e-12;
-      o.cg_max_iterations = 5000;
-    }).x;
+    return twisted_ball(2.0, 40,
+                        [&](SolverOptions& o) {
+                          o.stiffness_incremental = incremental;
+                          o.cg_tolerance = 1e-12;
+                          o.cg_max_iterations = 5000;
+                        })
+        .x;
   };
   const MatX3 inc = run(true), afresh = run(false);
   const double moved = (afresh - V0).rowwise().norm().maxCoeff();
@@ -301,11 +308,15 @@ TEST(Corotational, FourLaneKernelGivesBitwiseTheScalarState) {
 // of the second direction at 0.99×: 1.8e-6 m/s apart; checked.)
 TEST(Corotational, ExtrapolatedWarmStartSolvesTheSameSystemInFewerIterations) {
   auto run = [](bool extrapolate, double tol, long& iterations) {
-    return twisted_ball(2.0, 40, [&](SolverOptions& o) {
-      o.warm_start_history = extrapolate ? SolverOptions{}.warm_start_history : 0;
-      o.cg_tolerance = tol;
-      o.cg_max_iterations = 5000;
-    }, true, &iterations).v;
+    return twisted_ball(
+               2.0, 40,
+               [&](SolverOptions& o) {
+                 o.warm_start_history = extrapolate ? SolverOptions{}.warm_start_history : 0;
+                 o.cg_tolerance = tol;
+                 o.cg_max_iterations = 5000;
+               },
+               true, &iterations)
+        .v;
   };
   long it_on = 0, it_off = 0;
   const MatX3 on = run(true, 1e-12, it_on), off = run(false, 1e-12, it_off);
@@ -319,11 +330,15 @@ TEST(Corotational, ExtrapolatedWarmStartSolvesTheSameSystemInFewerIterations) {
   // Other history lengths (up to the scene maximum, 8) run and solve the same system too.
   for (int K : {1, 3, 8}) {
     long it = 0;
-    const MatX3 v = twisted_ball(2.0, 40, [&](SolverOptions& o) {
-      o.warm_start_history = K;
-      o.cg_tolerance = 1e-12;
-      o.cg_max_iterations = 5000;
-    }, true, &it).v;
+    const MatX3 v = twisted_ball(
+                        2.0, 40,
+                        [&](SolverOptions& o) {
+                          o.warm_start_history = K;
+                          o.cg_tolerance = 1e-12;
+                          o.cg_max_iterations = 5000;
+                        },
+                        true, &it)
+                        .v;
     EXPECT_LT((v - off).rowwise().norm().maxCoeff(), 1e-10 * vmax) << "history " << K;
   }
 }
@@ -337,7 +352,8 @@ static double cantilever_error(int n_thick) {
   mat.poisson_ratio = 0.3;
   mat.density = 1000;
   mat.rayleigh_alpha = mat.rayleigh_beta = 0;
-  Fixture f("corotational", grid_box(Vec3(0, -b / 2, -b / 2), Vec3(L, b / 2, b / 2), 10 * n_thick, n_thick, n_thick), mat);
+  Fixture f("corotational", grid_box(Vec3(0, -b / 2, -b / 2), Vec3(L, b / 2, b / 2), 10 * n_thick, n_thick, n_thick),
+            mat);
   f.opt.cg_max_iterations = 20000;
   f.opt.cg_tolerance = 1e-10;
   f.opt.rotation_iterations = 20;
@@ -357,7 +373,10 @@ static double cantilever_error(int n_thick) {
   double tip = 0;
   int cnt = 0;
   for (int i = 0; i < f.mesh.V.rows(); ++i)
-    if (f.mesh.V(i, 0) > L - 1e-9) { tip += s.x(i, 2) - f.mesh.V(i, 2); ++cnt; }
+    if (f.mesh.V(i, 0) > L - 1e-9) {
+      tip += s.x(i, 2) - f.mesh.V(i, 2);
+      ++cnt;
+    }
   tip /= cnt;
   const double q = mat.density * 9.81 * b * b, I = b * b * b * b / 12.0;
   const double exact = q * L * L * L * L / (8 * mat.young_modulus * I);

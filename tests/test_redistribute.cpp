@@ -248,10 +248,10 @@ TEST(Stage3, EachPointReceivesOnceFromItsBreadthFirstParent) {
   std::vector<int> roots;
   stage3(X, adj, {0, 1, 2, 3}, {0.4, 0.1, 0.2, 0.3}, lambda, 1.0, F, s, roots);
   ASSERT_EQ(roots, std::vector<int>{0});
-  EXPECT_EQ(F.row(0), Eigen::RowVector3d(0, 0, 0));          // the root had nothing to pass
-  EXPECT_EQ(F.row(1), Eigen::RowVector3d(lambda, 0, 0));     // 1 passes (1 − λ) of its force …
+  EXPECT_EQ(F.row(0), Eigen::RowVector3d(0, 0, 0));           // the root had nothing to pass
+  EXPECT_EQ(F.row(1), Eigen::RowVector3d(lambda, 0, 0));      // 1 passes (1 − λ) of its force …
   EXPECT_EQ(F.row(3), Eigen::RowVector3d(1 - lambda, 0, 0));  // … to 3, its only kid
-  EXPECT_EQ(F.row(2), Eigen::RowVector3d(0, 1, 0));          // 2 reaches no one: 3 has its parent
+  EXPECT_EQ(F.row(2), Eigen::RowVector3d(0, 1, 0));           // 2 reaches no one: 3 has its parent
 }
 
 // Listing 2's budget counts the points that receive, not the points popped: a border point with

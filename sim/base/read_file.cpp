@@ -20,10 +20,11 @@ std::string read_binary_file(const std::string& path, size_t max_bytes) {
   if (std::filesystem::is_directory(st)) throw InputError(path + ": expected a file, found a directory");
   // A FIFO, socket or device would block the read (or never end): only regular files are read.
   if (!std::filesystem::is_regular_file(st)) {
-    const char* kind = std::filesystem::is_fifo(st)           ? "a named pipe (FIFO)"
-                       : std::filesystem::is_socket(st)       ? "a socket"
-                       : std::filesystem::is_character_file(st) || std::filesystem::is_block_file(st) ? "a device"
-                                                               : "a special file";
+    const char* kind = std::filesystem::is_fifo(st)     ? "a named pipe (FIFO)"
+                       : std::filesystem::is_socket(st) ? "a socket"
+                       : std::filesystem::is_character_file(st) || std::filesystem::is_block_file(st)
+                           ? "a device"
+                           : "a special file";
     throw InputError(path + ": expected a regular file, found " + kind);
   }
   std::ifstream in(path, std::ios::binary);
