@@ -213,8 +213,14 @@ int main(int argc, char** argv) {
   auto* study = app.add_subcommand("study",
                                    "Sweep accuracy knobs one at a time against a finest-settings reference: "
                                    "DIR/study.csv, study.md, accuracy_vs_time.png");
-  study->add_option("SCENE", so.scene, "scene file (.json)")->required();
-  study->add_option("--out", so.out, "output folder")->capture_default_str();
+  study->add_option("SCENE", so.scene, "scene file (.json); not with --job or --collect");
+  auto* study_out = study->add_option("--out", so.out, "output folder (with --collect: DIR)")->capture_default_str();
+  study->add_option("--plan", so.plan,
+                    "write the study's jobs into DIR (jobs.txt, one command line each; plan.json) instead of "
+                    "running them; with --job: the plan to run a job of");
+  study->add_option("--job", so.job, "run line K of the plan's jobs.txt into DIR/results/ (needs --plan DIR)")
+      ->check(CLI::PositiveNumber);
+  study->add_option("--collect", so.collect, "write study.csv, study.md and the plot from the results in DIR");
   study->add_option("--set", so.sets,
                     "override a scene value for every configuration: /json/pointer=VALUE (repeatable)");
   study->add_option(
@@ -227,12 +233,12 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
   study->add_flag("--no-images", no_images, "no accuracy_vs_time.png");
-  study
-      ->add_option("--error", so.error,
-                   "error of the Pareto front and the plot: force | displacement (better for "
-                   "body-body scenes, whose net contact force is chaotic)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"force", "displacement"}));
+  auto* study_error = study
+                          ->add_option("--error", so.error,
+                                       "error of the Pareto front and the plot: force | displacement (better for "
+                                       "body-body scenes, whose net contact force is chaotic)")
+                          ->capture_default_str()
+                          ->check(CLI::IsMember({"force", "displacement"}));
   study
       ->add_option("--threads", threads,
                    "threads for the FEM solve of every configuration (timings change, results do not)")
@@ -297,6 +303,20 @@ int main(int argc, char** argv) {
           if (!x.empty()) dst.push_back(x);
       }
       so.images = !no_images;
+      so.out_given = study_out->count() > 0;
+      so.error_given = study_error->count() > 0;
+      if (!so.collect.empty() || so.job > 0) {
+        if (!so.scene.empty())
+          throw sim::InputError("study: SCENE is not taken with --job or --collect (the plan names it)");
+        for (const char* o : {"--set", "--knobs", "--values", "--duration", "--threads"})
+          if (study->get_option(o)->count() > 0)
+            throw sim::InputError(std::string("study: ") + o + " is not taken with --job or --collect (the plan fixes it)");
+        if (so.job > 0 && so.plan.empty()) throw sim::InputError("study --job: expected --plan DIR");
+        if (!so.collect.empty() && (so.job > 0 || !so.plan.empty()))
+          throw sim::InputError("study --collect: expected neither --plan nor --job");
+      } else if (so.scene.empty()) {
+        throw sim::InputError("study: expected a SCENE (or --plan DIR --job K, or --collect DIR)");
+      }
       if (threads > 0) so.sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
       return app::run_study(so);
     }

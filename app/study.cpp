@@ -5,61 +5,31 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
-#include <fstream>
-#include <functional>
 #include <iostream>
 #include <limits>
-#include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "app/analysis/metrics.hpp"
 #include "report.hpp"
 #include "runner.hpp"
 #include "sim/base/atomic_file.hpp"
+#include "sim/mesh/embedding.hpp"
 #include "sim/world.hpp"
-#include "study_knobs.hpp"
+#include "study_plan.hpp"
+#include "study_result.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
-#include "render/context.hpp"
-#include "render/png_writer.hpp"
-#include "render/renderer.hpp"
+#include "render/plot.hpp"
 #endif
 
 namespace app {
 namespace fs = std::filesystem;
-using nlohmann::json;
 using sim::Vec3;
 
 namespace {
 using analysis::median;
-
-// What a run records.
-struct RunData {
-  std::vector<double> t;
-  std::vector<Vec3> F;                     // feedback force (probe) or net contact force on body 0, per step
-  std::vector<std::vector<sim::MatX3>> x;  // reference only: per sample, per body, displacement x − X
-  std::vector<std::vector<Vec3>> u;        // configurations: per sample, the region points' displacements
-  std::vector<std::vector<uint8_t>> ever;  // reference only: per body, vertex ever colliding
-  double max_depth = 0, cg_mean = 0;
-  sim::StageTimes med;              // medians per stage
-  double ms_step = 0, ms_mean = 0;  // median and mean wall time of a step
-  std::string failed;               // non-empty: the configuration diverged (its message)
-  int tets = 0, vertices = 0, steps = 0;
-  double dt = 0;
-  long long tunnelling = 0;
-};
-
-struct Region {
-  std::vector<std::vector<int>> verts;  // per body, reference vertex ids
-  std::vector<sim::MatX3> rest;         // per body, the reference rest positions (all vertices)
-  size_t size() const {
-    size_t n = 0;
-    for (const auto& v : verts) n += v.size();
-    return n;
-  }
-};
 
 // Field by field, the median of the steps' stage times (each field's own median, so the fields
 // need not come from one step), and the median of their totals.
@@ -79,21 +49,21 @@ sim::StageTimes median_per_stage(const std::vector<sim::StageTimes>& ts, double&
   return m;
 }
 
-bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const Region* region, RunData& d) {
+// One configuration, one job: its force per step, its displacement fields at `sample_t` (when
+// `fields`), the vertices that ever collided, its timings. False when interrupted.
+bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, bool fields, RunData& d) {
   sim::World w = sim::build_world(s);
-  const int nb = static_cast<int>(w.bodies().size());
+  d.machine = machine_line(), d.date = today();
   d.dt = s.world.dt;
   d.steps = s.steps();
-  for (const auto& b : w.bodies()) d.tets += static_cast<int>(b->cfg.mesh.T.rows()), d.vertices += b->num_vertices();
-  std::vector<std::vector<sim::Attachment>> emb(nb);
-  if (region)
-    for (int b = 0; b < nb; ++b)
-      emb[b] =
-          sim::embed_points(w.bodies()[b]->cfg.mesh.V, w.bodies()[b]->cfg.mesh.T, region->verts[b], region->rest[b]);
-  else
-    for (int b = 0; b < nb; ++b) d.ever.emplace_back(w.bodies()[b]->num_vertices(), 0);
+  for (const auto& b : w.bodies()) {
+    d.tets += static_cast<int>(b->cfg.mesh.T.rows()), d.vertices += b->num_vertices();
+    d.V.push_back(b->cfg.mesh.V), d.T.push_back(b->cfg.mesh.T);
+    d.ever.emplace_back(b->num_vertices(), 0);
+  }
   std::vector<long long> sample_step;
-  for (double ts : sample_t) sample_step.push_back(std::llround(ts / d.dt));
+  if (fields)
+    for (double ts : sample_t) sample_step.push_back(std::llround(ts / d.dt));
   size_t next = 0;
   std::vector<sim::StageTimes> times;
   long long cg = 0;
@@ -118,33 +88,14 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
     d.tunnelling += r.probe_tunnelling;
     cg += r.solver_iterations;
     times.push_back(r.ms);
-    if (!region)
-      for (int b = 0; b < nb; ++b)
-        for (int vtx : w.bodies()[b]->contact.colliding) d.ever[b][vtx] = 1;
-    while (next < sample_step.size() && sample_step[next] <= k + 1) {
+    for (size_t b = 0; b < w.bodies().size(); ++b)
+      for (int vtx : w.bodies()[b]->contact.colliding) d.ever[b][vtx] = 1;
+    for (; next < sample_step.size() && sample_step[next] <= k + 1; ++next)
       if (sample_step[next] == k + 1) {
-        if (!region) {
-          std::vector<sim::MatX3> xs;
-          for (const auto& b : w.bodies()) xs.push_back(b->state.x - b->cfg.mesh.V);
-          d.x.push_back(std::move(xs));
-        } else {
-          std::vector<Vec3> us;
-          for (int b = 0; b < nb; ++b) {
-            const auto& B = *w.bodies()[b];
-            for (const auto& a : emb[b]) {
-              Vec3 u = Vec3::Zero();
-              for (int c = 0; c < 4; ++c) {
-                const int vtx = B.cfg.mesh.T(a.tet, c);
-                u += a.bary[c] * (B.state.x.row(vtx) - B.cfg.mesh.V.row(vtx)).transpose();
-              }
-              us.push_back(u);
-            }
-          }
-          d.u.push_back(std::move(us));
-        }
+        std::vector<sim::MatX3> xs;
+        for (const auto& b : w.bodies()) xs.push_back(b->state.x - b->cfg.mesh.V);
+        d.x.push_back(std::move(xs));
       }
-      ++next;
-    }
   }
   d.med = median_per_stage(times, d.ms_step);
   d.ms_mean = d.steps ? total / d.steps : 0;
@@ -152,17 +103,88 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, const 
   return true;
 }
 
+// What the rows are measured against: the reference's force, and the displacement of its
+// contact region (the vertices that ever collided) at every sample.
+struct Reference {
+  bool present = false;
+  std::vector<double> t;
+  std::vector<Vec3> F;
+  double f2 = 0, u2 = 0;
+  std::vector<std::vector<int>> verts;            // per body, the region's reference vertex ids
+  std::vector<sim::MatX3> rest;                   // per body, the reference rest positions
+  std::vector<std::vector<std::vector<Vec3>>> u;  // per sample, per body, per region point
+  size_t size() const {
+    size_t n = 0;
+    for (const auto& v : verts) n += v.size();
+    return n;
+  }
+};
+
+Reference make_reference(const RunData& d) {
+  Reference r;
+  r.present = true;
+  r.t = d.t, r.F = d.F;
+  for (size_t b = 0; b < d.ever.size(); ++b) {
+    std::vector<int> v;
+    for (size_t i = 0; i < d.ever[b].size(); ++i)
+      if (d.ever[b][i]) v.push_back(static_cast<int>(i));
+    r.verts.push_back(std::move(v));
+    r.rest.push_back(d.V[b]);
+  }
+  for (const auto& xs : d.x) {
+    std::vector<std::vector<Vec3>> us(r.verts.size());
+    for (size_t b = 0; b < r.verts.size(); ++b)
+      for (int v : r.verts[b]) {
+        us[b].push_back(xs[b].row(v).transpose());
+        r.u2 += us[b].back().squaredNorm();
+      }
+    r.u.push_back(std::move(us));
+  }
+  for (const auto& f : r.F) r.f2 += f.squaredNorm();
+  return r;
+}
+
 struct Row {
   std::string knob, value;
   bool baseline = false, reference = false;
-  RunData d;
-  double force_err = 0, disp_err = 0, jump = 0;
+  RunData d;  // its scalars (the arrays are dropped once scored)
+  double force_err = NAN, disp_err = NAN, jump = 0;
   bool pareto = false;
   // Mean wall time per simulated millisecond: what a configuration costs to run (the median step
   // says little when bodies sleep between contacts), comparable across time steps.
   double cost() const { return d.dt > 0 ? d.ms_mean * 1e-3 / d.dt : d.ms_mean; }
   double error(bool displacement) const { return d.failed.empty() ? (displacement ? disp_err : force_err) : NAN; }
 };
+
+double continuity_of(const RunData& d) {
+  const Continuity c = force_continuity(d.F);
+  return c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0;
+}
+
+// The row's errors against the reference (NaN without one, or when the run diverged): the force
+// resampled at the reference's steps, the region's displacement embedded in the row's own mesh.
+void score(Row& row, RunData&& d, const Reference& ref) {
+  row.d = std::move(d);
+  RunData& r = row.d;
+  row.jump = continuity_of(r);
+  if (ref.present && r.failed.empty()) {
+    if (ref.f2 > 0) row.force_err = analysis::relative_l2_resampled(ref.t, ref.F, r.t, r.F);
+    double e2 = 0;
+    for (size_t b = 0; b < ref.verts.size() && b < r.V.size(); ++b) {
+      std::vector<int> pos(ref.rest[b].rows(), -1);
+      for (size_t j = 0; j < ref.verts[b].size(); ++j) pos[ref.verts[b][j]] = static_cast<int>(j);
+      const auto emb = sim::embed_points(r.V[b], r.T[b], ref.verts[b], ref.rest[b]);
+      for (size_t s = 0; s < ref.u.size() && s < r.x.size(); ++s)
+        for (const auto& a : emb) {
+          Vec3 u = Vec3::Zero();
+          for (int c = 0; c < 4; ++c) u += a.bary[c] * r.x[s][b].row(r.T[b](a.tet, c)).transpose();
+          e2 += (u - ref.u[s][b][pos[a.vertex]]).squaredNorm();
+        }
+    }
+    if (ref.u2 > 0) row.disp_err = std::sqrt(e2 / ref.u2);
+  }
+  r.t.clear(), r.F.clear(), r.x.clear(), r.V.clear(), r.T.clear(), r.ever.clear();
+}
 
 std::string csv_text(const std::vector<Row>& rows) {
   std::ostringstream o;
@@ -183,178 +205,19 @@ std::string csv_text(const std::vector<Row>& rows) {
   return o.str();
 }
 
-}  // namespace
+// What the reports say besides the rows: where they were measured and what is missing.
+struct ReportInfo {
+  std::set<std::string> machines, dates;
+  double first_cost = NAN, repeat_cost = NAN;  // the scene's settings, first and again
+  std::vector<std::string> missing;            // jobs without a result ("3 (dt 0.5)")
+  bool by_disp = false;
+  size_t region = 0;
+  double interval = 0;
+};
 
-int run_study(const StudyOptions& opt) {
-  std::vector<std::string> base_sets = opt.sets;
-  if (opt.duration > 0) base_sets.push_back("/simulation/duration=" + num(opt.duration));
-  const sim::Scene base = sim::load_scene(opt.scene, base_sets);
-  if (opt.error != "force" && opt.error != "displacement")
-    throw sim::InputError("--error: expected force or displacement, found '" + opt.error + "'");
-  bool by_disp = opt.error == "displacement";
-  std::vector<Knob> all = make_knobs(base), knobs;
-  for (const auto& [name, vals] : opt.values) {
-    auto it = std::find_if(all.begin(), all.end(), [&](const Knob& k) { return k.name == name; });
-    if (it == all.end()) throw sim::InputError("--values " + name + ": not a knob of this scene");
-    if (vals.empty()) throw sim::InputError("--values " + name + ": expected at least one value");
-    it->values = vals;
-  }
-  if (opt.knobs.empty()) {
-    knobs = all;
-  } else {
-    for (const auto& n : opt.knobs) {
-      auto it = std::find_if(all.begin(), all.end(), [&](const Knob& k) { return k.name == n; });
-      if (it == all.end()) {
-        std::string known;
-        for (const auto& k : all) known += (known.empty() ? "" : ", ") + k.name;
-        throw sim::InputError("--knobs: '" + n + "' is not a knob of this scene (expected one of: " + known + ")");
-      }
-      knobs.push_back(*it);
-    }
-  }
-  finish_knobs(all);
-  finish_knobs(knobs);
-  // Every configuration is parsed before anything runs, so a bad value fails in a second.
-  auto scene_for = [&](const std::vector<std::string>& extra) {
-    auto s = base_sets;
-    s.insert(s.end(), extra.begin(), extra.end());
-    return sim::load_scene(opt.scene, s);
-  };
-  std::vector<std::string> ref_sets;
-  std::string ref_desc;
-  for (const auto& k : all) {
-    const auto s = k.sets(k.finest);
-    ref_sets.insert(ref_sets.end(), s.begin(), s.end());
-    ref_desc += (ref_desc.empty() ? "" : ", ") + k.name + " " + k.finest;
-  }
-  const sim::Scene ref_scene = scene_for(ref_sets);
-  // The parsed (and meshed) scenes are kept for the run: each configuration is meshed once.
-  struct Planned {
-    std::string knob, value;
-    bool baseline;
-    std::optional<sim::Scene> scene;  // empty for a baseline row: it runs `base`
-  };
-  std::vector<Planned> plan;
-  for (const auto& k : knobs)
-    for (const auto& v : k.values) {
-      sim::Scene sc = scene_for(k.sets(v));
-      const bool baseline = v == k.baseline;
-      plan.push_back({k.name, v, baseline, baseline ? std::nullopt : std::optional<sim::Scene>(std::move(sc))});
-    }
-
-  const fs::path out(opt.out);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec || !fs::is_directory(out)) throw OutputError("cannot create the output folder " + out.string());
-
-  // Samples for the displacement error: 100 Hz, on multiples of the coarsest time step swept.
-  double coarsest = base.world.dt;
-  for (const auto& k : knobs)
-    if (k.name == "dt")
-      for (const auto& v : k.values) coarsest = std::max(coarsest, base.world.dt * parse_number("dt", v));
-  const double interval = coarsest * std::max(1.0, std::round(0.01 / coarsest));
-  std::vector<double> sample_t;
-  for (double t = interval; t <= base.duration + 1e-9; t += interval) sample_t.push_back(t);
-
-  auto say = [&](const std::string& m) {
-    if (!opt.quiet) std::cerr << "softcontact study: " << m << "\n";
-  };
-  say("reference (" + ref_desc + "), " + std::to_string(ref_scene.steps()) + " steps");
-  Row ref;
-  ref.knob = "reference", ref.value = "finest", ref.reference = true;
-  if (!run_config(ref_scene, sample_t, nullptr, ref.d)) {
-    std::cerr << "softcontact: study interrupted during the reference run; nothing written\n";
-    return 1;
-  }
-  if (!ref.d.failed.empty()) {
-    std::cerr << "softcontact: study: the reference run failed: " << ref.d.failed << "\n";
-    return 1;
-  }
-  Region region;
-  for (size_t b = 0; b < ref_scene.bodies.size(); ++b) {
-    std::vector<int> v;
-    for (size_t i = 0; i < ref.d.ever[b].size(); ++i)
-      if (ref.d.ever[b][i]) v.push_back(static_cast<int>(i));
-    region.verts.push_back(std::move(v));
-    region.rest.push_back(ref_scene.bodies[b].mesh.V);
-  }
-  std::vector<std::vector<Vec3>> ref_u;
-  double ref_u2 = 0, ref_f2 = 0;
-  for (const auto& xs : ref.d.x) {
-    std::vector<Vec3> us;
-    for (size_t b = 0; b < region.verts.size(); ++b)
-      for (int v : region.verts[b]) {
-        us.push_back(xs[b].row(v).transpose());
-        ref_u2 += us.back().squaredNorm();
-      }
-    ref_u.push_back(std::move(us));
-  }
-  ref.d.x.clear();
-  for (const auto& f : ref.d.F) ref_f2 += f.squaredNorm();
-  if (!by_disp && !(ref_f2 > 0)) {
-    by_disp = true;
-    say("the reference has no contact force: the Pareto front and the plot use the displacement error");
-  }
-  say("reference: " + num(ref.d.ms_mean) + " ms/step (mean), " + std::to_string(region.size()) +
-      " contact-region points");
-
-  auto continuity_of = [](const RunData& d) {
-    const Continuity c = force_continuity(d.F);
-    return c.mean_force > 0 ? c.rms_jump / c.mean_force : 0.0;
-  };
-  ref.jump = continuity_of(ref.d);
-  std::vector<Row> rows{ref};
-  std::map<std::string, size_t> done;  // override set -> row (the baseline recurs in every series)
-  auto write_csv = [&] { sim::write_file_atomic((out / "study.csv").string(), csv_text(rows)); };
-  for (size_t i = 0; i < plan.size(); ++i) {
-    const auto& p = plan[i];
-    const Knob& k = *std::find_if(knobs.begin(), knobs.end(), [&](const Knob& x) { return x.name == p.knob; });
-    auto sets = k.sets(p.value);
-    std::string key;
-    for (const auto& s : p.baseline ? std::vector<std::string>{} : sets) key += s + ";";
-    Row row;
-    row.knob = p.knob, row.value = p.value, row.baseline = p.baseline;
-    if (auto it = done.find(key); it != done.end()) {
-      row.d = rows[it->second].d;
-      row.force_err = rows[it->second].force_err, row.disp_err = rows[it->second].disp_err;
-      row.jump = rows[it->second].jump;
-    } else {
-      if (!run_config(p.scene ? *p.scene : base, sample_t, &region, row.d)) {
-        write_csv();
-        std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the " << rows.size()
-                  << " finished rows\n";
-        return 1;
-      }
-      row.force_err = ref_f2 > 0 ? analysis::relative_l2_resampled(ref.d.t, ref.d.F, row.d.t, row.d.F) : NAN;
-      if (!row.d.failed.empty()) row.force_err = NAN;
-      double e2 = 0;
-      for (size_t s = 0; s < ref_u.size() && s < row.d.u.size(); ++s)
-        for (size_t j = 0; j < ref_u[s].size(); ++j) e2 += (row.d.u[s][j] - ref_u[s][j]).squaredNorm();
-      row.disp_err = ref_u2 > 0 && row.d.failed.empty() ? std::sqrt(e2 / ref_u2) : NAN;
-      row.jump = continuity_of(row.d);
-      done[key] = rows.size();
-    }
-    say("[" + std::to_string(i + 1) + "/" + std::to_string(plan.size()) + "] " + p.knob + " = " + p.value + ": " +
-        (row.d.failed.empty() ? num(row.d.ms_mean) + " ms/step (mean), force error " + num(row.force_err) +
-                                    ", displacement error " + num(row.disp_err)
-                              : "failed: " + row.d.failed));
-    rows.push_back(std::move(row));
-    write_csv();
-  }
-  // The scene's own settings once more, last: how far apart two runs of the same work are on this
-  // machine in this study — cost differences below that are noise.
-  double first_cost = NAN, repeat_cost = NAN;
-  if (auto it = done.find(""); it != done.end()) {
-    Row again;
-    if (!run_config(base, sample_t, nullptr, again.d)) {
-      write_csv();
-      std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the " << rows.size()
-                << " finished rows\n";
-      return 1;
-    }
-    if (again.d.failed.empty()) first_cost = rows[it->second].cost(), repeat_cost = again.cost();
-    say("the scene's settings again: " + num(repeat_cost) + " ms per simulated ms (first run " + num(first_cost) + ")");
-  }
+void write_reports(const StudyPlan& plan, std::vector<Row>& rows, const ReportInfo& info, const fs::path& out,
+                   bool images, const std::string& backend) {
+  const bool by_disp = info.by_disp;
   // Pareto front over distinct configurations: cost against the chosen error.
   {
     std::vector<double> c, e;
@@ -362,21 +225,35 @@ int run_study(const StudyOptions& opt) {
     const auto front = analysis::pareto_front(c, e);
     for (size_t i = 0; i < rows.size(); ++i) rows[i].pareto = front[i];
   }
-  write_csv();
+  sim::write_file_atomic((out / "study.csv").string(), csv_text(rows));
 
-  // study.md
+  std::string where;
+  auto joined = [](const std::set<std::string>& s) {
+    std::string o;
+    for (const auto& x : s) o += (o.empty() ? "" : "; ") + x;
+    return o;
+  };
+  if (info.machines.size() <= 1)
+    where = "measured " + joined(info.dates) + " on " + joined(info.machines) + ", one thread";
+  else
+    where = "measured " + joined(info.dates) + " on " + std::to_string(info.machines.size()) + " machines (" +
+            joined(info.machines) + "), one thread each: compare costs only between rows measured on one machine";
+  const Row* ref = rows.empty() || !rows[0].reference ? nullptr : &rows[0];
   std::ostringstream md;
-  md << "# Accuracy against time: " << base.name << "\n\n"
-     << "Scene `" << opt.scene << "`, " << num(base.duration) << " s simulated; measured " << today() << " on "
-     << machine_line() << ", one thread.\n\n"
-     << "Reference: the finest setting of every knob (" << ref_desc << "): " << ref.d.tets << " tets, "
-     << num(ref.d.ms_mean)
-     << " ms per step (mean). Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
-     << "- **force error**: relative L2 error of the "
-     << (base.probe ? "probe's feedback force" : "net contact force on " + base.bodies[0].name)
+  md << "# Accuracy against time: " << plan.name << "\n\n"
+     << "Scene `" << plan.scene_as_given << "`, " << num(plan.duration) << " s simulated; " << where << ".\n\n";
+  if (!info.missing.empty()) {
+    md << "**Incomplete:** " << info.missing.size() << " of " << plan.jobs.size() << " jobs have no result (";
+    for (size_t i = 0; i < info.missing.size(); ++i) md << (i ? ", " : "") << "job " << info.missing[i];
+    md << "); their rows are left out" << (ref ? "" : " and, without the reference, no row has an error") << ".\n\n";
+  }
+  md << "Reference: the finest setting of every knob (" << plan.ref_desc << ")";
+  if (ref) md << ": " << ref->d.tets << " tets, " << num(ref->d.ms_mean) << " ms per step (mean)";
+  md << ". Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
+     << "- **force error**: relative L2 error of the " << plan.force_of
      << " over the run, against the reference, resampled at the reference's steps;\n"
-     << "- **displacement error**: relative RMS error of the displacement of the contact region (the " << region.size()
-     << " points that collided in the reference), every " << num(interval * 1e3) << " ms;\n"
+     << "- **displacement error**: relative RMS error of the displacement of the contact region (the " << info.region
+     << " points that collided in the reference), every " << num(info.interval * 1e3) << " ms;\n"
      << "- **max depth**: the deepest residual penetration of the run;\n"
      << "- **jump**: RMS step-to-step change of the force over its mean (force continuity; lower is smoother; it "
         "depends on the time step);\n"
@@ -405,35 +282,35 @@ int run_study(const StudyOptions& opt) {
     md << b;
     if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |  |  |\n";
   }
-  if (std::isfinite(repeat_cost) && first_cost > 0) {
+  if (std::isfinite(info.repeat_cost) && info.first_cost > 0) {
     char b[320];
     std::snprintf(
         b, sizeof b,
         "\nThe scene's own settings, run again after every row: %.3f ms/sim ms against %.3f the first time "
         "(%+.0f %%) — cost differences between rows smaller than that are this machine's noise, not the knob.\n",
-        repeat_cost, first_cost, 100.0 * (repeat_cost / first_cost - 1.0));
+        info.repeat_cost, info.first_cost, 100.0 * (info.repeat_cost / info.first_cost - 1.0));
     md << b;
   }
   md << "\nKnobs: ";
-  for (size_t i = 0; i < knobs.size(); ++i) md << (i ? "; " : "") << "`" << knobs[i].name << "` " << knobs[i].what;
+  for (size_t i = 0; i < plan.knobs.size(); ++i)
+    md << (i ? "; " : "") << "`" << plan.knobs[i].name << "` " << plan.knobs[i].what;
   md << ".\n";
   sim::write_file_atomic((out / "study.md").string(), md.str());
-
 #ifdef SOFTCONTACT_HAVE_RENDER
-  if (opt.images) {
+  if (images) {
     render::Plot pl;
-    pl.title = base.name + ": " + (by_disp ? "displacement" : "force") +
+    pl.title = plan.name + ": " + (by_disp ? "displacement" : "force") +
                " error against the reference vs cost (one knob at a time from the scene's settings)";
     pl.xlabel = "wall ms per simulated ms (mean step time x 1 ms / dt)";
     pl.ylabel = by_disp ? "displacement error (relative RMS)" : "force error (relative L2)";
     pl.log_x = pl.log_y = true;
-    for (size_t k = 0; k < knobs.size(); ++k) {
+    for (size_t k = 0; k < plan.knobs.size(); ++k) {
       render::Plot::Series se;
-      se.name = knobs[k].name;
+      se.name = plan.knobs[k].name;
       se.color = kPalette[k % kColors];
       se.markers = true;
       for (const auto& r : rows)
-        if (r.knob == knobs[k].name) se.x.push_back(r.cost()), se.y.push_back(r.error(by_disp));
+        if (r.knob == plan.knobs[k].name) se.x.push_back(r.cost()), se.y.push_back(r.error(by_disp));
       pl.series.push_back(std::move(se));
     }
     render::Plot::Series front;
@@ -445,11 +322,253 @@ int run_study(const StudyOptions& opt) {
     std::sort(fp.begin(), fp.end());
     for (auto [x, y] : fp) front.x.push_back(x), front.y.push_back(y);
     pl.series.push_back(std::move(front));
-    write_plot(opt.backend, pl, out / "accuracy_vs_time.png");
+    write_plot(backend, pl, out / "accuracy_vs_time.png");
   }
 #endif
+}
+
+std::string result_path(const fs::path& dir, int job) {
+  char b[32];
+  std::snprintf(b, sizeof b, "job-%04d.cbor", job + 1);
+  return (dir / "results" / b).string();
+}
+
+std::string quoted(const std::string& s) {
+  std::string o = "'";
+  for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return o + "'";
+}
+
+std::string job_line(const fs::path& dir, int job) {
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) exe = "softcontact";
+  return quoted(exe.string()) + " study --plan " + quoted(dir.string()) + " --job " + std::to_string(job + 1);
+}
+
+void make_folder(const fs::path& d) {
+  std::error_code ec;
+  fs::create_directories(d, ec);
+  if (ec || !fs::is_directory(d)) throw OutputError("cannot create the output folder " + d.string());
+}
+
+// `study SCENE --plan DIR`: plan.json and jobs.txt, and an empty results/ folder.
+int write_plan(const StudyOptions& opt) {
+  const StudyPlan plan = make_plan(opt);
+  const fs::path dir = fs::absolute(opt.plan).lexically_normal();
+  if (fs::exists(dir / "plan.json")) {
+    bool same = false;
+    try {
+      same = read_plan(dir.string()).id() == plan.id();
+    } catch (const sim::InputError&) {}
+    std::error_code ec;
+    if (!same && fs::exists(dir / "results") && !fs::is_empty(dir / "results", ec))
+      throw sim::InputError(opt.plan + " holds the results of another plan: remove them or choose another folder");
+  }
+  make_folder(dir / "results");
+  sim::write_file_atomic((dir / "plan.json").string(), plan.to_json().dump(2) + "\n");
+  std::string lines;
+  for (size_t k = 0; k < plan.jobs.size(); ++k) lines += job_line(dir, static_cast<int>(k)) + "\n";
+  sim::write_file_atomic((dir / "jobs.txt").string(), lines);
+  if (!opt.quiet)
+    std::cerr << "softcontact study: " << plan.jobs.size() << " jobs in " << (dir / "jobs.txt").string()
+              << "; run them (e.g. parallel -j 2 < " << (dir / "jobs.txt").string()
+              << "), then: softcontact study --collect " << opt.plan << "\n";
+  return 0;
+}
+
+// `study --plan DIR --job K`: line K of jobs.txt. A finished result is not recomputed.
+int run_job(const StudyOptions& opt) {
+  const StudyPlan plan = read_plan(opt.plan);
+  const int n = static_cast<int>(plan.jobs.size());
+  if (opt.job < 1 || opt.job > n)
+    throw sim::InputError("--job " + std::to_string(opt.job) + ": expected 1 to " + std::to_string(n) +
+                          " (the lines of " + (fs::path(opt.plan) / "jobs.txt").string() + ")");
+  const int k = opt.job - 1;
+  const std::string file = result_path(opt.plan, k), id = plan.id();
+  const std::string label =
+      "study job " + std::to_string(opt.job) + "/" + std::to_string(n) + " (" + plan.jobs[k].what + ")";
+  RunData d;
+  std::string why;
+  if (read_result(file, id, d, why)) {
+    if (!opt.quiet) std::cerr << "softcontact: " << label << ": done already (" << file << ")\n";
+    return 0;
+  }
+  if (file_hash(plan.scene) != plan.scene_hash)
+    throw sim::InputError(plan.scene + ": the scene changed since the plan was written; write the plan again");
+  const sim::Scene s = job_scene(plan, k);
+  if (!run_config(s, plan.sample_t, plan.jobs[k].fields, d)) {
+    std::cerr << "softcontact: " << label << " interrupted; no result written (run it again)\n";
+    return 1;
+  }
+  make_folder(fs::path(file).parent_path());
+  sim::write_file_atomic(file, result_bytes(d, id));
+  if (!opt.quiet)
+    std::cerr << "softcontact: " << label << ": "
+              << (d.failed.empty() ? num(d.ms_mean) + " ms/step (mean)" : "diverged: " + d.failed) << ", wrote " << file
+              << "\n";
+  return 0;
+}
+
+// The jobs' results scored as they come, the reference first (the rows need its region), and
+// the plan's rows from those found: the one-machine study and `--collect` share it.
+class Scores {
+ public:
+  explicit Scores(const StudyPlan& plan) : plan_(plan), scored_(plan.jobs.size()) {
+    info_.interval = plan.sample_t.empty() ? 0 : plan.sample_t[0];
+    info_.by_disp = plan.error == "displacement";
+  }
+  void add(int k, RunData&& d) {
+    info_.machines.insert(d.machine), info_.dates.insert(d.date);
+    Row r;
+    if (k == 0) {
+      ref_ = make_reference(d);
+      r.knob = "reference", r.value = "finest", r.reference = true;
+      score(r, std::move(d), Reference{});
+      r.force_err = r.disp_err = 0;
+      info_.region = ref_.size();
+      if (!(ref_.f2 > 0)) info_.by_disp = true;
+    } else {
+      score(r, std::move(d), ref_);
+    }
+    scored_[k] = std::move(r);
+  }
+  bool has(int k) const { return scored_[k].has_value(); }
+  const Row& row(int k) const { return *scored_[k]; }
+  bool switched_to_displacement() const { return info_.by_disp && plan_.error != "displacement"; }
+  size_t region() const { return info_.region; }
+  // The rows of the jobs scored so far, and what the report says about the rest.
+  std::vector<Row> rows(ReportInfo& info) const {
+    info = info_;
+    std::vector<Row> out;
+    if (has(0)) out.push_back(row(0));
+    for (const auto& pr : plan_.rows) {
+      if (!has(pr.job)) continue;
+      Row r = row(pr.job);
+      r.knob = pr.knob, r.value = pr.value, r.baseline = pr.baseline;
+      out.push_back(std::move(r));
+    }
+    for (size_t k = 0; k < scored_.size(); ++k)
+      if (!has(static_cast<int>(k))) info.missing.push_back(std::to_string(k + 1) + " (" + plan_.jobs[k].what + ")");
+    const auto base = std::find_if(plan_.rows.begin(), plan_.rows.end(), [](const StudyRow& r) { return r.baseline; });
+    if (plan_.repeat >= 0 && has(plan_.repeat) && base != plan_.rows.end() && has(base->job) &&
+        row(plan_.repeat).d.failed.empty())
+      info.first_cost = row(base->job).cost(), info.repeat_cost = row(plan_.repeat).cost();
+    return out;
+  }
+
+ private:
+  const StudyPlan& plan_;
+  std::vector<std::optional<Row>> scored_;
+  Reference ref_;
+  ReportInfo info_;
+};
+
+// `study --collect DIR`: the reports from the results found; exit 1 naming the missing jobs.
+int collect(const StudyOptions& opt) {
+  const StudyPlan plan = read_plan(opt.collect);
+  const std::string id = plan.id();
+  StudyPlan p = plan;
+  if (opt.error_given) p.error = opt.error;
+  std::vector<std::string> why(plan.jobs.size());
+  Scores sc(p);
+  for (size_t k = 0; k < plan.jobs.size(); ++k) {
+    RunData d;
+    if (read_result(result_path(opt.collect, static_cast<int>(k)), id, d, why[k]))
+      sc.add(static_cast<int>(k), std::move(d));
+  }
+  ReportInfo info;
+  std::vector<Row> rows = sc.rows(info);
+  const fs::path out = opt.out_given ? fs::path(opt.out) : fs::path(opt.collect);
+  make_folder(out);
+  write_reports(p, rows, info, out, opt.images, opt.backend);
+  if (!info.missing.empty()) {
+    std::string list;
+    for (size_t k = 0, shown = 0; k < plan.jobs.size(); ++k)
+      if (!why[k].empty() && shown++ < 8)
+        list += (list.empty() ? "" : ", ") + std::to_string(k + 1) + " (" + why[k] + ")";
+    std::cerr << "softcontact: study --collect: no result for " << info.missing.size() << " of " << plan.jobs.size()
+              << " jobs: " << list << (info.missing.size() > 8 ? ", …" : "")
+              << "; run them again (finished jobs are skipped): parallel < "
+              << (fs::path(opt.collect) / "jobs.txt").string() << "\n";
+    return 1;
+  }
+  if (!opt.quiet)
+    std::cerr << "softcontact study: wrote " << (out / "study.csv").string() << ", study.md"
+              << (opt.images ? ", accuracy_vs_time.png" : "") << "\n";
+  return 0;
+}
+
+// The one-machine study: the plan's jobs in process, in order, the reports rewritten after each.
+int run_in_process(const StudyOptions& opt) {
+  std::vector<sim::Scene> scenes;
+  const StudyPlan plan = make_plan(opt, &scenes);
+  const fs::path out(opt.out);
+  make_folder(out);
+  auto say = [&](const std::string& m) {
+    if (!opt.quiet) std::cerr << "softcontact study: " << m << "\n";
+  };
+  Scores sc(plan);
+  auto run = [&](int k) {
+    RunData d;
+    if (!run_config(scenes[k], plan.sample_t, plan.jobs[k].fields, d)) return false;
+    sc.add(k, std::move(d));
+    return true;
+  };
+  auto write_csv = [&] {
+    ReportInfo info;
+    const std::vector<Row> rows = sc.rows(info);
+    sim::write_file_atomic((out / "study.csv").string(), csv_text(rows));
+    return rows.size();
+  };
+  auto stopped = [&] {
+    std::cerr << "softcontact: study interrupted; " << (out / "study.csv").string() << " holds the " << write_csv()
+              << " finished rows\n";
+    return 1;
+  };
+  say("reference (" + plan.ref_desc + "), " + std::to_string(scenes[0].steps()) + " steps");
+  if (!run(0)) {
+    std::cerr << "softcontact: study interrupted during the reference run; nothing written\n";
+    return 1;
+  }
+  if (!sc.row(0).d.failed.empty()) {
+    std::cerr << "softcontact: study: the reference run failed: " << sc.row(0).d.failed << "\n";
+    return 1;
+  }
+  if (sc.switched_to_displacement())
+    say("the reference has no contact force: the Pareto front and the plot use the displacement error");
+  say("reference: " + num(sc.row(0).d.ms_mean) + " ms/step (mean), " + std::to_string(sc.region()) +
+      " contact-region points");
+  write_csv();
+  for (size_t i = 0; i < plan.rows.size(); ++i) {
+    const StudyRow& pr = plan.rows[i];
+    if (!sc.has(pr.job) && !run(pr.job)) return stopped();
+    const Row& row = sc.row(pr.job);
+    say("[" + std::to_string(i + 1) + "/" + std::to_string(plan.rows.size()) + "] " + pr.knob + " = " + pr.value +
+        ": " +
+        (row.d.failed.empty() ? num(row.d.ms_mean) + " ms/step (mean), force error " + num(row.force_err) +
+                                    ", displacement error " + num(row.disp_err)
+                              : "failed: " + row.d.failed));
+    write_csv();
+  }
+  if (plan.repeat >= 0 && !run(plan.repeat)) return stopped();
+  ReportInfo info;
+  std::vector<Row> rows = sc.rows(info);
+  if (std::isfinite(info.repeat_cost))
+    say("the scene's settings again: " + num(info.repeat_cost) + " ms per simulated ms (first run " +
+        num(info.first_cost) + ")");
+  write_reports(plan, rows, info, out, opt.images, opt.backend);
   say("wrote " + (out / "study.csv").string() + ", study.md" + (opt.images ? ", accuracy_vs_time.png" : ""));
   return 0;
+}
+
+}  // namespace
+
+int run_study(const StudyOptions& opt) {
+  if (!opt.collect.empty()) return collect(opt);
+  if (opt.job > 0) return run_job(opt);
+  if (!opt.plan.empty()) return write_plan(opt);
+  return run_in_process(opt);
 }
 
 }  // namespace app

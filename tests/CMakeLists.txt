@@ -35,6 +35,12 @@ target_include_directories(long_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(long_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(long_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 5400 LABELS long)
 
+# A planned study through GNU parallel and the Slurm script, against the one-machine study.
+add_test(NAME Study.PlanRunByParallelAndSlurmMatchesOneMachine
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_plan.sh $<TARGET_FILE_DIR:softcontact> ${PROJECT_SOURCE_DIR}/scenes
+    ${PROJECT_SOURCE_DIR})
+set_tests_properties(Study.PlanRunByParallelAndSlurmMatchesOneMachine PROPERTIES TIMEOUT 600)
+
 # The README's how-tos, each block run as written (tests/readme_examples.sh).
 if(TARGET render)
   add_test(NAME Readme.HowTosRunAsWritten

@@ -1,0 +1,149 @@
+#include "study_result.hpp"
+
+#include <sys/stat.h>
+
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "sim/base/read_file.hpp"
+
+namespace app {
+using nlohmann::json;
+
+namespace {
+constexpr const char* kFormat = "softcontact-study-result";
+constexpr int kVersion = 1;
+
+template <class T>
+json blob(const T* p, size_t n) {
+  std::vector<uint8_t> b(n * sizeof(T));
+  if (n) std::memcpy(b.data(), p, b.size());
+  return json::binary(std::move(b));
+}
+
+// A blob of exactly n values of T, or throws.
+template <class T>
+void unblob(const json& j, T* p, size_t n) {
+  const auto& b = j.get_binary();
+  if (b.size() != n * sizeof(T)) throw std::runtime_error("an array of the wrong size");
+  if (n) std::memcpy(p, b.data(), b.size());
+}
+
+json times(const sim::StageTimes& s) {
+  return {s.detect,    s.depth,        s.penalty,        s.stage3,     s.stage4,
+          s.integrate, s.model.rotate, s.model.assemble, s.model.solve};
+}
+sim::StageTimes times_of(const json& j) {
+  sim::StageTimes s;
+  double* f[] = {&s.detect,    &s.depth,        &s.penalty,        &s.stage3,     &s.stage4,
+                 &s.integrate, &s.model.rotate, &s.model.assemble, &s.model.solve};
+  if (!j.is_array() || j.size() != 9) throw std::runtime_error("stage times of the wrong shape");
+  for (size_t i = 0; i < 9; ++i) *f[i] = j[i].get<double>();
+  return s;
+}
+}  // namespace
+
+std::string result_bytes(const RunData& d, const std::string& plan_id) {
+  json j;
+  j["format"] = kFormat;
+  j["version"] = kVersion;
+  j["plan"] = plan_id;
+  j["machine"] = d.machine;
+  j["date"] = d.date;
+  j["t"] = blob(d.t.data(), d.t.size());
+  j["F"] = blob(d.F.empty() ? nullptr : d.F[0].data(), 3 * d.F.size());
+  json bodies = json::array();
+  for (size_t b = 0; b < d.V.size(); ++b) {
+    json jb;
+    jb["vertices"] = d.V[b].rows();
+    jb["tets"] = d.T[b].rows();
+    jb["V"] = blob(d.V[b].data(), d.V[b].size());
+    jb["T"] = blob(d.T[b].data(), d.T[b].size());
+    jb["ever"] = blob(d.ever[b].data(), d.ever[b].size());
+    json xs = json::array();
+    for (const auto& s : d.x) xs.push_back(blob(s[b].data(), s[b].size()));
+    jb["x"] = std::move(xs);
+    bodies.push_back(std::move(jb));
+  }
+  j["bodies"] = std::move(bodies);
+  j["samples"] = d.x.size();
+  j["max_depth"] = d.max_depth;
+  j["cg_mean"] = d.cg_mean;
+  j["stage_medians_ms"] = times(d.med);
+  j["ms_step"] = d.ms_step;
+  j["ms_mean"] = d.ms_mean;
+  j["failed"] = d.failed;
+  j["tets"] = d.tets;
+  j["vertices"] = d.vertices;
+  j["steps"] = d.steps;
+  j["dt"] = d.dt;
+  j["tunnelling"] = d.tunnelling;
+  const std::vector<uint8_t> bytes = json::to_cbor(j);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+bool read_result(const std::string& path, const std::string& plan_id, RunData& d, std::string& why) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    why = "no result";
+    return false;
+  }
+  try {
+    const std::string bytes = sim::read_binary_file(path);
+    const json j = json::from_cbor(bytes);
+    if (!j.is_object() || j.value("format", "") != kFormat || j.value("version", 0) != kVersion)
+      throw std::runtime_error("not a study result");
+    if (j.at("plan").get<std::string>() != plan_id) {
+      why = "a result of another plan";
+      return false;
+    }
+    RunData r;
+    r.machine = j.at("machine").get<std::string>();
+    r.date = j.at("date").get<std::string>();
+    r.t.resize(j.at("t").get_binary().size() / sizeof(double));
+    unblob(j.at("t"), r.t.data(), r.t.size());
+    r.F.resize(r.t.size());
+    unblob(j.at("F"), r.F.empty() ? nullptr : r.F[0].data(), 3 * r.F.size());
+    const size_t samples = j.at("samples").get<size_t>();
+    r.x.assign(samples, {});
+    for (const json& jb : j.at("bodies")) {
+      const auto nv = jb.at("vertices").get<Eigen::Index>(), nt = jb.at("tets").get<Eigen::Index>();
+      if (nv < 0 || nt < 0) throw std::runtime_error("a negative size");
+      sim::MatX3 V(nv, 3);
+      sim::MatX4i T(nt, 4);
+      unblob(jb.at("V"), V.data(), V.size());
+      unblob(jb.at("T"), T.data(), T.size());
+      for (Eigen::Index k = 0; k < T.size(); ++k)
+        if (T.data()[k] < 0 || T.data()[k] >= nv) throw std::runtime_error("a tet index out of range");
+      std::vector<uint8_t> ever(nv);
+      unblob(jb.at("ever"), ever.data(), ever.size());
+      const json& xs = jb.at("x");
+      if (xs.size() != samples) throw std::runtime_error("a sample count that disagrees");
+      for (size_t s = 0; s < samples; ++s) {
+        r.x[s].emplace_back(nv, 3);
+        unblob(xs[s], r.x[s].back().data(), r.x[s].back().size());
+      }
+      r.V.push_back(std::move(V));
+      r.T.push_back(std::move(T));
+      r.ever.push_back(std::move(ever));
+    }
+    r.max_depth = j.at("max_depth").get<double>();
+    r.cg_mean = j.at("cg_mean").get<double>();
+    r.med = times_of(j.at("stage_medians_ms"));
+    r.ms_step = j.at("ms_step").get<double>();
+    r.ms_mean = j.at("ms_mean").get<double>();
+    r.failed = j.at("failed").get<std::string>();
+    r.tets = j.at("tets").get<int>();
+    r.vertices = j.at("vertices").get<int>();
+    r.steps = j.at("steps").get<int>();
+    r.dt = j.at("dt").get<double>();
+    r.tunnelling = j.at("tunnelling").get<long long>();
+    d = std::move(r);
+    return true;
+  } catch (const std::exception& e) {
+    why = std::string("damaged (") + e.what() + ")";
+    return false;
+  }
+}
+
+}  // namespace app

@@ -1,0 +1,37 @@
+// What one study configuration records, and its result file: the job's output in a planned study
+// (`study --plan DIR --job K` writes DIR/results/job-K.cbor), read back by `--collect`.
+// Arrays are stored as raw little-endian doubles inside CBOR, so every number reads back bit for
+// bit; each file names the plan it belongs to.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sim/world.hpp"
+
+namespace app {
+
+struct RunData {
+  std::vector<double> t;                   // per step, s
+  std::vector<sim::Vec3> F;                // per step: the probe's feedback force or the net contact force on body 0, N
+  std::vector<std::vector<sim::MatX3>> x;  // per sample, per body: displacement x − X, m (empty: not recorded)
+  std::vector<std::vector<uint8_t>> ever;  // per body, per vertex: 1 if it ever collided
+  std::vector<sim::MatX3> V;               // per body, the rest mesh's vertices (#V×3)
+  std::vector<sim::MatX4i> T;              // per body, its tets (#T×4)
+  double max_depth = 0, cg_mean = 0;
+  sim::StageTimes med;              // medians per stage, ms
+  double ms_step = 0, ms_mean = 0;  // median and mean wall time of a step, ms
+  std::string failed;               // non-empty: the configuration diverged (its message)
+  int tets = 0, vertices = 0, steps = 0;
+  double dt = 0;
+  long long tunnelling = 0;
+  std::string machine, date;  // where and when it ran
+};
+
+// The result file's bytes, stamped with the plan's id.
+std::string result_bytes(const RunData& d, const std::string& plan_id);
+// Reads a result file written for `plan_id`. False (with the reason in `why`) when the file is
+// missing, unreadable, damaged or another plan's.
+bool read_result(const std::string& path, const std::string& plan_id, RunData& d, std::string& why);
+
+}  // namespace app
