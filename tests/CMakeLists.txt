@@ -40,6 +40,11 @@ add_test(NAME Study.PlanRunByParallelAndSlurmMatchesOneMachine
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_plan.sh $<TARGET_FILE_DIR:softcontact> ${PROJECT_SOURCE_DIR}/scenes
     ${PROJECT_SOURCE_DIR})
 set_tests_properties(Study.PlanRunByParallelAndSlurmMatchesOneMachine PROPERTIES TIMEOUT 600)
+# The same plan through a real `sbatch --array` on a private single-node Slurm (tests/slurm_array.sh).
+add_test(NAME Study.PlanRunBySbatchArrayMatchesOneMachine
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_array.sh $<TARGET_FILE_DIR:softcontact> ${PROJECT_SOURCE_DIR}/scenes
+    ${PROJECT_SOURCE_DIR})
+set_tests_properties(Study.PlanRunBySbatchArrayMatchesOneMachine PROPERTIES TIMEOUT 600)
 
 # The README's how-tos, each block run as written (tests/readme_examples.sh).
 if(TARGET render)
