@@ -4,7 +4,7 @@ add_library(analysis STATIC analysis/indentation.cpp analysis/metrics.cpp)
 target_include_directories(analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(analysis PUBLIC sim PRIVATE softcontact_warnings)
 
-add_executable(softcontact main.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp study_result.cpp hertz.cpp report.cpp)
+add_executable(softcontact main.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp study_result.cpp hertz.cpp report.cpp)
 target_link_libraries(softcontact PRIVATE sim analysis CLI11::CLI11 softcontact_warnings)
 target_compile_definitions(softcontact PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET render)

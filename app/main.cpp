@@ -6,15 +6,13 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "diff.hpp"
 #include "hertz.hpp"
 #include "runner.hpp"
 #include "sim/mesh/mesh_io.hpp"
 #include "sim/mesh/mesher.hpp"
 #include "sim/scene.hpp"
 #include "study.hpp"
-#ifdef SOFTCONTACT_HAVE_RENDER
-#include "render/image.hpp"
-#endif
 
 #ifndef SOFTCONTACT_SOURCE_DIR
 #define SOFTCONTACT_SOURCE_DIR "."
@@ -107,26 +105,6 @@ int cmd_mesh_stats(const std::string& shape, double h, const std::string& out) {
   return 0;
 }
 
-#ifdef SOFTCONTACT_HAVE_RENDER
-int cmd_diff(const std::string& a, const std::string& b, const std::string& out, int tol, double frac) {
-  const render::Image A = render::read_png(a), B = render::read_png(b);
-  render::DiffOptions o;
-  o.channel_tolerance = tol;
-  o.max_fraction = frac;
-  render::Image d;
-  const auto r = render::compare_images(A, B, o, out.empty() ? nullptr : &d);
-  if (!r.same_size) {
-    std::cout << "differ: sizes " << A.width << "x" << A.height << " and " << B.width << "x" << B.height << "\n";
-    return 1;
-  }
-  if (!out.empty()) render::write_png(out, d);
-  std::printf("%s: %lld of %lld pixels differ (%.4f%%, limit %.4f%%), max channel difference %d (tolerance %d)\n",
-              r.match ? "match" : "differ", r.differing, static_cast<long long>(A.width) * A.height, 100 * r.fraction,
-              100 * frac, r.max_channel_diff, tol);
-  return r.match ? 0 : 1;
-}
-#endif
-
 std::vector<sim::Method> parse_methods(const std::string& list) {
   std::vector<sim::Method> m;
   std::stringstream ss(list);
@@ -193,19 +171,30 @@ int main(int argc, char** argv) {
   add_run_opts(compare);
   compare->add_option("--methods", methods, "comma-separated methods")->capture_default_str();
 
-  std::string da, db, dout;
-  int tol = 24;
-  double frac = 0.002;
-  auto* diff = app.add_subcommand("diff", "Compare two PNGs within tolerance: exit 0 match, 1 differ, 2 bad input");
-  diff->add_option("A", da, "first PNG")->required();
-  diff->add_option("B", db, "second PNG")->required();
-  diff->add_option("--out", dout, "write a diff image (differing pixels red)");
-  diff->add_option("--tolerance", tol, "per-channel tolerance (0-255)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 255));
-  diff->add_option("--max-fraction", frac, "fraction of pixels allowed to differ")
+  app::DiffCliOptions dop;
+  bool count_aa = false;
+  auto* diff = app.add_subcommand("diff",
+                                  "Compare two PNGs, two run folders (every frame and forces.csv), two forces.csv or "
+                                  "two run.json: exit 0 match, 1 differ, 2 bad input");
+  diff->add_option("A", dop.a, "first PNG, run folder, forces.csv or run.json")->required();
+  diff->add_option("B", dop.b, "second, of the same kind")->required();
+  diff->add_option("--out", dop.out,
+                   "the diff image (PNGs) or a folder of them (run folders): red differs, yellow "
+                   "anti-aliasing forgiven");
+  diff->add_option("--threshold", dop.threshold, "per-pixel YIQ colour distance allowed, 0-1 (pixelmatch's)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  diff->add_flag("--count-antialiasing", count_aa, "count pixels on anti-aliased edges too");
+  diff->add_option("--max-pixels", dop.max_pixels, "pixels allowed to differ (default 0: any pixel fails)")
+      ->check(CLI::NonNegativeNumber);
+  diff->add_option("--max-fraction", dop.max_fraction, "fraction of pixels allowed to differ (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  diff->add_option("--rtol", dop.rtol, "numbers (forces.csv, run.json): relative tolerance")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  diff->add_option("--atol", dop.atol, "numbers: absolute tolerance, in the column's unit")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 
   app::StudyOptions so;
   std::string knobs_list;
@@ -280,11 +269,10 @@ int main(int argc, char** argv) {
   try {
     if (*info) return cmd_info(file, sets);
     if (*mesh) return cmd_mesh_stats(shape, h, mesh_out);
-#ifdef SOFTCONTACT_HAVE_RENDER
-    if (*diff) return cmd_diff(da, db, dout, tol, frac);
-#else
-    if (*diff) throw sim::InputError("diff: this build has no renderer/PNG support");
-#endif
+    if (*diff) {
+      dop.detect_antialiasing = !count_aa;
+      return app::run_diff(dop);
+    }
     if (*study || *hertz) {
       app::install_interrupt_handler();
       if (*hertz) {
@@ -310,7 +298,8 @@ int main(int argc, char** argv) {
           throw sim::InputError("study: SCENE is not taken with --job or --collect (the plan names it)");
         for (const char* o : {"--set", "--knobs", "--values", "--duration", "--threads"})
           if (study->get_option(o)->count() > 0)
-            throw sim::InputError(std::string("study: ") + o + " is not taken with --job or --collect (the plan fixes it)");
+            throw sim::InputError(std::string("study: ") + o +
+                                  " is not taken with --job or --collect (the plan fixes it)");
         if (so.job > 0 && so.plan.empty()) throw sim::InputError("study --job: expected --plan DIR");
         if (!so.collect.empty() && (so.job > 0 || !so.plan.empty()))
           throw sim::InputError("study --collect: expected neither --plan nor --job");

@@ -1,5 +1,5 @@
-// RGBA8 images in memory (rows top-down), PNG encode/decode, and the tolerant comparison used
-// by the visual-regression test and `softcontact diff`.
+// RGBA8 images in memory (rows top-down) and PNG encode/decode (the comparison of two is
+// render/image_diff.hpp).
 // Invariants: encode_png/decode_png never write partial files; write_png is atomic.
 #pragma once
 #include <cstdint>
@@ -22,19 +22,5 @@ std::string encode_png(const Image& img, int compression_level = 1);
 Image decode_png(const std::string& bytes, const std::string& name);  // throws InputError-like runtime_error
 Image read_png(const std::string& path);
 void write_png(const std::string& path, const Image& img);  // atomic
-
-struct DiffOptions {
-  int channel_tolerance = 24;        // a pixel differs if some channel differs by more
-  double max_fraction = 0.002;       // images match if at most this fraction of pixels differ
-  bool forgive_antialiasing = true;  // a differing pixel that matches a 3×3 neighbour in the other image is forgiven
-};
-struct DiffResult {
-  bool same_size = true;
-  long long differing = 0;  // pixels that differ (after forgiving anti-aliasing)
-  double fraction = 0;      // differing / pixels
-  int max_channel_diff = 0;
-  bool match = false;
-};
-DiffResult compare_images(const Image& a, const Image& b, const DiffOptions& o, Image* diff_out = nullptr);
 
 }  // namespace render

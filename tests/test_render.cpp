@@ -3,11 +3,14 @@
 // Update the goldens with `make goldens` (SOFTCONTACT_UPDATE_GOLDENS=1).
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 
 #include "cli_util.hpp"
 #include "render/context.hpp"
 #include "render/image.hpp"
+#include "render/image_diff.hpp"
 #include "render/png_writer.hpp"
 #include "render/renderer.hpp"
 #include "render_test_util.hpp"
@@ -75,31 +78,67 @@ TEST(Png, OpaqueImagesAreWrittenAsRgbAndTranslucentOnesKeepTheirAlpha) {
   EXPECT_EQ(decode_png(b, "translucent").rgba, translucent.rgba);
 }
 
-TEST(Diff, ToleratesAntialiasingButNotRealChanges) {
-  const Image a = gradient(200, 100);
+// A dark disc on a light ground, anti-aliased by 8×8 supersampling, its centre at (cx, cy).
+Image disc(int w, int h, double cx, double cy, double radius) {
+  Image img;
+  img.width = w, img.height = h;
+  img.rgba.assign(static_cast<size_t>(w) * h * 4, 255);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      int in = 0;
+      for (int sy = 0; sy < 8; ++sy)
+        for (int sx = 0; sx < 8; ++sx) {
+          const double px = x + (sx + 0.5) / 8 - cx, py = y + (sy + 0.5) / 8 - cy;
+          in += px * px + py * py <= radius * radius;
+        }
+      const auto v = static_cast<uint8_t>(std::lround(235 - (235 - 60) * in / 64.0));
+      img.px(x, y)[0] = v, img.px(x, y)[1] = v, img.px(x, y)[2] = static_cast<uint8_t>(v / 2 + 100);
+    }
+  return img;
+}
+
+TEST(Diff, ForgivesAntialiasedEdgesButNotOnePixelOfColour) {
+  const Image a = disc(120, 90, 60.0, 45.0, 25.0);
   DiffOptions o;
   EXPECT_TRUE(compare_images(a, a, o).match);
-  // A one-pixel shift of an edge (what rasterisers differ by) is forgiven.
-  Image b = a;
-  for (int y = 0; y < 100; ++y) std::fill_n(b.px(50, y), 3, uint8_t(0));
-  Image c = b;
-  for (int y = 0; y < 100; ++y) {
-    std::copy_n(a.px(50, y), 3, c.px(50, y));
-    std::fill_n(c.px(51, y), 3, uint8_t(0));
-  }
-  auto r = compare_images(b, c, o);
-  EXPECT_TRUE(r.match) << r.fraction;
-  // A solid 20×20 block of another colour is a real difference.
-  Image d = a;
-  for (int y = 40; y < 60; ++y)
-    for (int x = 90; x < 110; ++x) d.px(x, y)[0] = uint8_t(d.px(x, y)[0] + 128);
-  Image diff;
-  r = compare_images(a, d, o, &diff);
+  EXPECT_EQ(compare_images(a, a, o).differing, 0);
+  // The same disc a third of a pixel over: only its anti-aliased rim changes, and it is forgiven —
+  // by the detector (counted, the pair differs).
+  const Image b = disc(120, 90, 60.33, 45.2, 25.0);
+  DiffResult r = compare_images(a, b, o);
+  EXPECT_TRUE(r.match) << r.differing << " differ, " << r.antialiased << " anti-aliased";
+  EXPECT_GT(r.antialiased, 20);
+  o.detect_antialiasing = false;
+  r = compare_images(a, b, o);
   EXPECT_FALSE(r.match);
+  EXPECT_GT(r.differing, 20);
+  o.detect_antialiasing = true;
+  // One red contact point of one pixel inside the disc differs at the defaults (any pixel fails);
+  // --max-pixels 1 forgives it on purpose.
+  Image c = a;
+  c.px(60, 45)[0] = 230, c.px(60, 45)[1] = 20, c.px(60, 45)[2] = 20;
+  Image diff;
+  r = compare_images(a, c, o, &diff);
+  EXPECT_FALSE(r.match);
+  EXPECT_EQ(r.differing, 1);
+  EXPECT_EQ(diff.px(60, 45)[0], 255);
+  EXPECT_EQ(diff.px(60, 45)[1], 0);
+  o.max_pixels = 1;
+  EXPECT_TRUE(compare_images(a, c, o).match);
+  o.max_pixels = 0;
+  // A faint change below the threshold (YIQ distance 0.1 of black-to-white) is not a difference.
+  Image faint = a;
+  faint.px(10, 10)[0] = static_cast<uint8_t>(faint.px(10, 10)[0] - 6);
+  EXPECT_TRUE(compare_images(a, faint, o).match);
+  // A solid 20×20 block of another colour: 400 pixels, none of them an edge.
+  Image d = a;
+  for (int y = 5; y < 25; ++y)
+    for (int x = 90; x < 110; ++x) d.px(x, y)[0] = 40, d.px(x, y)[1] = 40, d.px(x, y)[2] = 200;
+  r = compare_images(a, d, o);
   EXPECT_EQ(r.differing, 400);
-  EXPECT_EQ(diff.width, 200);
-  Image small = gradient(10, 10);
-  EXPECT_FALSE(compare_images(a, small, o).same_size);
+  o.max_fraction = 400.0 / (120 * 90);
+  EXPECT_TRUE(compare_images(a, d, o).match);
+  EXPECT_FALSE(compare_images(a, disc(10, 10, 5, 5, 2), o).same_size);
 }
 
 // The frame sequence's buffers: PngWriter writes every frame (each file decodes to the image
@@ -213,14 +252,19 @@ void check_against_golden(const Golden& g, const std::string& backend) {
   ASSERT_TRUE(fs::exists(path)) << path << " is missing: run `make goldens`";
   const Image golden = read_png(path);
   Image diff;
-  const DiffResult r = compare_images(golden, actual, DiffOptions{}, &diff);
+  // The CLI's defaults (any pixel beyond pixelmatch's threshold fails) but for 0.01 % of the
+  // pixels: room for llvmpipe's code paths on other CPUs, below the smallest regression measured
+  // (docs/validation.md, "Visual regression").
+  DiffOptions o;
+  o.max_fraction = 1e-4;
+  const DiffResult r = compare_images(golden, actual, o, &diff);
   if (!r.match) {
     const std::string dir = kBin + "/golden_failures";
     fs::create_directories(dir);
     write_png(dir + "/" + g.name + "_" + backend + "_actual.png", actual);
     if (r.same_size) write_png(dir + "/" + g.name + "_" + backend + "_diff.png", diff);
     ADD_FAILURE() << g.name << " (" << backend << "): " << r.differing << " pixels differ (" << 100 * r.fraction
-                  << "%), max channel difference " << r.max_channel_diff << "; actual and diff images in " << dir;
+                  << "%), largest colour distance " << r.max_delta << "; actual and diff images in " << dir;
   }
 }
 
