@@ -4,8 +4,17 @@ add_library(analysis STATIC analysis/indentation.cpp analysis/metrics.cpp)
 target_include_directories(analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(analysis PUBLIC sim PRIVATE softcontact_warnings)
 
-add_executable(softcontact main.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp study_result.cpp hertz.cpp report.cpp)
+# The version header, regenerated every build (cheap) so the commit in --version and run.json is current.
+set(VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/softcontact_version.hpp)
+add_custom_target(softcontact_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${VERSION_HEADER} -DVERSION=${PROJECT_VERSION}
+    -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${VERSION_HEADER} VERBATIM)
+
+add_executable(softcontact main.cpp version.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp study_result.cpp hertz.cpp report.cpp)
 target_link_libraries(softcontact PRIVATE sim analysis CLI11::CLI11 softcontact_warnings)
+add_dependencies(softcontact softcontact_version)
+target_include_directories(softcontact PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(softcontact PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET render)
   target_link_libraries(softcontact PRIVATE render)

@@ -13,6 +13,7 @@
 #include "sim/mesh/mesher.hpp"
 #include "sim/scene.hpp"
 #include "study.hpp"
+#include "version.hpp"
 
 #ifndef SOFTCONTACT_SOURCE_DIR
 #define SOFTCONTACT_SOURCE_DIR "."
@@ -105,6 +106,21 @@ int cmd_mesh_stats(const std::string& shape, double h, const std::string& out) {
   return 0;
 }
 
+// argv as a shell would take it back: words quoted where they need it.
+std::string command_line(int argc, char** argv) {
+  std::string line;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool plain = !a.empty() && a.find_first_not_of(
+                                         "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
+                                         "-_./=,:+@%") == std::string::npos;
+    std::string q = "'";
+    for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    line += (i ? " " : "") + (plain ? a : q + "'");
+  }
+  return line;
+}
+
 std::vector<sim::Method> parse_methods(const std::string& list) {
   std::vector<sim::Method> m;
   std::stringstream ss(list);
@@ -121,6 +137,7 @@ std::vector<sim::Method> parse_methods(const std::string& list) {
 int main(int argc, char** argv) {
   CLI::App app{"softcontact: collision response between deformable tissues (Wang et al.), rendered off-screen"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", app::version_line());
   std::string file;
   std::vector<std::string> sets;
 
@@ -323,6 +340,8 @@ int main(int argc, char** argv) {
       if (threads > 0) sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
       if (!method.empty()) sets.push_back("/simulation/method=\"" + method + "\"");
       const sim::Scene scene = sim::load_scene(file, sets);
+      ro.command_line = command_line(argc, argv);
+      ro.overrides = sets;
       ro.images = !no_images;
       ro.compare = compare->parsed();
       ro.methods = ro.compare ? parse_methods(methods) : std::vector<sim::Method>{scene.world.response.method};

@@ -6,11 +6,7 @@ namespace app {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string hex64(uint64_t h) {
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
+std::string hex64(uint64_t h) { return sim::hash_hex(h); }
 
 json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, double total_ms) {
   return {{"detect", s.detect},

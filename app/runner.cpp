@@ -1,6 +1,7 @@
 #include "runner.hpp"
 
 #include "run_support.hpp"
+#include "version.hpp"
 
 #include <unistd.h>
 
@@ -341,8 +342,25 @@ class Run {
       const Track& first = *tracks[0];
       std::string mnames;
       for (auto& tr : tracks) mnames += (mnames.empty() ? "" : ",") + tr->name;
+      j["format"] = sim::kRunFormat;
+      j["version"] = {{"softcontact", version()}, {"commit", commit()}};
+      j["command_line"] = opt.command_line;
+      j["overrides"] = opt.overrides;
       j["scene"] = scene.file;
       j["scene_name"] = scene.name;
+      // The whole resolved scene: `softcontact run OUT/run.json` re-makes this run from it.
+      j["scene_document"] = scene.normalized;
+      {
+        std::error_code ec;
+        const fs::path dir = fs::absolute(fs::path(scene.file).parent_path(), ec);
+        j["scene_dir"] = ec ? std::string(".") : dir.lexically_normal().string();
+      }
+      j["meshes"] = json::array();
+      for (const auto& b : scene.bodies)
+        j["meshes"].push_back({{"body", b.name},
+                               {"vertices", b.mesh.V.rows()},
+                               {"tets", b.mesh.T.rows()},
+                               {"hash", hex64(sim::mesh_hash(b.mesh))}});
       j["method"] = mnames;
       j["params"] = {{"simulation", scene.normalized["simulation"]}, {"render", scene.normalized["render"]}};
       j["steps"] = first.world.steps();

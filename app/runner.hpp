@@ -23,7 +23,9 @@ struct RunOptions {
   bool quiet = false;
   bool resume = false;  // continue the interrupted run in `out` from its last complete frame
   int threads_hint = 0;
-  double haptic_rate = 0;  // Hz; > 0: the decoupled haptic loop (forces.csv at this rate)
+  double haptic_rate = 0;              // Hz; > 0: the decoupled haptic loop (forces.csv at this rate)
+  std::string command_line;            // as typed, for run.json
+  std::vector<std::string> overrides;  // every override applied to the scene file, in order
 };
 
 // The output folder cannot be created or written: the run fails (exit code 1), it is not bad input.

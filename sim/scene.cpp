@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 
@@ -389,10 +390,35 @@ Scene parse_scene_text(const std::string& text, const std::string& path, const s
   json doc = parse_json_text(text, path);
   if (!doc.is_object())
     throw InputError(path + ": expected the scene to be a JSON object, found " + json_type_name(doc));
-  for (const auto& o : overrides) apply_override(doc, o);
   std::string base = std::filesystem::path(path).parent_path().string();
   if (base.empty()) base = ".";
-  return parse_scene(doc, path, base);
+  // A run.json: the run re-made from the scene it recorded, its meshes checked against the record.
+  json meshes;
+  if (doc.contains("format") && doc["format"] == kRunFormat) {
+    if (!doc.contains("scene_document") || !doc["scene_document"].is_object())
+      throw InputError(path + ": /scene_document: expected the run's scene (a run.json of this version)");
+    if (doc.contains("scene_dir") && doc["scene_dir"].is_string()) base = doc["scene_dir"].get<std::string>();
+    if (doc.contains("meshes") && doc["meshes"].is_array()) meshes = doc["meshes"];
+    json scene = std::move(doc["scene_document"]);
+    doc = std::move(scene);
+  }
+  for (const auto& o : overrides) apply_override(doc, o);
+  Scene s = parse_scene(doc, path, base);
+  if (overrides.empty())
+    for (size_t i = 0; i < meshes.size() && i < s.bodies.size(); ++i) {
+      const std::string want = meshes[i].value("hash", std::string()), have = hash_hex(mesh_hash(s.bodies[i].mesh));
+      if (!want.empty() && want != have)
+        throw InputError(path + ": /meshes/" + std::to_string(i) + "/hash: body '" + s.bodies[i].name +
+                         "' now meshes to " + have + ", not the run's " + want +
+                         " (its mesh file or the mesher changed)");
+    }
+  return s;
+}
+
+std::string hash_hex(uint64_t h) {
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
 }
 
 World build_world(const Scene& s, std::optional<Method> method) {

@@ -47,7 +47,11 @@ struct Scene {
 // Parses a scene document. `file` names it in errors; relative paths resolve against base_dir.
 Scene parse_scene(const nlohmann::json& doc, const std::string& file, const std::string& base_dir);
 // Reads, overrides and parses a scene file (errors carry the file and line for JSON syntax).
+// A run.json ("format": kRunFormat) loads as the scene it recorded (scene_document, resolved
+// against scene_dir), and, without overrides, each body's mesh must hash as the run's did.
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+inline constexpr const char* kRunFormat = "softcontact-run";
+std::string hash_hex(uint64_t h);  // 16 hex digits
 // The same from the file's text (the fuzz target's entry): `path` names it and anchors relative paths.
 Scene parse_scene_text(const std::string& text, const std::string& path,
                        const std::vector<std::string>& overrides = {});

@@ -10,6 +10,11 @@ double tet_signed_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3
   return (b - a).dot((c - a).cross(d - a)) / 6.0;
 }
 
+uint64_t mesh_hash(const TetMesh& m) {
+  const uint64_t h = fnv1a(m.V.data(), sizeof(double) * static_cast<size_t>(m.V.size()));
+  return fnv1a(m.T.data(), sizeof(int) * static_cast<size_t>(m.T.size()), h);
+}
+
 double mean_edge_length(const MatX3& V, const MatX4i& T) {
   static constexpr int E[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
   double sum = 0;

@@ -37,6 +37,8 @@ struct ValidationReport {
 ValidationReport validate_mesh(TetMesh& mesh, const std::string& source, double vol_rel = 1e-9);
 
 double mean_edge_length(const MatX3& V, const MatX4i& T);
+// FNV-1a over the bits of V, then of T: names a mesh in run.json (a re-made run checks it).
+uint64_t mesh_hash(const TetMesh& m);
 double tet_signed_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 
 // Boundary triangles (faces owned by one tet), oriented outward (counter-clockwise seen from
