@@ -1,6 +1,8 @@
 #include "sim/json_reader.hpp"
 
+#include <algorithm>
 #include <cstdlib>
+#include <vector>
 
 namespace sim {
 
@@ -55,9 +57,48 @@ json parse_json_text(const std::string& text, const std::string& path, int max_d
       }
     }
   }
+  // A key twice in one object is refused (the parser would keep the last silently), naming its
+  // pointer: the path of open objects and arrays is tracked through the parser's events.
+  struct Level {
+    bool object;
+    std::vector<std::string> keys;  // this object's keys so far
+    size_t index = 0;               // this array's next element
+  };
+  std::vector<Level> open;
+  auto pointer = [&](const std::string& key) {  // of `key` in the innermost open object
+    std::string p;
+    for (size_t i = 0; i + 1 < open.size(); ++i)
+      p += "/" + (open[i].object ? json_pointer_escape(open[i].keys.back()) : std::to_string(open[i].index));
+    return p + "/" + json_pointer_escape(key);
+  };
+  auto element_done = [&] {
+    if (!open.empty() && !open.back().object) ++open.back().index;
+  };
+  const json::parser_callback_t track = [&](int, json::parse_event_t ev, json& parsed) {
+    using E = json::parse_event_t;
+    switch (ev) {
+      case E::object_start:
+      case E::array_start: open.push_back({ev == E::object_start, {}, 0}); break;
+      case E::key: {
+        auto& keys = open.back().keys;
+        const std::string k = parsed.get<std::string>();
+        if (std::find(keys.begin(), keys.end(), k) != keys.end())
+          throw InputError(path + ": " + pointer(k) + ": duplicate key (each key once per object)");
+        keys.push_back(k);
+        break;
+      }
+      case E::object_end:
+      case E::array_end:
+        open.pop_back();
+        element_done();
+        break;
+      case E::value: element_done(); break;
+    }
+    return true;
+  };
   json doc;
   try {
-    doc = json::parse(text);
+    doc = json::parse(text, track);
   } catch (const json::parse_error& e) {
     // Byte offset → line and column.
     const size_t off = std::min<size_t>(e.byte, text.size());

@@ -158,6 +158,8 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
        "null.json: expected the scene to be a JSON object, found null"},
       {"run " + out + "/array.json --out " + out + "/o",
        "array.json: expected the scene to be a JSON object, found an array"},
+      // A key given twice is refused, not resolved silently in favour of the last.
+      {"run " + out + "/dup.json --out " + out + "/o", "dup.json: /bodies/1/mesh/h: duplicate key"},
       {"run " + kScenes + "fig6_kidney_probe.json --set /probe/path/keys/0/p=[1e30,0,0] --out " + out + "/o",
        "/probe/path/keys/0/p: expected coordinates of magnitude <= 1e9 m"},
       {"run " + out + "/boxnomax.json --out " + out + "/o", "/bodies/0/fixed/0/max: expected the box's corner"},
@@ -165,6 +167,8 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
   ASSERT_EQ(::mkfifo((out + "/fifo.json").c_str(), 0600), 0);
   ASSERT_EQ(::mkfifo((out + "/fifo.msh").c_str(), 0600), 0);
   testutil_write(out + "/null.json", "null\n");
+  testutil_write(out + "/dup.json",
+                 R"({"bodies": [{"name": "a"}, {"name": "b", "mesh": {"shape": "sphere", "h": 0.004, "h": 0.003}}]})");
   testutil_write(out + "/array.json", "[1, 2]\n");
   testutil_write(out + "/boxnomax.json",
                  R"({"bodies": [{"name": "a", "fixed": [{"region": "box", "min": [-1, -1, -1]}]}]})");

@@ -39,6 +39,15 @@ TEST(JsonReader, NestingDeeperThanTheBoundIsRefusedWithItsLine) {
   EXPECT_NO_THROW(parse_json_text("{\"s\": \"" + std::string(100, '[') + "\"}", "s.json", 64));
 }
 
+TEST(JsonReader, ADuplicateKeyIsRefusedNamingItsPointer) {
+  EXPECT_EQ(error_of([] { parse_json_text(R"({"a": 1, "b": {"c": [0, {"d": 1, "d": 2}]}})", "k.json"); }),
+            "k.json: /b/c/1/d: duplicate key (each key once per object)");
+  EXPECT_EQ(error_of([] { parse_json_text(R"({"x/y": 1, "x/y": 2})", "k.json"); }),
+            "k.json: /x~1y: duplicate key (each key once per object)");
+  // The same key in sibling objects, or in an object inside an array after others, is fine.
+  EXPECT_NO_THROW(parse_json_text(R"({"a": {"k": 1}, "b": {"k": 2}, "l": [{"k": 1}, {"k": 2}], "k": 3})", "ok.json"));
+}
+
 TEST(JsonReader, AccessorsFillDefaultsCheckRangesAndNameThePointer) {
   const std::string file = "t.json";
   const json doc = json::parse(R"({"a": {"x": 2.5, "n": 3, "s": "b", "v": [1, 2, 3], "w/k": true}})");
