@@ -44,12 +44,15 @@ struct Track {
 
 class Progress {
  public:
-  Progress(bool quiet, int frames)
-      : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), frames_(frames), t0_(Clock::now()) {}
+  // `first`: frames kept by --resume, re-simulated before the first update (not counted in the ETA).
+  Progress(bool quiet, int frames, int first = 0)
+      : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), frames_(frames), first_(first) {}
   void update(int done, double sim_t) {
     if (quiet_) return;
+    if (!started_) t0_ = Clock::now(), started_ = true, next_pct_ = frames_ > 0 ? 100 * first_ / frames_ : 0;
     const double el = ms_between(t0_, Clock::now()) / 1000.0;
-    const double eta = done > 0 ? el / done * (frames_ - done) : 0;
+    const int fresh = done - first_;
+    const double eta = fresh > 1 ? el / (fresh - 1) * (frames_ - done) : 0;
     if (tty_) {
       const int width = 30, filled = frames_ > 0 ? width * done / frames_ : width;
       std::fprintf(stderr, "\r[%s%s] frame %d/%d  t = %.3f s  ETA %.0f s ", std::string(filled, '#').c_str(),
@@ -69,8 +72,8 @@ class Progress {
   }
 
  private:
-  bool quiet_, tty_;
-  int frames_, next_pct_ = 0;
+  bool quiet_, tty_, started_ = false;
+  int frames_, first_, next_pct_ = 0;
   Clock::time_point t0_;
 };
 

@@ -61,18 +61,22 @@ class Run {
     prepare_output();
     start_tracks();
     start_frames();
-    progress.emplace(opt.quiet, frames);
+    progress.emplace(opt.quiet, frames, resume_from);
+    if (resume_from > 0 && !opt.quiet)
+      std::cerr << "softcontact: resuming: re-simulating the " << resume_from << " frames kept, then frames "
+                << resume_from + 1 << "–" << frames << "\n";
     t_start = Clock::now();
     try {
       for (int f = 0; f < frames && !stopped; ++f) {
         const bool replay = f < resume_from;  // --resume: this frame is on disk already
-        for (int k = 0; k < spf; ++k) {
+        // Every frame spf steps, the last what remains of the run (a run steps to its end).
+        for (int k = 0; k < spf && steps_done < steps; ++k) {
           step_all();
           ++steps_done;
         }
         draw_frame(f, replay);
         ++frames_done;
-        progress->update(frames_done, tracks[0]->world.time());
+        if (!replay) progress->update(frames_done, tracks[0]->world.time());
         if (interrupted()) stopped = true;
       }
     } catch (const sim::NumericalError& e) {
@@ -96,7 +100,12 @@ class Run {
                         (ec ? " (" + ec.message() + ")" : ""));
     // The run's signature: scene (with every override and default), methods, outputs. --resume
     // continues only a run with the same signature.
-    json sig_doc = {{"scene", scene.normalized},
+    // The frame count and duration are left out: --resume with another --frames extends or
+    // shortens the run (frame k does not depend on how many follow it).
+    json sig_scene = scene.normalized;
+    sig_scene["render"].erase("frames");
+    sig_scene["simulation"].erase("duration");
+    json sig_doc = {{"scene", sig_scene},
                     {"methods", json::array()},
                     {"images", opt.images},
                     {"backend", opt.backend},
@@ -118,8 +127,13 @@ class Run {
         throw sim::InputError(
             marker.string() +
             ": the run in this folder was made with another scene, overrides or methods; expected the same command line");
-      if (opt.images)
-        while (resume_from < scene.frames() && fs::is_regular_file(out / frame_name(resume_from), ec)) ++resume_from;
+      if (opt.images) resume_from = frames_to_keep(mk.value("steps_planned", 0));
+      // Frames past those kept are another plan's (or damaged): rendered again, or not at all.
+      for (const auto& e : fs::directory_iterator(out, ec)) {
+        const std::string n = e.path().filename().string();
+        if (n.rfind("frame_", 0) == 0 && e.path().extension() == ".png" && frame_index(n) >= resume_from)
+          fs::remove(e.path(), ec);
+      }
     } else {
       // Stale frames of an earlier run would mix with this one's.
       for (const auto& e : fs::directory_iterator(out, ec))
@@ -131,12 +145,36 @@ class Run {
       sim::write_file_atomic(marker.string(), json({{"signature", signature},
                                                     {"scene", scene.file},
                                                     {"methods", sig_doc["methods"]},
-                                                    {"frames_planned", scene.frames()}})
+                                                    {"frames_planned", scene.frames()},
+                                                    {"steps_planned", scene.run_steps()}})
                                                       .dump(2) +
                                                   "\n");
     } catch (const std::runtime_error& e) {
       throw OutputError(std::string("cannot write to the output folder: ") + e.what());
     }
+  }
+
+  // --resume: the frames on disk that this run would render the same — contiguous from frame 0,
+  // each a complete PNG, and each ending on the same step in both plans (every full frame when the
+  // step counts differ; all of them when they agree).
+  int frames_to_keep(int old_steps) const {
+    const int spf_now = scene.steps_per_frame(), steps_now = scene.run_steps();
+    const int limit = old_steps == steps_now ? scene.frames() : std::min(old_steps, steps_now) / spf_now;
+    int keep = 0;
+    std::error_code ec;
+    for (; keep < limit; ++keep) {
+      const fs::path f = out / frame_name(keep);
+      if (!fs::is_regular_file(f, ec)) break;
+#ifdef SOFTCONTACT_HAVE_RENDER
+      try {
+        (void)render::read_png(f.string());  // a frame truncated by something else is rendered again
+      } catch (const std::exception&) { break; }
+#endif
+    }
+    return keep;
+  }
+  static int frame_index(const std::string& name) {  // frame_00042.png -> 42
+    return std::atoi(name.c_str() + 6);
   }
 
   // One track a method, and the forces CSVs' headers.
@@ -145,7 +183,7 @@ class Run {
     dt = scene.world.dt;
     frames = scene.frames();
     spf = scene.steps_per_frame();
-    steps = frames * spf;
+    steps = scene.run_steps();
     hist_len = static_cast<size_t>(std::max(1.0, std::round(2.0 / dt)));  // HUD plot: last 2 s
     haptic = opt.haptic_rate > 0;
     for (auto& tr : tracks) {
@@ -381,7 +419,13 @@ class Run {
                   << " steps (contacts can be missed; use a smaller dt or a slower path)\n";
       j["state_hash"] = hex64(first.world.state_hash());
       j["interrupted"] = stopped;
-      j["frames_written"] = opt.images ? frames_done : 0;
+      // The frames on disk: those kept by --resume and those the writer linked in (after a full
+      // disk, not the ones it failed to write).
+      long long written = 0;
+#ifdef SOFTCONTACT_HAVE_RENDER
+      if (writer) written = writer->frames_written();
+#endif
+      j["frames_written"] = opt.images ? resume_from + written : 0;
       j["frames_planned"] = frames;
       j["steps_planned"] = steps;
       j["backend"] = opt.images ? opt.backend : "none";

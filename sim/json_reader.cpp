@@ -169,6 +169,16 @@ void apply_override(json& doc, const std::string& assignment) {
       }
       walked += "/" + part;
     }
+    if (v.is_null()) {
+      // POINTER=null removes the key (no scene key takes null): the schema then applies its
+      // default, or says the key is required. An array element cannot be removed this way.
+      if (ptr.empty() || !doc.contains(ptr)) return;
+      json& parent = doc[ptr.parent_pointer()];
+      if (!parent.is_object())
+        throw InputError("--set " + assignment + ": only an object's key can be removed, not an array element");
+      parent.erase(ptr.back());
+      return;
+    }
     doc[ptr] = v;
   } catch (const json::exception& e) {
     throw InputError("--set " + assignment + ": expected a JSON pointer such as /bodies/0/material/young_modulus (" +

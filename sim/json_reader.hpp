@@ -27,7 +27,8 @@ std::string json_pointer_escape(const std::string& key);
 json parse_json_text(const std::string& text, const std::string& path, int max_depth = 64);
 
 // Applies one override "POINTER=VALUE" (or "a.b.0.c=VALUE") to a document. VALUE is JSON when it
-// parses as JSON, else a string. Throws InputError naming the override.
+// parses as JSON, else a string; VALUE null removes an object's key (so a probe path can switch
+// from "keys" to "csv"). Throws InputError naming the override.
 void apply_override(json& doc, const std::string& assignment);
 
 // A validating view of one JSON object: reads keys with defaults and ranges, writes what it read

@@ -178,8 +178,11 @@ Probe read_probe(JsonObject& o, const std::string& base_dir) {
 
 int Scene::frames() const {
   if (render.frames > 0) return render.frames;
-  return std::max(1, static_cast<int>(std::floor(duration * render.fps + 1e-9)));
+  const int spf = steps_per_frame();
+  return (steps() + spf - 1) / spf;
 }
+
+int Scene::run_steps() const { return render.frames > 0 ? render.frames * steps_per_frame() : steps(); }
 
 int Scene::steps_per_frame() const {
   return std::max(1, static_cast<int>(std::llround(1.0 / (render.fps * world.dt))));
@@ -346,13 +349,13 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rs.fps = r.number("fps", rs.fps, 0, 10000, "frames per simulated second", true);
     if (rs.fps * wc.dt > 1.0 + 1e-9) r.fail("fps", "expected at most one frame per time step (fps <= 1/dt)");
     rs.frames = r.integer("frames", 0, 0, 10000000);
-    // A rendered run is frames() · steps_per_frame() steps: bounded like duration / dt, so a tiny
-    // fps or a large frame count cannot ask for an endless run (or overflow the step count).
-    // fps · dt may underflow to 0 here, which the first test catches before any division.
+    // A rendered run with a frame count is frames · steps_per_frame() steps: bounded like
+    // duration / dt, so a tiny fps or a large frame count cannot ask for an endless run (or
+    // overflow the step count). fps · dt may underflow to 0 here, which the first test catches
+    // before any division; then 1 / (fps · dt) ≤ 5e7 fits an int.
     if (!(rs.fps * wc.dt >= 2e-8)) r.fail("fps", "expected at least one frame per 5e7 time steps (fps >= 2e-8 / dt)");
-    // Both fit an int here: duration · fps ≤ duration / dt ≤ 5e7, and 1 / (fps · dt) ≤ 5e7.
-    if (static_cast<double>(s.frames()) * s.steps_per_frame() > 5e7)
-      r.fail(rs.frames > 0 ? "frames" : "fps", "expected at most 5e7 time steps in all (frames · steps per frame)");
+    if (rs.frames > 0 && static_cast<double>(rs.frames) * s.steps_per_frame() > 5e7)
+      r.fail("frames", "expected at most 5e7 time steps in all (frames · steps per frame)");
     rs.hud = r.boolean("hud", rs.hud);
     rs.point_size = r.number("point_size", rs.point_size, 0, 64, "px", true);
     rs.show_colliding = r.boolean("show_colliding", rs.show_colliding);

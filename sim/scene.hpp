@@ -38,7 +38,12 @@ struct Scene {
   double duration = 1.0;  // s
   RenderSpec render;
   int steps() const { return std::max(1, static_cast<int>(std::llround(duration / world.dt))); }
-  int frames() const;  // render.frames or duration · fps (at least 1)
+  // render.frames, or enough frames to cover the duration: ⌈steps() / steps_per_frame()⌉, the
+  // last one after what remains of the duration (a run steps to its end).
+  int frames() const;
+  // The steps of a rendered run: frames() · steps_per_frame() when render.frames is given (it
+  // overrides the duration), else steps().
+  int run_steps() const;
   // Simulation steps between two frames: round(1 / (fps · dt)), at least 1. The parser bounds
   // frames() · steps_per_frame() at 5e7, so the product fits an int.
   int steps_per_frame() const;

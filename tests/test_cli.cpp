@@ -309,11 +309,17 @@ TEST(Cli, FullDiskOrUnwritableFolderIsAClearErrorAndExitCode1) {
   const std::string err = slurp(out + "/err");
   EXPECT_NE(err.find("File too large"), std::string::npos) << err;
   EXPECT_EQ(lines(err).size(), 1u) << err;
+  int on_disk = 0;
   for (const auto& e : fs::directory_iterator(out + "/run")) {  // no partial frame, no temp file
     const std::string n = e.path().filename().string();
     EXPECT_EQ(n.find(".tmp"), std::string::npos) << n;
-    if (n.rfind("frame_", 0) == 0) { EXPECT_TRUE(complete_png(e.path().string())) << n; }
+    if (n.rfind("frame_", 0) == 0) {
+      EXPECT_TRUE(complete_png(e.path().string())) << n;
+      ++on_disk;
+    }
   }
+  // run.json (small enough to fit) counts the frames that reached the disk, not those drawn.
+  EXPECT_EQ(json::parse(slurp(out + "/run/run.json"))["frames_written"].get<int>(), on_disk);
   // An output folder that cannot be created (a path under a regular file).
   testutil_write(out + "/file", "x");
   const CliResult r =

@@ -82,6 +82,17 @@ TEST(JsonReader, UnknownKeysAreRefusedNamingTheKnownOnes) {
   EXPECT_NE(e.find("t.json: /typo: unknown key (expected one of: known)"), std::string::npos) << e;
 }
 
+TEST(JsonReader, NullRemovesAKey) {
+  json doc = json::parse(R"({"probe": {"path": {"keys": [1, 2], "interp": "linear"}}, "l": [1, 2]})");
+  apply_override(doc, "/probe/path/keys=null");
+  apply_override(doc, "/probe/path/csv=\"path.csv\"");
+  EXPECT_EQ(doc["probe"]["path"], json::parse(R"({"csv": "path.csv", "interp": "linear"})"));
+  apply_override(doc, "/probe/absent=null");  // nothing to remove
+  EXPECT_FALSE(doc["probe"].contains("absent"));
+  EXPECT_NE(error_of([&] { apply_override(doc, "/l/0=null"); }).find("not an array element"), std::string::npos);
+  EXPECT_EQ(doc["l"].size(), 2u);
+}
+
 TEST(JsonReader, OverridesNeedAnExistingIndexAndCreateObjectKeys) {
   json doc = json::parse(R"({"list": [{"a": 1}], "obj": {}})");
   apply_override(doc, "/list/0/a=2");
