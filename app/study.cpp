@@ -215,13 +215,55 @@ struct ReportInfo {
   double interval = 0;
 };
 
+// study.md's opening: what halving the error of the scene's settings costs, and the cheapest
+// setting within 5 % of the reference — or that none is.
+std::string plain_answer(const std::vector<Row>& rows, bool by_disp) {
+  const std::string err = by_disp ? "displacement error" : "force error";
+  const Row* base = nullptr;
+  for (const auto& r : rows)
+    if (r.baseline && !r.reference && std::isfinite(r.error(by_disp))) base = base ? base : &r;
+  if (!base || !(base->cost() > 0)) return "";
+  const double e0 = base->error(by_disp), c0 = base->cost();
+  const Row *half = nullptr, *close = nullptr, *best = nullptr;
+  for (const auto& r : rows) {
+    const double e = r.error(by_disp);
+    if (r.reference || !std::isfinite(e)) continue;
+    if (e <= 0.5 * e0 && (!half || r.cost() < half->cost())) half = &r;
+    if (e <= 0.05 && (!close || r.cost() < close->cost())) close = &r;
+    if (!best || e < best->error(by_disp)) best = &r;
+  }
+  auto name = [](const Row& r) { return "`" + r.knob + "` = " + r.value + (r.baseline ? " (the scene's)" : ""); };
+  char b[512];
+  std::string o = "**The answer.** ";
+  if (half) {
+    std::snprintf(b, sizeof b, "Halving the %s of the scene's settings (%.3g) costs ×%.2f the time: %s, at %.3g. ",
+                  err.c_str(), e0, half->cost() / c0, name(*half).c_str(), half->error(by_disp));
+  } else {
+    std::snprintf(b, sizeof b,
+                  "No single knob halves the %s of the scene's settings (%.3g); the most accurate row, %s, reaches "
+                  "%.3g at ×%.2f the time. ",
+                  err.c_str(), e0, name(*best).c_str(), best->error(by_disp), best->cost() / c0);
+  }
+  o += b;
+  if (close) {
+    std::snprintf(b, sizeof b, "The cheapest setting within 5 %% of the reference is %s (%.3g, ×%.2f the time).",
+                  name(*close).c_str(), close->error(by_disp), close->cost() / c0);
+  } else {
+    std::snprintf(b, sizeof b, "No setting comes within 5 %% of the reference (the closest: %s, %.3g).",
+                  name(*best).c_str(), best->error(by_disp));
+  }
+  return o + b +
+         " One knob changes at a time; the time is the mean wall time per simulated ms (see the noise line below).\n\n";
+}
+
 void write_reports(const StudyPlan& plan, std::vector<Row>& rows, const ReportInfo& info, const fs::path& out,
                    bool images, const std::string& backend) {
   const bool by_disp = info.by_disp;
   // Pareto front over distinct configurations: cost against the chosen error.
   {
     std::vector<double> c, e;
-    for (const auto& r : rows) c.push_back(r.cost()), e.push_back(r.error(by_disp));
+    // The reference is what the errors are measured against, not a candidate.
+    for (const auto& r : rows) c.push_back(r.cost()), e.push_back(r.reference ? NAN : r.error(by_disp));
     const auto front = analysis::pareto_front(c, e);
     for (size_t i = 0; i < rows.size(); ++i) rows[i].pareto = front[i];
   }
@@ -247,6 +289,7 @@ void write_reports(const StudyPlan& plan, std::vector<Row>& rows, const ReportIn
     for (size_t i = 0; i < info.missing.size(); ++i) md << (i ? ", " : "") << "job " << info.missing[i];
     md << "); their rows are left out" << (ref ? "" : " and, without the reference, no row has an error") << ".\n\n";
   }
+  md << plain_answer(rows, by_disp);
   md << "Reference: the finest setting of every knob (" << plan.ref_desc << ")";
   if (ref) md << ": " << ref->d.tets << " tets, " << num(ref->d.ms_mean) << " ms per step (mean)";
   md << ". Each row changes one knob from the scene's own settings (marked *scene*).\n\n"
@@ -271,14 +314,18 @@ void write_reports(const StudyPlan& plan, std::vector<Row>& rows, const ReportIn
         "force error | displacement error | max depth (mm) | jump | Pareto |\n"
      << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|\n";
   for (const auto& r : rows) {
-    char b[640];
+    char b[640], fe[32] = "—", de[32] = "—";  // the reference's own errors are zero by definition
+    if (!r.reference) {
+      std::snprintf(fe, sizeof fe, "%.3g", r.force_err);
+      std::snprintf(de, sizeof de, "%.3g", r.disp_err);
+    }
     const sim::PhaseTimes& m = r.d.med.model;
     std::snprintf(
         b, sizeof b,
-        "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f / %.3f / %.3f | %.1f | %.3f | %.3g | %.3g | %.3f | %.3g | %s |\n",
-        r.knob.c_str(), r.value.c_str(), r.baseline ? " *scene*" : "", r.d.tets, r.d.dt * 1e3, r.d.ms_step,
-        r.d.med.contact(), m.rotate, m.assemble, m.solve, r.d.cg_mean, r.cost(), r.force_err, r.disp_err,
-        r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
+        "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f / %.3f / %.3f | %.1f | %.3f | %s | %s | %.3f | %.3g | %s |\n",
+        r.reference ? "**reference**" : r.knob.c_str(), r.reference ? "finest of every knob" : r.value.c_str(),
+        r.baseline ? " *scene*" : "", r.d.tets, r.d.dt * 1e3, r.d.ms_step, r.d.med.contact(), m.rotate, m.assemble,
+        m.solve, r.d.cg_mean, r.cost(), fe, de, r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
     md << b;
     if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |  |  |\n";
   }
@@ -310,8 +357,33 @@ void write_reports(const StudyPlan& plan, std::vector<Row>& rows, const ReportIn
       se.color = kPalette[k % kColors];
       se.markers = true;
       for (const auto& r : rows)
-        if (r.knob == plan.knobs[k].name) se.x.push_back(r.cost()), se.y.push_back(r.error(by_disp));
+        if (r.knob == plan.knobs[k].name && !r.reference)
+          se.x.push_back(r.cost()), se.y.push_back(r.error(by_disp)), se.labels.push_back(r.baseline ? "" : r.value);
       pl.series.push_back(std::move(se));
+    }
+    // The scene's own settings, where every knob's curve passes, labelled once.
+    for (const auto& r : rows)
+      if (r.baseline && !r.reference) {
+        render::Plot::Series sc;
+        sc.name = "the scene's settings";
+        sc.color = {0.1f, 0.1f, 0.1f};
+        sc.line = false, sc.markers = true;
+        sc.x = {r.cost()}, sc.y = {r.error(by_disp)}, sc.labels = {"scene"};
+        pl.series.push_back(std::move(sc));
+        break;
+      }
+    // The reference has no error of its own: its cost, as a vertical line across the errors.
+    double lo = INFINITY, hi = 0;
+    for (const auto& r : rows)
+      if (!r.reference && r.error(by_disp) > 0)
+        lo = std::min(lo, r.error(by_disp)), hi = std::max(hi, r.error(by_disp));
+    if (!rows.empty() && rows[0].reference && hi > 0) {
+      render::Plot::Series rs;
+      rs.name = "the reference's cost (its error is 0 by definition)";
+      rs.color = {0.55f, 0.55f, 0.55f};
+      rs.x = {rows[0].cost(), rows[0].cost()};
+      rs.y = {lo, hi};
+      pl.series.push_back(std::move(rs));
     }
     render::Plot::Series front;
     front.name = "Pareto front";

@@ -114,10 +114,10 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                    return s;
                  }});
     // The same tolerance either way: a pure time knob (the accuracy columns should agree).
-    k.push_back(choice_knob("precond", "CG preconditioner (same tolerance)", {"block_jacobi", "ssor"},
+    k.push_back(choice_knob("preconditioner", "CG preconditioner (same tolerance)", {"block_jacobi", "ssor"},
                             so.preconditioner == sim::Preconditioner::Ssor ? "ssor" : "block_jacobi", "",
                             "/simulation/solver/preconditioner"));
-    k.push_back(bounded_knob("reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
+    k.push_back(bounded_knob("stiffness_reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
                              {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2), short_num(0.1)},
                              short_num(so.stiffness_reuse), "0", "/simulation/solver/stiffness_reuse", 0, 0.1,
                              "an angle in [0, 0.1] rad"));
@@ -146,21 +146,23 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                           rp.depth == sim::DepthMethod::CloseFeatures ? "close_features" : "closest_surface",
                           "close_features", "/simulation/response/depth"));
   if (rp.method == sim::Method::Paper) {
-    k.push_back(unit_knob("lambda", "λ, attenuation of stages 3–4", {"0.25", "0.5", "0.75", "1"}, rp.attenuation,
+    k.push_back(unit_knob("attenuation", "λ, attenuation of stages 3–4", {"0.25", "0.5", "0.75", "1"}, rp.attenuation,
                           "/simulation/response/attenuation"));
     k.push_back(unit_knob("mu", "μ, share of a body's points that respond (stage 4)", {"0.1", "0.3", "0.6"}, rp.mu,
                           "/simulation/response/mu"));
-    k.push_back(unit_knob("ramp", "stage 3's share ramp, × the mean edge (0: eq. 3–4 as printed)",
+    k.push_back(unit_knob("share_ramp", "stage 3's share ramp, × the mean edge (0: eq. 3–4 as printed)",
                           {"0", "0.03", "0.1", "0.3"}, rp.share_ramp, "/simulation/response/share_ramp"));
   }
   if ((rp.method == sim::Method::Paper || rp.method == sim::Method::Intersected) && rp.effective_mass) {
     // θ trades depth for a calmer resting contact (fewer CG iterations): README, speed section.
-    k.push_back(unit_knob("theta", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},
+    k.push_back(unit_knob("stiffness_share", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},
                           rp.stiffness_share, "/simulation/response/stiffness_share"));
   }
-  // The finest resolution and time step are the smallest factors swept; λ, μ, the ramp and θ keep the scene's.
-  for (auto& kn : k)
+  // The finest resolution and time step are the smallest factors swept or by default; λ, μ, the ramp and θ keep the scene's.
+  for (auto& kn : k) {
     if (kn.finest.empty()) kn.finest = kn.name == "resolution" || kn.name == "dt" ? "" : kn.baseline;
+    kn.defaults = kn.values;
+  }
   return k;
 }
 
@@ -168,10 +170,13 @@ void finish_knobs(std::vector<Knob>& k) {
   for (auto& kn : k) {
     if (std::find(kn.values.begin(), kn.values.end(), kn.baseline) == kn.values.end()) kn.values.push_back(kn.baseline);
     if (kn.name == "resolution" || kn.name == "dt") {
+      // Over the default values too: --values dt=2 sweeps less, it does not coarsen the reference.
       double m = 1e300;
-      for (const auto& v : kn.values) m = std::min(m, parse_number(kn.name, v));
-      for (const auto& v : kn.values)
-        if (parse_number(kn.name, v) == m) kn.finest = v;
+      for (const auto* vs : {&kn.values, &kn.defaults})
+        for (const auto& v : *vs) m = std::min(m, parse_number(kn.name, v));
+      for (const auto* vs : {&kn.defaults, &kn.values})
+        for (const auto& v : *vs)
+          if (parse_number(kn.name, v) == m) kn.finest = v;
       std::sort(kn.values.begin(), kn.values.end(), [&](const std::string& a, const std::string& b) {
         return parse_number(kn.name, a) > parse_number(kn.name, b);
       });

@@ -15,6 +15,7 @@ struct Knob {
   std::vector<std::string> values;
   std::string baseline, finest;
   std::function<std::vector<std::string>(const std::string&)> sets;
+  std::vector<std::string> defaults = {};  // the values swept unless --values replaces them
 };
 
 // The whole of v as a finite number, or NaN.
@@ -24,7 +25,7 @@ double parse_number(const std::string& knob, const std::string& v);
 // Every knob the scene supports, with its default values.
 std::vector<Knob> make_knobs(const sim::Scene& base);
 // Adds the scene's own value to each knob's values; the resolution and dt knobs: the finest value
-// swept becomes the reference's, and the values are ordered coarse to fine.
+// swept or by default becomes the reference's, and the values are ordered coarse to fine.
 void finish_knobs(std::vector<Knob>& k);
 
 }  // namespace app

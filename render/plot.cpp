@@ -87,7 +87,10 @@ void build_plot(const Plot& pl, int width, int height) {
     pts.reserve(se.x.size());
     for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
       const double x = tx(se.x[i]), y = ty(se.y[i]);
-      if (std::isfinite(x) && std::isfinite(y)) pts.emplace_back(X(x), Y(y));
+      if (!std::isfinite(x) || !std::isfinite(y)) continue;
+      pts.emplace_back(X(x), Y(y));
+      if (i < se.labels.size() && !se.labels[i].empty())
+        dl->AddText(ImVec2(pts.back().x + 6, pts.back().y - 16), col, se.labels[i].c_str());
     }
     // ImGui polylines index with 16-bit indices: draw long series in chunks.
     if (se.line)

@@ -15,8 +15,9 @@ struct Plot {
     std::string name;
     Rgb color = {0, 0, 0};
     std::vector<double> x, y;
-    bool line = true;      // join the points in order
-    bool markers = false;  // a dot at each point
+    bool line = true;                 // join the points in order
+    bool markers = false;             // a dot at each point
+    std::vector<std::string> labels;  // per point, drawn beside it in the series' colour (empty: none)
   };
   std::string title, xlabel, ylabel;
   bool log_x = false, log_y = false;  // logarithmic axes (points <= 0 are left out)

@@ -57,7 +57,7 @@ for i in $(seq 60); do
   sleep 1
 done
 
-knobs=(--duration 0.2 --knobs dt,lambda --values dt=2,1 --values lambda=0.25,1 --no-images -q)
+knobs=(--duration 0.2 --knobs dt,attenuation --values dt=2,1 --values attenuation=0.25,1 --no-images -q)
 scene=$scenes/fig4_two_tumours.json
 stable() {  # the columns that do not measure wall time
   /usr/bin/python3 -c '

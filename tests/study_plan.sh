@@ -9,7 +9,7 @@ bin=$1/softcontact scenes=$2 src=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
-knobs=(--duration 0.2 --knobs dt,lambda --values dt=2,1 --values lambda=0.25,1 --no-images -q)
+knobs=(--duration 0.2 --knobs dt,attenuation --values dt=2,1 --values attenuation=0.25,1 --no-images -q)
 scene=$scenes/fig4_two_tumours.json
 
 # The columns that do not measure wall time (ms_* and the Pareto flag, which depends on cost).
@@ -30,7 +30,7 @@ stable "$work/one/study.csv" > "$work/one.csv"
 # GNU parallel on this machine.
 "$bin" study "$scene" "${knobs[@]}" --plan "$work/p"
 n=$(wc -l < "$work/p/jobs.txt")
-[ "$n" -eq 6 ] || fail "expected 6 jobs (reference, dt 2, the scene's settings, lambda 0.25, lambda 1, repeat), found $n"
+[ "$n" -eq 6 ] || fail "expected 6 jobs (reference, dt 2, the scene's settings, attenuation 0.25, attenuation 1, repeat), found $n"
 parallel -j 2 < "$work/p/jobs.txt" 2> "$work/parallel.log" || fail "a job failed: $(cat "$work/parallel.log")"
 "$bin" study --collect "$work/p" --no-images -q
 stable "$work/p/study.csv" | diff "$work/one.csv" - || fail "GNU parallel's study differs from the one-machine study"
@@ -55,7 +55,7 @@ if SLURM_ARRAY_TASK_ID=99 bash "$src/scripts/study.sbatch" "$work/s" 2> "$work/b
 grep -q "has no line 99" "$work/bad.log" || fail "task 99: $(cat "$work/bad.log")"
 
 # A job killed halfway, by SIGTERM and by SIGKILL: no result file, --collect names it, exit 1.
-"$bin" study "$scene" --duration 2 --knobs lambda --values lambda=1 --no-images -q --plan "$work/k"
+"$bin" study "$scene" --duration 2 --knobs attenuation --values attenuation=1 --no-images -q --plan "$work/k"
 ref_job=$(sed -n 1p "$work/k/jobs.txt")
 for sig in TERM KILL; do
   bash -c "exec $ref_job" 2> "$work/kill.log" &

@@ -343,7 +343,7 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   const std::string out = tmp("study");
   CliResult r = cli("study " + kScenes +
                         "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
-                        "--knobs dt,lambda --values dt=2,1 --values lambda=0.25,1 -q --out " +
+                        "--knobs dt,attenuation --values dt=2,1 --values attenuation=0.25,1 -q --out " +
                         out,
                     out);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -360,6 +360,9 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   const auto ref = split_csv(rows[1]);
   EXPECT_EQ(ref[col("knob")], "reference");
   EXPECT_EQ(std::stod(ref[col("force_error")]), 0.0);
+  EXPECT_EQ(ref[col("pareto")], "0") << "the reference is what errors are measured against, not a candidate";
+  // --values dt=2,1 sweeps less; the reference keeps the finest default time step (0.5 × dt).
+  EXPECT_DOUBLE_EQ(std::stod(ref[col("dt")]), 0.0005);
   int pareto = 0;
   double base_err = -1;
   for (size_t i = 2; i < rows.size(); ++i) {
@@ -386,6 +389,10 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   EXPECT_GT(std::stoi(ref[col("tets")]), std::stoi(split_csv(rows[2])[col("tets")]));  // finer mesh
   const std::string md = slurp(out + "/study.md");
   EXPECT_NE(md.find("| knob | value |"), std::string::npos);
+  // It opens with the answer in words, and marks the reference.
+  EXPECT_NE(md.find("\n**The answer.** "), std::string::npos) << md;
+  EXPECT_NE(md.find("within 5 % of the reference"), std::string::npos) << md;
+  EXPECT_NE(md.find("| **reference** | finest of every knob |"), std::string::npos) << md;
   EXPECT_NE(md.find("| rotate / assemble / solve (ms) | CG its |"), std::string::npos);
   EXPECT_NE(md.find("◆"), std::string::npos);
   // The noise line: the scene's settings re-run last, both costs positive.
@@ -401,17 +408,17 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   r = cli(
       "study " + kScenes +
           "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
-          "--knobs lambda,theta --values lambda=0.25,1 --values theta=0.5 --error displacement --no-images -q --out " +
+          "--knobs attenuation,stiffness_share --values attenuation=0.25,1 --values stiffness_share=0.5 --error displacement --no-images -q --out " +
           out2,
       out2);
   ASSERT_EQ(r.code, 0) << r.err;
   // lambda {0.25, 1, 0.5} + theta {0.5, 1 (the scene's, appended)} after the reference.
   EXPECT_EQ(lines(slurp(out2 + "/study.csv")).size(), 1u + 1 + 3 + 2);
-  EXPECT_NE(slurp(out2 + "/study.csv").find("theta,0.5"), std::string::npos);
+  EXPECT_NE(slurp(out2 + "/study.csv").find("stiffness_share,0.5"), std::string::npos);
   EXPECT_NE(slurp(out2 + "/study.md").find("displacement error; `--error` chooses"), std::string::npos);
   for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt",
-                          "--error speed", "--values lambda=abc", "--values mu=0.5x", "--values theta=1.5",
-                          "--values reuse=-1", "--values precond=cholesky"}) {
+                          "--error speed", "--values attenuation=abc", "--values mu=0.5x", "--values stiffness_share=1.5",
+                          "--values stiffness_reuse=-1", "--values preconditioner=cholesky"}) {
     const std::string o = tmp("study_bad");
     r = cli("study " + kScenes + "hertz_indentation.json " + bad + " -q --out " + o, o);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
