@@ -113,6 +113,15 @@ TEST(Diff, ForgivesAntialiasedEdgesButNotOnePixelOfColour) {
   EXPECT_FALSE(r.match);
   EXPECT_GT(r.differing, 20);
   o.detect_antialiasing = true;
+  // The same pair through `softcontact diff`: exit 0 at its defaults, 1 counting anti-aliasing.
+  const std::string dir = testing::TempDir() + "/diff_aa";
+  fs::create_directories(dir);
+  write_png(dir + "/a.png", a);
+  write_png(dir + "/b.png", b);
+  CliResult cr = cli("diff " + dir + "/a.png " + dir + "/b.png", dir + "/d");
+  EXPECT_EQ(cr.code, 0) << cr.out << cr.err;
+  cr = cli("diff " + dir + "/a.png " + dir + "/b.png --count-antialiasing", dir + "/d_aa");
+  EXPECT_EQ(cr.code, 1) << cr.out << cr.err;
   // One red contact point of one pixel inside the disc differs at the defaults (any pixel fails);
   // --max-pixels 1 forgives it on purpose.
   Image c = a;
