@@ -400,8 +400,17 @@ Scene parse_scene_text(const std::string& text, const std::string& path, const s
   if (doc.contains("format") && doc["format"] == kRunFormat) {
     if (!doc.contains("scene_document") || !doc["scene_document"].is_object())
       throw InputError(path + ": /scene_document: expected the run's scene (a run.json of this version)");
-    if (doc.contains("scene_dir") && doc["scene_dir"].is_string()) base = doc["scene_dir"].get<std::string>();
-    if (doc.contains("meshes") && doc["meshes"].is_array()) meshes = doc["meshes"];
+    if (doc.contains("scene_dir")) {
+      if (!doc["scene_dir"].is_string()) throw InputError(path + ": /scene_dir: expected a folder name (a string)");
+      base = doc["scene_dir"].get<std::string>();
+    }
+    if (doc.contains("meshes")) {
+      meshes = doc["meshes"];
+      if (!meshes.is_array()) throw InputError(path + ": /meshes: expected an array (one entry a body)");
+      for (size_t i = 0; i < meshes.size(); ++i)
+        if (!meshes[i].is_object() || !meshes[i].contains("hash") || !meshes[i]["hash"].is_string())
+          throw InputError(path + ": /meshes/" + std::to_string(i) + ": expected an object with a \"hash\" string");
+    }
     json scene = std::move(doc["scene_document"]);
     doc = std::move(scene);
   }
@@ -409,8 +418,8 @@ Scene parse_scene_text(const std::string& text, const std::string& path, const s
   Scene s = parse_scene(doc, path, base);
   if (overrides.empty())
     for (size_t i = 0; i < meshes.size() && i < s.bodies.size(); ++i) {
-      const std::string want = meshes[i].value("hash", std::string()), have = hash_hex(mesh_hash(s.bodies[i].mesh));
-      if (!want.empty() && want != have)
+      const std::string want = meshes[i]["hash"].get<std::string>(), have = hash_hex(mesh_hash(s.bodies[i].mesh));
+      if (want != have)
         throw InputError(path + ": /meshes/" + std::to_string(i) + "/hash: body '" + s.bodies[i].name +
                          "' now meshes to " + have + ", not the run's " + want +
                          " (its mesh file or the mesher changed)");

@@ -158,6 +158,8 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
        "null.json: expected the scene to be a JSON object, found null"},
       {"run " + out + "/array.json --out " + out + "/o",
        "array.json: expected the scene to be a JSON object, found an array"},
+      // A run.json to re-make whose record is damaged.
+      {"run " + out + "/badrun.json --out " + out + "/o", "badrun.json: /meshes/0: expected an object with a \"hash\""},
       // A key given twice is refused, not resolved silently in favour of the last.
       {"run " + out + "/dup.json --out " + out + "/o", "dup.json: /bodies/1/mesh/h: duplicate key"},
       {"run " + kScenes + "fig6_kidney_probe.json --set /probe/path/keys/0/p=[1e30,0,0] --out " + out + "/o",
@@ -167,6 +169,8 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
   ASSERT_EQ(::mkfifo((out + "/fifo.json").c_str(), 0600), 0);
   ASSERT_EQ(::mkfifo((out + "/fifo.msh").c_str(), 0600), 0);
   testutil_write(out + "/null.json", "null\n");
+  testutil_write(out + "/badrun.json",
+                 R"({"format": "softcontact-run", "meshes": [1], "scene_document": {"bodies": []}})");
   testutil_write(out + "/dup.json",
                  R"({"bodies": [{"name": "a"}, {"name": "b", "mesh": {"shape": "sphere", "h": 0.004, "h": 0.003}}]})");
   testutil_write(out + "/array.json", "[1, 2]\n");
@@ -416,9 +420,10 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   EXPECT_EQ(lines(slurp(out2 + "/study.csv")).size(), 1u + 1 + 3 + 2);
   EXPECT_NE(slurp(out2 + "/study.csv").find("stiffness_share,0.5"), std::string::npos);
   EXPECT_NE(slurp(out2 + "/study.md").find("displacement error; `--error` chooses"), std::string::npos);
-  for (const char* bad : {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt",
-                          "--error speed", "--values attenuation=abc", "--values mu=0.5x", "--values stiffness_share=1.5",
-                          "--values stiffness_reuse=-1", "--values preconditioner=cholesky"}) {
+  for (const char* bad :
+       {"--knobs resolution,colour", "--values dt=fast", "--values nothing=1", "--values dt", "--error speed",
+        "--values attenuation=abc", "--values mu=0.5x", "--values stiffness_share=1.5", "--values stiffness_reuse=-1",
+        "--values preconditioner=cholesky"}) {
     const std::string o = tmp("study_bad");
     r = cli("study " + kScenes + "hertz_indentation.json " + bad + " -q --out " + o, o);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
