@@ -12,6 +12,7 @@
 
 #include "sim/base/read_file.hpp"
 #include "sim/base/types.hpp"
+#include "sim/json_reader.hpp"
 #include "study_knobs.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/image_diff.hpp"
@@ -195,11 +196,8 @@ void compare_json(const json& a, const json& b, const std::string& ptr, const Di
 }
 
 bool compare_run_json(const std::string& a, const std::string& b, const DiffCliOptions& o, std::string& line) {
-  auto load = [](const std::string& f) {
-    try {
-      return json::parse(sim::read_text_file(f));
-    } catch (const json::exception& e) { throw sim::InputError(f + ": expected a run.json (" + e.what() + ")"); }
-  };
+  // The scene reader's parser: line and column of a syntax error, duplicate keys refused.
+  auto load = [](const std::string& f) { return sim::parse_json_text(sim::read_text_file(f), f); };
   std::vector<std::string> d;
   compare_json(load(a), load(b), "", o, d);
   if (d.empty()) {

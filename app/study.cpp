@@ -170,7 +170,7 @@ void score(Row& row, RunData&& d, const Reference& ref) {
   if (ref.present && r.failed.empty()) {
     if (ref.f2 > 0) row.force_err = analysis::relative_l2_resampled(ref.t, ref.F, r.t, r.F);
     double e2 = 0;
-    for (size_t b = 0; b < ref.verts.size() && b < r.V.size(); ++b) {
+    for (size_t b = 0; !r.x.empty() && b < ref.verts.size() && b < r.V.size(); ++b) {  // no fields: no embedding
       std::vector<int> pos(ref.rest[b].rows(), -1);
       for (size_t j = 0; j < ref.verts[b].size(); ++j) pos[ref.verts[b][j]] = static_cast<int>(j);
       const auto emb = sim::embed_points(r.V[b], r.T[b], ref.verts[b], ref.rest[b]);

@@ -38,8 +38,10 @@ StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes) {
   p.base_sets = opt.sets;
   if (opt.duration > 0) p.base_sets.push_back("/simulation/duration=" + num(opt.duration));
   // Loaded here by the name the user gave (errors name it so); the jobs load the absolute path.
-  const sim::Scene base = sim::load_scene(opt.scene, p.base_sets);
-  p.scene_hash = file_hash(p.scene);
+  // One read: the bytes parsed are the bytes hashed.
+  const std::string bytes = sim::read_text_file(opt.scene, size_t(64) << 20);
+  const sim::Scene base = sim::parse_scene_text(bytes, opt.scene, p.base_sets);
+  p.scene_hash = hex64(sim::fnv1a(bytes.data(), bytes.size()));
   if (opt.error != "force" && opt.error != "displacement")
     throw sim::InputError("--error: expected force or displacement, found '" + opt.error + "'");
   p.error = opt.error;

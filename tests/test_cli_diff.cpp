@@ -109,4 +109,17 @@ TEST(CliDiff, ForcesWithinTolerancesAndBadInput) {
   EXPECT_NE(
       cli("diff " + dir + "/a.csv " + dir + "/ragged.csv", dir + "/rg").err.find("ragged.csv:2: expected 3 columns"),
       std::string::npos);
+  // A run.json is read as scene files are: a syntax error names its line, a duplicate key is refused.
+  std::ofstream(dir + "/run_a.json") << "{\"format\": \"softcontact-run\", \"steps\": 3}\n";
+  std::ofstream(dir + "/run_dup.json") << "{\"format\": \"softcontact-run\",\n \"steps\": 3,\n \"steps\": 4}\n";
+  std::ofstream(dir + "/run_bad.json") << "{\"format\": \"softcontact-run\",\n \"steps\": }\n";
+  for (const std::string bad : {"run_dup.json", "run_bad.json"}) {
+    r = cli("diff " + dir + "/run_a.json " + dir + "/" + bad, dir + "/rj");
+    EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
+    EXPECT_EQ(count_lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(bad + ":"), std::string::npos) << r.err;
+  }
+  EXPECT_NE(cli("diff " + dir + "/run_a.json " + dir + "/run_dup.json", dir + "/rj").err.find("steps"),
+            std::string::npos);
+  EXPECT_NE(cli("diff " + dir + "/run_a.json " + dir + "/run_bad.json", dir + "/rj").err.find(":2"), std::string::npos);
 }
