@@ -11,12 +11,18 @@ add_custom_target(softcontact_version
     -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
   BYPRODUCTS ${VERSION_HEADER} VERBATIM)
 
-add_executable(softcontact main.cpp version.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp study_result.cpp hertz.cpp report.cpp)
-target_link_libraries(softcontact PRIVATE sim analysis CLI11::CLI11 softcontact_warnings)
-add_dependencies(softcontact softcontact_version)
-target_include_directories(softcontact PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_definitions(softcontact PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The commands as a library: the CLI (main.cpp) and the Python module's run() are two faces of it.
+add_library(cli STATIC version.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp
+  study_result.cpp hertz.cpp report.cpp)
+target_link_libraries(cli PUBLIC sim analysis PRIVATE softcontact_warnings)
+add_dependencies(cli softcontact_version)
+target_include_directories(cli PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(cli PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET render)
-  target_link_libraries(softcontact PRIVATE render)
-  target_compile_definitions(softcontact PRIVATE SOFTCONTACT_HAVE_RENDER=1)
+  target_link_libraries(cli PUBLIC render)
+  target_compile_definitions(cli PUBLIC SOFTCONTACT_HAVE_RENDER=1)
 endif()
+
+add_executable(softcontact main.cpp)
+target_link_libraries(softcontact PRIVATE cli CLI11::CLI11 softcontact_warnings)
+target_compile_definitions(softcontact PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "app/analysis/metrics.hpp"
+#include "render/force_history.hpp"
 #include "sim/scene.hpp"
 
 namespace app {
@@ -22,7 +23,8 @@ using sim::ms_between;
 
 // One method's simulation and what it records.
 struct Track {
-  Track(const sim::Scene& s, sim::Method m) : method(m), name(sim::method_name(m)), world(sim::build_world(s, m)) {}
+  Track(const sim::Scene& s, sim::Method m)
+      : method(m), name(sim::method_name(m)), world(sim::build_world(s, m)), history(s.world.dt) {}
   sim::Method method;
   std::string name;
   sim::World world;
@@ -33,7 +35,7 @@ struct Track {
   double max_depth = 0, last_depth = 0, conservation = 0;
   long long nan_count = 0;
   long long tunnelling = 0, fallbacks = 0, capped = 0;  // steps the probe tunnelled; depth fallbacks; capped bodies
-  std::deque<float> history;                            // |F| per step over the HUD window
+  render::ForceHistory history;                         // |F| per step over the HUD window
   sim::StepReport last;
   std::ostringstream steps_csv;     // haptic mode: the per-step rows (forces_steps.csv)
   long long next_tick = 1;          // haptic mode: index of the next tick (t = k / rate)

@@ -184,7 +184,6 @@ class Run {
     frames = scene.frames();
     spf = scene.steps_per_frame();
     steps = scene.run_steps();
-    hist_len = static_cast<size_t>(std::max(1.0, std::round(2.0 / dt)));  // HUD plot: last 2 s
     haptic = opt.haptic_rate > 0;
     for (auto& tr : tracks) {
       if (haptic) {
@@ -257,8 +256,7 @@ class Run {
       std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
                     r.n_colliding, r.n_border, r.n_stage4, r.max_depth);
       (haptic ? tr->steps_csv : tr->csv) << line;
-      tr->history.push_back(static_cast<float>(tr->fmag.back()));
-      if (tr->history.size() > hist_len) tr->history.pop_front();
+      tr->history.push(tr->fmag.back());
     }
   }
 
@@ -282,17 +280,7 @@ class Run {
           panels[i].camera = *camera;
           if (opt.compare)
             panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
-          panels[i].hud.scene = scene.name;
-          panels[i].hud.method = tracks[i]->name;
-          panels[i].hud.history_seconds = hist_len * dt;
-          // At most ~300 plot samples: the max over each bucket keeps the spikes visible.
-          const auto& h = tracks[i]->history;
-          const size_t bucket = std::max<size_t>(1, (h.size() + 299) / 300);
-          for (size_t a = 0; a < h.size(); a += bucket) {
-            float m = 0;
-            for (size_t b = a; b < std::min(h.size(), a + bucket); ++b) m = std::max(m, h[b]);
-            panels[i].hud.force_history.push_back(m);
-          }
+          panels[i].hud = tracks[i]->history.hud(scene.name, tracks[i]->name);
         }
         // render_ms is written by the render thread only, and read after its finish().
         renderer->post([snaps = std::move(snaps), panels = std::move(panels), path = (out / frame_name(f)).string(),
@@ -486,7 +474,6 @@ class Run {
   std::vector<std::unique_ptr<Track>> tracks;
   double dt = 0;
   int frames = 0, spf = 0, steps = 0;
-  size_t hist_len = 0;  // HUD plot: the steps of its last 2 s
   bool haptic = false;
 #ifdef SOFTCONTACT_HAVE_RENDER
   // The render thread is destroyed first (declared last), as its jobs push to the writer.

@@ -119,6 +119,21 @@ def bullet(bench_dir):
     return table(head, body) + "\n\n" + "\n".join(f"- {r}" for r in ratios)
 
 
+def python_overhead(bench_dir):
+    path = os.path.join(bench_dir, "python.json")
+    if not os.path.exists(path):
+        return "(the Python module was not built)"
+    p = json.load(open(path))
+    head = ["fig4, a step", "ms"]
+    body = [["`world.step()` called from Python once a step", fmt(p["ms_per_step_python_loop"])],
+            ["`world.step(100)`: the same steps in the C++ loop", fmt(p["ms_per_step_cpp_loop"])],
+            ["overhead a call (paired blocks, µs)", fmt(p["overhead_us_per_call"])],
+            ["overhead / step", f"{100 * p['overhead_fraction']:.1f} %"]]
+    reads = table(["read (body 0: %d vertices)" % p["body_vertices"], "µs a call"],
+                  [[f"`{k}`", fmt(v)] for k, v in p["reads_us"].items()])
+    return table(head, body) + "\n\n" + reads
+
+
 def main():
     bench_dir, template, out = sys.argv[1:4]
     ctx, rows = medians(os.path.join(bench_dir, "bench.json"))
@@ -133,7 +148,8 @@ def main():
     for key, value in {"{{MACHINE}}": machine, "{{TABLE:scene_step}}": scene_step(rows),
                        "{{TABLE:model_step}}": model_step(rows), "{{SLOPES}}": slopes(rows),
                        "{{TABLE:contact_scaling}}": contact_scaling(rows), "{{TABLE:other}}": other(rows),
-                       "{{TABLE:bullet}}": bullet(bench_dir)}.items():
+                       "{{TABLE:bullet}}": bullet(bench_dir),
+                       "{{TABLE:python}}": python_overhead(bench_dir)}.items():
         text = text.replace(key, value)
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(out)), prefix=".performance.")
     with os.fdopen(fd, "w") as f:

@@ -77,6 +77,10 @@ if [ -x "$BUILD/bin/softcontact_bullet_peer" ]; then
     | tee -a "$OUT/bullet_peer.txt"
   cat "$OUT/bullet_peer.txt" >> "$OUT/summary.txt"
 fi
+# The Python module's per-call overhead and array reads (when it is built).
+if [ -d "$BUILD/python" ]; then
+  /usr/bin/python3 "$(dirname "$0")/python_overhead.py" "$BUILD" "$OUT" "$(dirname "$0")/../scenes" | tee -a "$OUT/summary.txt"
+fi
 # The tables of docs/performance.md from this run (only a full run: a filtered one would drop rows).
 if [ $# -le 1 ]; then
   /usr/bin/python3 "$(dirname "$0")/report.py" "$OUT" "$(dirname "$0")/performance.md.in" "$(dirname "$0")/../docs/performance.md"

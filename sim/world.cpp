@@ -101,7 +101,17 @@ int World::add_body(BodyConfig bc) {
 void World::set_probe(Probe p) {
   probe_ = std::move(p);
   has_probe_ = true;
+  probe_driven_ = drive_pending_ = false;
   probe_pos_ = probe_prev_ = probe_.path.position(t_);
+}
+
+void World::drive_probe(const Vec3& position, const Vec3& velocity) {
+  if (!has_probe_) throw InputError("drive_probe: the scene has no probe");
+  if (!position.allFinite()) throw InputError("drive_probe: position: expected finite numbers");
+  if (!velocity.allFinite()) throw InputError("drive_probe: velocity: expected finite numbers");
+  probe_driven_ = drive_pending_ = true;
+  drive_pos_ = position;
+  drive_vel_ = velocity;
 }
 
 void World::add_pair(int a, int b) {
@@ -207,9 +217,17 @@ ResponseParams World::step_params() const {
 Vec3 World::advance_probe(StepReport& rep) {
   if (!has_probe_) return Vec3::Zero();
   probe_prev_ = probe_pos_;
-  probe_pos_ = probe_.path.position(t_ + cfg_.dt);
+  Vec3 v = Vec3::Zero();
+  if (!probe_driven_) {
+    probe_pos_ = probe_.path.position(t_ + cfg_.dt);
+    v = probe_.path.velocity(t_ + cfg_.dt);
+  } else if (drive_pending_) {  // a driven probe without a new position stays, at rest
+    probe_pos_ = drive_pos_;
+    v = drive_vel_;
+    drive_pending_ = false;
+  }
   rep.probe_tunnelling = (probe_pos_ - probe_prev_).norm() > probe_.radius;
-  return probe_.path.velocity(t_ + cfg_.dt);
+  return v;
 }
 
 // Each body's box once per step, on demand (timed as detection).

@@ -156,7 +156,13 @@ class World {
  public:
   explicit World(WorldConfig cfg);
   int add_body(BodyConfig b);  // throws InputError
-  void set_probe(Probe p);
+  void set_probe(Probe p);  // also mid-run: the probe jumps to p.path at the current time
+  // Drives the probe from outside (a script, a haptic device) instead of its path, from the next
+  // step on: that step moves it to `position` (m) with `velocity` (m/s), the v_j of eq. (1); a step
+  // without a new call leaves it where it is, at rest. set_probe() returns it to a path. Throws
+  // InputError without a probe or for a non-finite argument.
+  void drive_probe(const Vec3& position, const Vec3& velocity);
+  bool probe_driven() const { return probe_driven_; }
   void add_pair(int a, int b);  // b = kProbe for the probe, b = a for self-collision; throws InputError
   StepReport step();
 
@@ -221,6 +227,8 @@ class World {
   Probe probe_;
   bool has_probe_ = false;
   Vec3 probe_pos_ = Vec3::Zero(), probe_prev_ = Vec3::Zero();
+  bool probe_driven_ = false, drive_pending_ = false;
+  Vec3 drive_pos_ = Vec3::Zero(), drive_vel_ = Vec3::Zero();
   double t_ = 0;
   int step_ = 0;
   // Integration levels: a body one level after its attachment target; the bodies of one level

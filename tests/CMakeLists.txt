@@ -46,6 +46,14 @@ add_test(NAME Study.PlanRunBySbatchArrayMatchesOneMachine
     ${PROJECT_SOURCE_DIR})
 set_tests_properties(Study.PlanRunBySbatchArrayMatchesOneMachine PROPERTIES TIMEOUT 600)
 
+# The Python module with pytest, by Debian's Python (tests/python): against the CLI it wraps.
+if(TARGET softcontact_python)
+  add_test(NAME Python.ModuleMatchesTheCli
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.ModuleMatchesTheCli PROPERTIES TIMEOUT 900 LABELS python
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SOFTCONTACT_CLI=$<TARGET_FILE:softcontact>;SOFTCONTACT_SCENES=${PROJECT_SOURCE_DIR}/scenes;SOFTCONTACT_BUILD=${PROJECT_BINARY_DIR};SOFTCONTACT_SOURCE=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg")
+endif()
+
 # The README's how-tos, each block run as written (tests/readme_examples.sh).
 if(TARGET render)
   add_test(NAME Readme.HowTosRunAsWritten

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every ```sh block of the README's "How-tos" section, as written and in order, in a fresh
-# folder that holds the repository's scenes/, with the built softcontact first on PATH. A block
+# folder that holds the repository's scenes/ and build/python (the module), with the built
+# softcontact first on PATH. A block
 # that fails fails the test, naming the block's first line.
 # Usage: readme_examples.sh README.md BIN_DIR SCENES_DIR
 set -euo pipefail
@@ -8,6 +9,7 @@ readme=$1 bin=$(cd "$2" && pwd) scenes=$(cd "$3" && pwd)
 work=$(mktemp -d)
 [ -n "${KEEP:-}" ] && echo "keeping $work" || trap 'rm -rf "$work"' EXIT
 ln -s "$scenes" "$work/scenes"
+mkdir "$work/build" && ln -s "$bin/../python" "$work/build/python"
 export PATH="$bin:$PATH"
 # The how-to blocks, one file each.
 awk -v dir="$work" '

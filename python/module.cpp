@@ -1,0 +1,297 @@
+// The `softcontact` Python module: a thin face over the same libraries as the CLI (sim/, render/,
+// app/'s cli), nothing implemented twice. Scenes load with the CLI's validation, worlds step with
+// the GIL released, state comes back as NumPy copies, render() draws with the CLI's renderer and
+// run() is the CLI's `run`.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <mutex>
+
+#include "app/runner.hpp"
+#include "app/version.hpp"
+#include "python/arrays.hpp"
+#include "python/world.hpp"
+#include "render/render_thread.hpp"
+#include "render/renderer.hpp"
+
+namespace py = pybind11;
+using namespace pybind11::literals;
+using softcontact_py::PyScene;
+using softcontact_py::PyWorld;
+
+namespace {
+
+// {"/simulation/dt": 5e-4, "render.hud": False} or ["/simulation/dt=5e-4"] → POINTER=VALUE strings;
+// a dict's values are written as JSON (None removes the key, as --set X=null does).
+std::vector<std::string> override_list(py::handle o) {
+  std::vector<std::string> out;
+  if (o.is_none()) return out;
+  if (py::isinstance<py::dict>(o)) {
+    const py::object dumps = py::module_::import("json").attr("dumps");
+    for (auto [k, v] : o.cast<py::dict>()) {
+      if (!py::isinstance<py::str>(k)) throw py::value_error("overrides: expected JSON pointers (str) as keys");
+      std::string text;
+      try {
+        text = dumps(v).cast<std::string>();
+      } catch (const py::error_already_set&) {
+        throw py::value_error("overrides[" + k.cast<std::string>() + "]: expected a JSON value");
+      }
+      out.push_back(k.cast<std::string>() + "=" + text);
+    }
+    return out;
+  }
+  if (py::isinstance<py::str>(o)) throw py::value_error("overrides: expected a dict or a list of \"POINTER=VALUE\"");
+  try {
+    return o.cast<std::vector<std::string>>();
+  } catch (const py::cast_error&) {
+    throw py::value_error("overrides: expected a dict or a list of \"POINTER=VALUE\"");
+  }
+}
+
+PyScene load(py::handle source, py::handle overrides, py::handle base_dir) {
+  PyScene s;
+  s.overrides = override_list(overrides);
+  if (py::isinstance<PyScene>(source)) {
+    const PyScene& from = source.cast<const PyScene&>();
+    s.path = from.path, s.text = from.text, s.name_for_errors = from.name_for_errors;
+    auto extra = s.overrides;
+    s.overrides = from.overrides;
+    s.overrides.insert(s.overrides.end(), extra.begin(), extra.end());
+  } else if (py::isinstance<py::dict>(source)) {
+    s.text = py::module_::import("json").attr("dumps")(source).cast<std::string>();
+    // Relative mesh and path files resolve against base_dir (default: the working directory).
+    const std::string base = base_dir.is_none() ? "." : py::str(py::module_::import("os").attr("fspath")(base_dir));
+    s.name_for_errors = base + "/<dict>";
+  } else if (py::isinstance<py::str>(source) || py::hasattr(source, "__fspath__")) {
+    s.path = py::str(py::module_::import("os").attr("fspath")(source));
+  } else {
+    throw py::value_error("source: expected a scene file's path, a scene dict or a Scene");
+  }
+  {
+    py::gil_scoped_release nogil;  // meshing a procedural body can take seconds
+    s.scene = softcontact_py::reload(s);
+  }
+  return s;
+}
+
+// One renderer for the module, on a thread of its own (a GL context is current on one thread):
+// render() may be called from any Python thread. Dropped at exit, before the interpreter goes.
+std::mutex g_render_m;
+std::unique_ptr<render::RenderThread> g_render;
+
+py::array_t<uint8_t> render_world(const PyWorld& w, std::optional<int> width, std::optional<int> height,
+                                  std::optional<bool> hud, const std::string& backend) {
+  const sim::Scene& sc = *w.scene().scene;
+  render::RenderOptions ro;
+  static_cast<sim::DrawOptions&>(ro) = sc.render;
+  ro.columns = 1;
+  if (width) ro.width = *width;
+  if (height) ro.height = *height;
+  if (hud) ro.hud = *hud;
+  if (ro.width < 16 || ro.width > 8192) throw py::value_error("width: expected 16 … 8192 pixels");
+  if (ro.height < 16 || ro.height > 8192) throw py::value_error("height: expected 16 … 8192 pixels");
+  auto [snap, info] = w.frame();
+  render::Image img;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lk(g_render_m);
+    if (g_render && g_render->backend() != backend) g_render.reset();
+    if (!g_render) g_render = std::make_unique<render::RenderThread>(backend);
+    render::Panel p;
+    p.frame = &snap;
+    p.camera = sc.render.camera ? *sc.render.camera : render::frame_all(snap, 35, double(ro.width) / ro.height);
+    p.hud = std::move(info);
+    img = g_render->call([&](render::Renderer& r) { return r.render({p}, ro); });
+  }
+  py::array_t<uint8_t> a({static_cast<py::ssize_t>(img.height), static_cast<py::ssize_t>(img.width), py::ssize_t(4)});
+  std::memcpy(a.mutable_data(), img.rgba.data(), img.rgba.size());
+  return a;
+}
+
+void run(py::handle source, const std::string& out, std::optional<int> frames, std::optional<int> width,
+         std::optional<int> height, std::optional<bool> hud, std::optional<std::string> method, bool images, bool quiet,
+         const std::string& backend, py::handle overrides) {
+  PyScene s = load(source, overrides, py::none());
+  // The CLI's own options, as the overrides it would add (so run.json records them the same way).
+  std::vector<std::string> extra;
+  if (frames) extra.push_back("/render/frames=" + std::to_string(*frames));
+  if (width) extra.push_back("/render/width=" + std::to_string(*width));
+  if (height) extra.push_back("/render/height=" + std::to_string(*height));
+  if (hud) extra.push_back(std::string("/render/hud=") + (*hud ? "true" : "false"));
+  if (method) extra.push_back("/simulation/method=\"" + *method + "\"");
+  app::RunOptions ro;
+  ro.out = out;
+  ro.backend = backend;
+  ro.images = images;
+  ro.quiet = quiet;
+  ro.overrides = s.overrides;
+  ro.overrides.insert(ro.overrides.end(), extra.begin(), extra.end());
+  ro.command_line =
+      "python: softcontact.run(" + (s.path.empty() ? std::string("<dict>") : s.path) + ", out=" + out + ")";
+  int code = 0;
+  {
+    py::gil_scoped_release nogil;
+    const auto scene = softcontact_py::reload(s, extra);
+    ro.methods = {scene->world.response.method};
+    code = app::run_scene(*scene, ro);
+  }
+  if (code != 0)
+    throw std::runtime_error("softcontact.run: the run in " + out +
+                             " failed or was interrupted (its message is above; run.json says which)");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(softcontact, m) {
+  m.doc() =
+      "softcontact: collision response between deformable tissues (stages 1-4 of the paper), "
+      "scene files, off-screen rendering.\n\n"
+      "Every array returned is a NumPy copy the caller owns. World.step releases the GIL.";
+  m.attr("__version__") = app::version();
+  py::register_exception<sim::InputError>(m, "SceneError", PyExc_ValueError);
+  py::register_exception<sim::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
+  py::register_exception<app::OutputError>(m, "OutputError", PyExc_OSError);
+
+  py::class_<PyScene>(m, "Scene", "A validated scene (load it with softcontact.load_scene).")
+      .def_property_readonly("name", [](const PyScene& s) { return s.scene->name; })
+      .def_property_readonly("description", [](const PyScene& s) { return s.scene->description; })
+      .def_property_readonly(
+          "path", [](const PyScene& s) { return s.path; }, "The scene file ('' for a dict).")
+      .def_property_readonly(
+          "overrides", [](const PyScene& s) { return s.overrides; },
+          "The overrides applied, as POINTER=VALUE strings (as --set takes them).")
+      .def_property_readonly(
+          "dt", [](const PyScene& s) { return s.scene->world.dt; }, "Time step, s.")
+      .def_property_readonly(
+          "duration", [](const PyScene& s) { return s.scene->duration; }, "Simulated time, s.")
+      .def_property_readonly(
+          "steps", [](const PyScene& s) { return s.scene->run_steps(); }, "Steps of a rendered run of this scene.")
+      .def_property_readonly(
+          "frames", [](const PyScene& s) { return s.scene->frames(); }, "Frames of a rendered run.")
+      .def_property_readonly(
+          "steps_per_frame", [](const PyScene& s) { return s.scene->steps_per_frame(); },
+          "Steps between two frames: round(1 / (fps dt)).")
+      .def_property_readonly(
+          "method", [](const PyScene& s) { return sim::method_name(s.scene->world.response.method); },
+          "The response method: paper, intersected, linear or exponential.")
+      .def_property_readonly(
+          "body_names",
+          [](const PyScene& s) {
+            std::vector<std::string> n;
+            for (const auto& b : s.scene->bodies) n.push_back(b.name);
+            return n;
+          },
+          "Body names, in index order.")
+      .def_property_readonly(
+          "has_probe", [](const PyScene& s) { return s.scene->probe.has_value(); }, "Whether the scene has a probe.")
+      .def_property_readonly(
+          "document",
+          [](const PyScene& s) { return py::module_::import("json").attr("loads")(s.scene->normalized.dump()); },
+          "The validated document with every default filled in (a dict; it loads as the same scene).")
+      .def("__repr__", [](const PyScene& s) {
+        return "<softcontact.Scene '" + s.scene->name + "': " + std::to_string(s.scene->bodies.size()) + " bodies, " +
+               std::to_string(s.scene->run_steps()) + " steps of " + std::to_string(s.scene->world.dt) + " s>";
+      });
+
+  m.def("load_scene", &load, "source"_a, "overrides"_a = py::none(), "base_dir"_a = py::none(),
+        "load_scene(source, overrides=None, base_dir=None) -> Scene\n\n"
+        "source: a scene file's path (or a run.json), a dict holding a scene document, or a Scene to load again.\n"
+        "overrides: {'/simulation/dt': 5e-4, ...} (values as JSON; None removes the key) or ['/simulation/dt=5e-4'], "
+        "applied as the CLI's --set.\nbase_dir: where a dict's relative mesh and path files are (default: the "
+        "working directory).\nRaises SceneError (a ValueError) with the CLI's one-line message: file, JSON pointer, "
+        "what was expected.");
+
+  py::class_<sim::ProbePath>(m, "ProbePath", "A probe path: keyframes, interpolation, looping (the scene's own class).")
+      .def(
+          "position", [](const sim::ProbePath& p, double t) { return softcontact_py::vec3_array(p.position(t)); },
+          "t"_a, "Position at time t (m).")
+      .def(
+          "velocity", [](const sim::ProbePath& p, double t) { return softcontact_py::vec3_array(p.velocity(t)); },
+          "t"_a, "Velocity at time t (m/s): the interpolant's exact derivative.")
+      .def_property_readonly(
+          "keys",
+          [](const sim::ProbePath& p) {
+            py::array_t<double> a({static_cast<py::ssize_t>(p.keys().size()), py::ssize_t(4)});
+            for (size_t i = 0; i < p.keys().size(); ++i) {
+              a.mutable_at(i, 0) = p.keys()[i].t;
+              for (int c = 0; c < 3; ++c) a.mutable_at(i, c + 1) = p.keys()[i].p[c];
+            }
+            return a;
+          },
+          "(K, 4) float64 copy: rows t, x, y, z.")
+      .def_property_readonly(
+          "interp",
+          [](const sim::ProbePath& p) { return p.interp() == sim::Interp::Linear ? "linear" : "catmull_rom"; },
+          "'linear' or 'catmull_rom'.")
+      .def_property_readonly("loop", &sim::ProbePath::loop, "Whether the path repeats.");
+
+  py::class_<PyWorld>(m, "World",
+                      "World(scene, method=None): the scene's bodies, probe and pairs, ready to step.\n\n"
+                      "method: 'paper', 'intersected', 'linear' or 'exponential' (default: the scene's).\n"
+                      "Arrays returned are copies. Thread use: step() releases the GIL; readers wait for a "
+                      "running step; set_probe() may be called from any thread at any time.")
+      .def(py::init<const PyScene&, const std::optional<std::string>&>(), "scene"_a, "method"_a = py::none())
+      .def("step", &PyWorld::step, "n"_a = 1,
+           "step(n=1) -> dict: n time steps with the GIL released; returns the last step's report (t, step, "
+           "probe_force, n_colliding, n_border, n_stage4, max_depth, ..., ms: stage times). Ctrl-C stops "
+           "between steps. A NumericalError stops the world: stepping it again raises the same error.")
+      .def_property_readonly("t", &PyWorld::t, "Simulated time, s.")
+      .def_property_readonly("steps", &PyWorld::steps, "Steps done.")
+      .def_property_readonly("dt", &PyWorld::dt, "Time step, s.")
+      .def_property_readonly("method", &PyWorld::method, "The response method this world uses.")
+      .def_property_readonly("scene", &PyWorld::scene, py::return_value_policy::copy, "The Scene it was built from.")
+      .def_property_readonly("body_names", &PyWorld::body_names, "Body names, in index order.")
+      .def("state_hash", &PyWorld::state_hash, "FNV-1a over t and every body's positions and velocities (bits).")
+      .def("vertices", &PyWorld::vertices, "body"_a, "(V, 3) float64: current positions, m.")
+      .def("rest_vertices", &PyWorld::rest_vertices, "body"_a, "(V, 3) float64: rest positions, m.")
+      .def("tets", &PyWorld::tets, "body"_a, "(T, 4) int32: the tetrahedra's vertex indices.")
+      .def("faces", &PyWorld::faces, "body"_a, "(F, 3) int32: boundary triangles.")
+      .def("colliding", &PyWorld::colliding, "body"_a, "int32 vertex indices: the colliding points of the last step.")
+      .def("border", &PyWorld::border, "body"_a, "int32 vertex indices: stage 4's border points of the last step.")
+      .def("stage4", &PyWorld::stage4, "body"_a, "int32 vertex indices: points stage 4 gave a force, last step.")
+      .def("depths", &PyWorld::depths, "body"_a, "float64 per colliding point: penetration depth, m.")
+      .def("response_forces", &PyWorld::response_forces, "body"_a,
+           "(V, 3) float64: the response force on each vertex after stages 2-4 of the last step, N.")
+      .def_property_readonly("feedback_force", &PyWorld::feedback_force,
+                             "(3,) float64: the probe's haptic feedback force of the last step, N.")
+      .def_property_readonly("report", &PyWorld::report, "The last step's report (as step() returns it).")
+      .def_property_readonly("stage_times", &PyWorld::stage_times, "The last step's stage times, ms.")
+      .def_property_readonly("has_probe", &PyWorld::has_probe, "Whether the scene has a probe.")
+      .def_property_readonly("probe_radius", &PyWorld::probe_radius, "The probe's radius, m.")
+      .def_property(
+          "probe_position", &PyWorld::probe_position, [](PyWorld& w, py::handle p) { w.set_probe(p, py::none()); },
+          "Get: where the probe is now (m). Set: where the next step moves it; the velocity of eq. (1) is then "
+          "the backward difference (p - now) / dt. A step with no new position leaves the probe there, at rest.")
+      .def("set_probe", &PyWorld::set_probe, "position"_a, "velocity"_a = py::none(),
+           "set_probe(position, velocity=None): the next step moves the probe to position (m) with velocity "
+           "(m/s; default: the backward difference). From then on the probe follows the script, not its path.")
+      .def("set_probe_path", &PyWorld::set_probe_path, "keys"_a, "interp"_a = "linear", "loop"_a = false,
+           "set_probe_path(keys, interp='linear', loop=False): keys a (K, 4) array of rows t, x, y, z (s, m) or a "
+           "CSV file 't,x,y,z'; interp 'linear' or 'catmull_rom'. The probe jumps to the path at the current time.")
+      .def_property_readonly("probe_path", &PyWorld::probe_path, "The probe's path (a copy).")
+      .def("__repr__", [](const PyWorld& w) {
+        return "<softcontact.World '" + w.scene().scene->name + "' (" + w.method() + "): t = " + std::to_string(w.t()) +
+               " s>";
+      });
+
+  m.def("render", &render_world, "world"_a, "width"_a = py::none(), "height"_a = py::none(), "hud"_a = py::none(),
+        "backend"_a = "osmesa",
+        "render(world, width=None, height=None, hud=None, backend='osmesa') -> (H, W, 4) uint8\n\n"
+        "The world's current state drawn by the CLI's renderer (defaults: the scene's render block). Rows top "
+        "down. The GIL is released while drawing.");
+  m.def("run", &run, "scene"_a, "out"_a, "frames"_a = py::none(), "width"_a = py::none(), "height"_a = py::none(),
+        "hud"_a = py::none(), "method"_a = py::none(), "images"_a = true, "quiet"_a = true, "backend"_a = "osmesa",
+        "overrides"_a = py::none(),
+        "run(scene, out, frames=None, width=None, height=None, hud=None, method=None, images=True, quiet=True, "
+        "backend='osmesa', overrides=None)\n\n"
+        "What `softcontact run` does: frames, forces.csv and run.json in out. scene: a Scene, a path or a dict. "
+        "Raises SceneError for a bad scene, RuntimeError if the run fails.");
+
+  // The renderer's thread and GL context go before the interpreter does.
+  py::module_::import("atexit").attr("register")(py::cpp_function([] {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lk(g_render_m);
+    g_render.reset();
+  }));
+}
