@@ -14,6 +14,9 @@
 #include "sim/scene.hpp"
 #include "study.hpp"
 #include "version.hpp"
+#ifdef SOFTCONTACT_HAVE_RENDER
+#include "render/video_encoder.hpp"
+#endif
 
 #ifndef SOFTCONTACT_SOURCE_DIR
 #define SOFTCONTACT_SOURCE_DIR "."
@@ -172,7 +175,9 @@ int main(int argc, char** argv) {
                   "threads for the FEM solve (bitwise the same result for any count; default: the "
                   "scene's simulation.solver.threads, 1)")
         ->check(CLI::Range(1, 64));
-    c->add_flag("--no-images", no_images, "simulate and write CSV/JSON only");
+    c->add_flag("--no-images", no_images, "no PNG frames (with --video: the video only; else CSV/JSON only)");
+    c->add_option("--video", ro.video, "also encode the frames with ffmpeg: FILE.mp4 | FILE.webm | FILE.gif");
+    c->add_option("--vtk", ro.vtk, "also write the bodies and the probe as a ParaView series: DIR/series.pvd");
     c->add_flag("-q,--quiet", ro.quiet, "no progress output");
     c->add_flag("--resume", ro.resume,
                 "continue the interrupted run in --out from its last complete frame (same command line)");
@@ -333,6 +338,14 @@ int main(int argc, char** argv) {
       if (*demo) {
         file = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json";
         ro.out = demo_out;
+      }
+      // Before the scene loads: a missing ffmpeg or a bad path is one line, before any work.
+      if (!ro.video.empty()) {
+#ifdef SOFTCONTACT_HAVE_RENDER
+        (void)render::VideoEncoder::check(ro.video);
+#else
+        throw sim::InputError("--video: this build has no renderer");
+#endif
       }
       if (frames > 0) sets.push_back("/render/frames=" + std::to_string(frames));
       if (width > 0) sets.push_back("/render/width=" + std::to_string(width));

@@ -2,6 +2,7 @@
 
 #include "run_support.hpp"
 #include "version.hpp"
+#include "writers/vtk_series.hpp"
 
 #include <unistd.h>
 
@@ -26,6 +27,7 @@
 #include "render/png_writer.hpp"
 #include "render/render_thread.hpp"
 #include "render/renderer.hpp"
+#include "render/video_encoder.hpp"
 #endif
 
 namespace app {
@@ -56,6 +58,9 @@ class Run {
   Run(const sim::Scene& s, const RunOptions& o) : scene(s), opt(o), out(o.out) {}
 
   int execute() {
+    if (opt.resume && !opt.video.empty())
+      throw sim::InputError("--video: not with --resume (a video is encoded in one go; run again without --resume)");
+    if (opt.resume && !opt.vtk.empty()) throw sim::InputError("--vtk: not with --resume (run again without --resume)");
     if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
     if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
     prepare_output();
@@ -91,6 +96,7 @@ class Run {
   }
 
  private:
+  bool drawing() const { return opt.images || !opt.video.empty(); }  // PNG frames, a video, or both
   // The folder, the run's signature and the resume marker; with --resume, how many frames are kept.
   void prepare_output() {
     std::error_code ec;
@@ -180,6 +186,10 @@ class Run {
   // One track a method, and the forces CSVs' headers.
   void start_tracks() {
     for (auto m : opt.methods) tracks.push_back(std::make_unique<Track>(scene, m));
+    for (auto& tr : tracks)  // a comparison: one series a method, in a folder of its own
+      if (!opt.vtk.empty())
+        vtk.push_back(
+            std::make_unique<VtkSeries>(opt.compare ? (fs::path(opt.vtk) / tr->name).string() : opt.vtk, scene));
     dt = scene.world.dt;
     frames = scene.frames();
     spf = scene.steps_per_frame();
@@ -199,16 +209,20 @@ class Run {
   // on the writer's.
   void start_frames() {
 #ifdef SOFTCONTACT_HAVE_RENDER
-    if (opt.images) {
+    if (drawing()) {
       writer = std::make_unique<render::PngWriter>(4);
       renderer = std::make_unique<render::RenderThread>(opt.backend);
       static_cast<sim::DrawOptions&>(ro) = scene.render;
       // Comparisons: a near-square grid, so each panel keeps the scene's aspect ratio (2×2 for four).
       const int n = static_cast<int>(opt.methods.size());
       ro.columns = n <= 2 ? n : static_cast<int>(std::ceil(std::sqrt(double(n))));
+      if (!opt.video.empty()) {
+        video = std::make_unique<render::VideoEncoder>(opt.video, ro.width, ro.height, scene.render.fps);
+        writer->set_video(video.get());
+      }
     }
 #else
-    if (opt.images) throw sim::InputError("this build has no renderer: use --no-images");
+    if (drawing()) throw sim::InputError("this build has no renderer: use --no-images (and no --video)");
 #endif
   }
 
@@ -262,10 +276,12 @@ class Run {
 
   // The frame's snapshots and its render job; a replayed frame (--resume) only fixes the camera.
   void draw_frame(int f, bool replay) {
+    for (size_t i = 0; i < vtk.size() && !replay; ++i)
+      if (tracks[i]->failed.empty()) vtk[i]->write_frame(f, sim::make_snapshot(tracks[i]->world, tracks[i]->last));
 #ifndef SOFTCONTACT_HAVE_RENDER
     (void)f, (void)replay;
 #else
-    if (opt.images && !(replay && camera)) {
+    if (drawing() && !(replay && camera)) {
       std::vector<sim::FrameSnapshot> snaps;  // the render job's own copy of the state
       for (auto& tr : tracks) {
         snaps.push_back(sim::make_snapshot(tr->world, tr->last));
@@ -283,8 +299,9 @@ class Run {
           panels[i].hud = tracks[i]->history.hud(scene.name, tracks[i]->name);
         }
         // render_ms is written by the render thread only, and read after its finish().
-        renderer->post([snaps = std::move(snaps), panels = std::move(panels), path = (out / frame_name(f)).string(),
-                        ro = &ro, writer = writer.get(), render_ms = &render_ms](render::Renderer& R) mutable {
+        renderer->post([snaps = std::move(snaps), panels = std::move(panels),
+                        path = opt.images ? (out / frame_name(f)).string() : std::string(), ro = &ro,
+                        writer = writer.get(), render_ms = &render_ms](render::Renderer& R) mutable {
           for (size_t i = 0; i < panels.size(); ++i) panels[i].frame = &snaps[i];
           const auto r0 = Clock::now();
           render::Image img = writer->spare();
@@ -312,6 +329,13 @@ class Run {
         if (error.empty()) error = std::string("output: ") + e.what();
       }
       encode_ms = writer->encode_ms();
+      if (video) {  // the frames drawn so far, also after an interruption or a numerical failure
+        try {
+          video->finish();
+        } catch (const std::runtime_error& e) {
+          if (error.empty()) error = std::string("output: ") + e.what();
+        }
+      }
     }
 #endif
   }
@@ -416,7 +440,11 @@ class Run {
       j["frames_written"] = opt.images ? resume_from + written : 0;
       j["frames_planned"] = frames;
       j["steps_planned"] = steps;
-      j["backend"] = opt.images ? opt.backend : "none";
+      j["backend"] = drawing() ? opt.backend : "none";
+#ifdef SOFTCONTACT_HAVE_RENDER
+      if (video) j["video"] = {{"file", opt.video}, {"frames", video->frames()}, {"fps", scene.render.fps}};
+#endif
+      if (!vtk.empty()) j["vtk"] = vtk.size() == 1 ? json(vtk[0]->pvd()) : json(opt.vtk);
       if (!error.empty()) j["error"] = error;
       if (opt.compare || tracks.size() > 1) j["methods"] = methods;
       if (haptic) j["haptic"] = methods[0]["haptic"];
@@ -472,11 +500,14 @@ class Run {
   std::string signature;
   int resume_from = 0;
   std::vector<std::unique_ptr<Track>> tracks;
+  std::vector<std::unique_ptr<VtkSeries>> vtk;  // --vtk: one series a track
   double dt = 0;
   int frames = 0, spf = 0, steps = 0;
   bool haptic = false;
 #ifdef SOFTCONTACT_HAVE_RENDER
-  // The render thread is destroyed first (declared last), as its jobs push to the writer.
+  // The render thread is destroyed first (declared last), as its jobs push to the writer, which
+  // feeds the video.
+  std::unique_ptr<render::VideoEncoder> video;
   std::unique_ptr<render::PngWriter> writer;
   std::unique_ptr<render::RenderThread> renderer;
   render::RenderOptions ro;

@@ -19,7 +19,9 @@ struct RunOptions {
   std::string backend = "osmesa";
   std::vector<sim::Method> methods;  // one = `run`, several = `compare`
   bool compare = false;
-  bool images = true;  // false: simulate and write CSV/JSON only
+  bool images = true;  // false: no PNG frames (with no video either: simulate and write CSV/JSON only)
+  std::string video;   // .mp4/.webm/.gif: the frames encoded by ffmpeg (render/video_encoder.hpp)
+  std::string vtk;     // a folder: the bodies as a ParaView time series (app/writers/vtk_series.hpp)
   bool quiet = false;
   bool resume = false;  // continue the interrupted run in `out` from its last complete frame
   int threads_hint = 0;

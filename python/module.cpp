@@ -14,6 +14,7 @@
 #include "python/world.hpp"
 #include "render/render_thread.hpp"
 #include "render/renderer.hpp"
+#include "render/video_encoder.hpp"
 
 namespace py = pybind11;
 using namespace pybind11::literals;
@@ -111,7 +112,7 @@ py::array_t<uint8_t> render_world(const PyWorld& w, std::optional<int> width, st
 
 void run(py::handle source, const std::string& out, std::optional<int> frames, std::optional<int> width,
          std::optional<int> height, std::optional<bool> hud, std::optional<std::string> method, bool images, bool quiet,
-         const std::string& backend, py::handle overrides) {
+         const std::string& backend, py::handle overrides, const std::string& video, const std::string& vtk) {
   PyScene s = load(source, overrides, py::none());
   // The CLI's own options, as the overrides it would add (so run.json records them the same way).
   std::vector<std::string> extra;
@@ -125,6 +126,9 @@ void run(py::handle source, const std::string& out, std::optional<int> frames, s
   ro.backend = backend;
   ro.images = images;
   ro.quiet = quiet;
+  ro.video = video;
+  ro.vtk = vtk;
+  if (!video.empty()) render::VideoEncoder::check(video);  // before any work, as the CLI
   ro.overrides = s.overrides;
   ro.overrides.insert(ro.overrides.end(), extra.begin(), extra.end());
   ro.command_line =
@@ -249,7 +253,8 @@ PYBIND11_MODULE(softcontact, m) {
       .def("faces", &PyWorld::faces, "body"_a, "(F, 3) int32: boundary triangles.")
       .def("colliding", &PyWorld::colliding, "body"_a, "int32 vertex indices: the colliding points of the last step.")
       .def("border", &PyWorld::border, "body"_a, "int32 vertex indices: stage 4's border points of the last step.")
-      .def("stage4", &PyWorld::stage4, "body"_a, "int32 vertex indices: points stage 4 gave a force, last step.")
+      .def("stage4", &PyWorld::stage4, "body"_a,
+           "int32 vertex indices: points stage 4 gave a force, last step, in the order it visited them.")
       .def("depths", &PyWorld::depths, "body"_a, "float64 per colliding point: penetration depth, m.")
       .def("response_forces", &PyWorld::response_forces, "body"_a,
            "(V, 3) float64: the response force on each vertex after stages 2-4 of the last step, N.")
@@ -282,10 +287,11 @@ PYBIND11_MODULE(softcontact, m) {
         "down. The GIL is released while drawing.");
   m.def("run", &run, "scene"_a, "out"_a, "frames"_a = py::none(), "width"_a = py::none(), "height"_a = py::none(),
         "hud"_a = py::none(), "method"_a = py::none(), "images"_a = true, "quiet"_a = true, "backend"_a = "osmesa",
-        "overrides"_a = py::none(),
+        "overrides"_a = py::none(), "video"_a = "", "vtk"_a = "",
         "run(scene, out, frames=None, width=None, height=None, hud=None, method=None, images=True, quiet=True, "
-        "backend='osmesa', overrides=None)\n\n"
-        "What `softcontact run` does: frames, forces.csv and run.json in out. scene: a Scene, a path or a dict. "
+        "backend='osmesa', overrides=None, video='', vtk='')\n\n"
+        "What `softcontact run` does: frames, forces.csv and run.json in out. scene: a Scene, a path or a dict; "
+        "video: FILE.mp4|.webm|.gif encoded by ffmpeg; vtk: a folder for the ParaView series. "
         "Raises SceneError for a bad scene, RuntimeError if the run fails.");
 
   // The renderer's thread and GL context go before the interpreter does.

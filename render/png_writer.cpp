@@ -1,5 +1,7 @@
 #include "png_writer.hpp"
 
+#include "video_encoder.hpp"
+
 #include "sim/base/types.hpp"
 
 namespace render {
@@ -50,7 +52,8 @@ void PngWriter::run() {
     const auto t0 = sim::Clock::now();
     std::exception_ptr e;
     try {
-      write_png(job.first, job.second);
+      if (!job.first.empty()) write_png(job.first, job.second);
+      if (video_) video_->write(job.second);
     } catch (...) { e = std::current_exception(); }
     const double ms = sim::ms_between(t0);
     l.lock();
@@ -60,7 +63,7 @@ void PngWriter::run() {
       if (!err_) err_ = e;
       q_.clear();
     } else {
-      ++written_;
+      written_ += !job.first.empty();
       if (spare_.size() <= cap_) spare_.push_back(std::move(job.second));
     }
     cv_.notify_all();

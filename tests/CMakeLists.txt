@@ -46,6 +46,13 @@ add_test(NAME Study.PlanRunBySbatchArrayMatchesOneMachine
     ${PROJECT_SOURCE_DIR})
 set_tests_properties(Study.PlanRunBySbatchArrayMatchesOneMachine PROPERTIES TIMEOUT 600)
 
+# --video read back by ffprobe (tests/video.sh).
+if(TARGET render)
+  add_test(NAME Video.FfprobeReadsTheVideos
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/video.sh $<TARGET_FILE_DIR:softcontact> ${PROJECT_SOURCE_DIR}/scenes)
+  set_tests_properties(Video.FfprobeReadsTheVideos PROPERTIES TIMEOUT 600)
+endif()
+
 # The Python module with pytest, by Debian's Python (tests/python): against the CLI it wraps.
 if(TARGET softcontact_python)
   add_test(NAME Python.ModuleMatchesTheCli

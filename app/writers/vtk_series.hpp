@@ -1,0 +1,37 @@
+// A run as a ParaView time series: per frame one .vtu a body (its deformed tets, with point data
+// colliding / border / stage4 flags as UInt8 0/1, the response force in N, the displacement from
+// rest in m) and the probe as a triangulated sphere; a .pvd collection names them by time, one part
+// a body and the probe last. VTK XML, raw appended Float64/Int64 data, little endian; every file
+// written atomically, the .pvd again after each frame (an interrupted run leaves a usable series).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "sim/scene.hpp"
+#include "sim/snapshot.hpp"
+
+namespace app {
+
+class VtkSeries {
+ public:
+  // dir: created if missing. The bodies' rest meshes (world space) and tets come from the scene.
+  VtkSeries(std::string dir, const sim::Scene& scene);
+  void write_frame(int frame, const sim::FrameSnapshot& snap);
+  const std::string& pvd() const { return pvd_; }
+
+ private:
+  std::string dir_, pvd_;
+  std::vector<sim::TetMesh> rest_;
+  std::vector<std::string> names_;
+  std::string collection_;  // the .pvd's DataSet lines so far
+};
+
+// The .vtu text of one body: points x (#V×3), tets T (#T×4), flags and fields per point
+// (empty force / displacement: zeros). Exposed for the tests.
+std::string vtu_tets(const sim::MatX3& x, const sim::MatX4i& T, const std::vector<int>& colliding,
+                     const std::vector<int>& border, const std::vector<int>& stage4, const sim::MatX3& force,
+                     const sim::MatX3& displacement, double t);
+// A sphere of `radius` at `centre` as triangles (.vtu).
+std::string vtu_sphere(const sim::Vec3& centre, double radius, double t);
+
+}  // namespace app
