@@ -107,8 +107,10 @@ void World::set_probe(Probe p) {
 
 void World::drive_probe(const Vec3& position, const Vec3& velocity) {
   if (!has_probe_) throw InputError("drive_probe: the scene has no probe");
-  if (!position.allFinite()) throw InputError("drive_probe: position: expected finite numbers");
-  if (!velocity.allFinite()) throw InputError("drive_probe: velocity: expected finite numbers");
+  // std::isfinite, not allFinite(): inf − inf would raise FE_INVALID where traps are on (tests).
+  auto finite = [](const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); };
+  if (!finite(position)) throw InputError("drive_probe: position: expected finite numbers");
+  if (!finite(velocity)) throw InputError("drive_probe: velocity: expected finite numbers");
   probe_driven_ = drive_pending_ = true;
   drive_pos_ = position;
   drive_vel_ = velocity;

@@ -98,7 +98,7 @@ struct HapticSample {
 
 // A body's contact output of its last step (what a frame shows).
 struct BodyContact {
-  std::vector<int> colliding, border, stage4;  // ascending vertex lists
+  std::vector<int> colliding, border, stage4;  // vertex lists: colliding, border ascending; stage4 as visited
   std::vector<double> depth;                   // per colliding point (m)
   MatX3 response;                              // #V×3 total response force (N)
 };

@@ -444,3 +444,34 @@ TEST(World, Stage4BudgetUsesTheBodysOwnPointCount) {
   }
   EXPECT_GT(checked, 10);
 }
+
+// A probe driven from outside with its path's own position and derivative is the scripted run,
+// bit for bit; without a new position it rests; bad drives are refused.
+TEST(World, ADrivenProbeReproducesTheScriptedPathAndRestsWhenNotMoved) {
+  const Scene sc = load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json", {});
+  World scripted = build_world(sc), driven = build_world(sc);
+  const ProbePath& path = sc.probe->path;
+  int contact = 0;
+  for (int k = 0; k < 420; ++k) {
+    const double t1 = driven.time() + driven.config().dt;
+    driven.drive_probe(path.position(t1), path.velocity(t1));
+    const StepReport a = scripted.step(), b = driven.step();
+    ASSERT_EQ(a.probe_force, b.probe_force) << "step " << k;
+    contact = std::max(contact, a.n_colliding);
+  }
+  EXPECT_GT(contact, 0);
+  EXPECT_EQ(scripted.state_hash(), driven.state_hash());
+  EXPECT_TRUE(driven.probe_driven());
+
+  const Vec3 p = driven.probe_position();
+  driven.step();
+  EXPECT_EQ(driven.probe_position(), p);  // no new position: it stays
+  EXPECT_THROW(driven.drive_probe(Vec3(NAN, 0, 0), Vec3::Zero()), InputError);
+  EXPECT_THROW(driven.drive_probe(p, Vec3(0, INFINITY, 0)), InputError);
+  driven.set_probe(*sc.probe);  // back on its path, at the current time
+  EXPECT_FALSE(driven.probe_driven());
+  EXPECT_EQ(driven.probe_position(), path.position(driven.time()));
+
+  World no_probe = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json", {}));
+  EXPECT_THROW(no_probe.drive_probe(Vec3::Zero(), Vec3::Zero()), InputError);
+}

@@ -57,6 +57,7 @@ def test_a_probe_driven_along_the_scene_path_gives_the_scripted_forces():
     assert contact > 0
     assert worst <= 1e-12
     np.testing.assert_array_equal(scripted.probe_position, driven.probe_position)
+    assert scripted.state_hash() == driven.state_hash()
 
 
 def test_probe_position_setter_uses_the_backward_difference_and_then_rests():
