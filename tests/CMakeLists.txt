@@ -65,6 +65,6 @@ endif()
 if(TARGET render)
   add_test(NAME Readme.HowTosRunAsWritten
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_examples.sh ${PROJECT_SOURCE_DIR}/README.md
-      $<TARGET_FILE_DIR:softcontact> ${PROJECT_SOURCE_DIR}/scenes)
+      $<TARGET_FILE_DIR:softcontact> ${PROJECT_SOURCE_DIR}/scenes $<IF:$<TARGET_EXISTS:softcontact_python>,python,no-python>)
   set_tests_properties(Readme.HowTosRunAsWritten PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
