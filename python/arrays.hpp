@@ -23,15 +23,11 @@ py::array_t<typename Mat::Scalar> copy_rows(const Mat& M) {
   return a;
 }
 
-inline py::array_t<int32_t> copy_indices(const std::vector<int>& v) {
-  py::array_t<int32_t> a(static_cast<py::ssize_t>(v.size()));
-  if (!v.empty()) std::memcpy(a.mutable_data(), v.data(), sizeof(int32_t) * v.size());
-  return a;
-}
-
-inline py::array_t<double> copy_vec(const std::vector<double>& v) {
-  py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
-  if (!v.empty()) std::memcpy(a.mutable_data(), v.data(), sizeof(double) * v.size());
+// (n,) copy of a vector (int → int32 indices, double → float64).
+template <class T>
+py::array_t<T> copy_vector(const std::vector<T>& v) {
+  py::array_t<T> a(static_cast<py::ssize_t>(v.size()));
+  if (!v.empty()) std::memcpy(a.mutable_data(), v.data(), sizeof(T) * v.size());
   return a;
 }
 

@@ -50,7 +50,8 @@ std::vector<std::string> override_list(py::handle o) {
   }
 }
 
-PyScene load(py::handle source, py::handle overrides, py::handle base_dir) {
+// Where a scene comes from and its overrides, not yet parsed.
+PyScene source_of(py::handle source, py::handle overrides, py::handle base_dir) {
   PyScene s;
   s.overrides = override_list(overrides);
   if (py::isinstance<PyScene>(source)) {
@@ -69,6 +70,11 @@ PyScene load(py::handle source, py::handle overrides, py::handle base_dir) {
   } else {
     throw py::value_error("source: expected a scene file's path, a scene dict or a Scene");
   }
+  return s;
+}
+
+PyScene load(py::handle source, py::handle overrides, py::handle base_dir) {
+  PyScene s = source_of(source, overrides, base_dir);
   {
     py::gil_scoped_release nogil;  // meshing a procedural body can take seconds
     s.scene = softcontact_py::reload(s);
@@ -113,7 +119,8 @@ py::array_t<uint8_t> render_world(const PyWorld& w, std::optional<int> width, st
 void run(py::handle source, const std::string& out, std::optional<int> frames, std::optional<int> width,
          std::optional<int> height, std::optional<bool> hud, std::optional<std::string> method, bool images, bool quiet,
          const std::string& backend, py::handle overrides, const std::string& video, const std::string& vtk) {
-  PyScene s = load(source, overrides, py::none());
+  // Parsed once, below, with the CLI's extra settings (as the CLI loads it).
+  const PyScene s = source_of(source, overrides, py::none());
   // The CLI's own options, as the overrides it would add (so run.json records them the same way).
   std::vector<std::string> extra;
   if (frames) extra.push_back("/render/frames=" + std::to_string(*frames));

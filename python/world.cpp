@@ -138,25 +138,11 @@ py::array_t<int32_t> PyWorld::faces(py::handle body) const {
   return copy_rows(*world_.bodies()[i]->faces);  // rest data: immutable after add_body
 }
 py::array_t<int32_t> PyWorld::colliding(py::handle body) const {
-  const int i = body_index(body);
-  auto lk = lock();
-  return copy_indices(world_.bodies()[i]->contact.colliding);
+  return contact_copy(body, &sim::BodyContact::colliding);
 }
-py::array_t<int32_t> PyWorld::border(py::handle body) const {
-  const int i = body_index(body);
-  auto lk = lock();
-  return copy_indices(world_.bodies()[i]->contact.border);
-}
-py::array_t<int32_t> PyWorld::stage4(py::handle body) const {
-  const int i = body_index(body);
-  auto lk = lock();
-  return copy_indices(world_.bodies()[i]->contact.stage4);
-}
-py::array_t<double> PyWorld::depths(py::handle body) const {
-  const int i = body_index(body);
-  auto lk = lock();
-  return copy_vec(world_.bodies()[i]->contact.depth);
-}
+py::array_t<int32_t> PyWorld::border(py::handle body) const { return contact_copy(body, &sim::BodyContact::border); }
+py::array_t<int32_t> PyWorld::stage4(py::handle body) const { return contact_copy(body, &sim::BodyContact::stage4); }
+py::array_t<double> PyWorld::depths(py::handle body) const { return contact_copy(body, &sim::BodyContact::depth); }
 py::array_t<double> PyWorld::response_forces(py::handle body) const {
   const int i = body_index(body);
   auto lk = lock();

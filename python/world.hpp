@@ -10,6 +10,7 @@
 #include <mutex>
 #include <optional>
 
+#include "python/arrays.hpp"
 #include "python/scene.hpp"
 #include "render/force_history.hpp"
 #include "sim/snapshot.hpp"
@@ -59,6 +60,13 @@ class PyWorld {
  private:
   std::unique_lock<std::mutex> lock() const;  // the world's mutex, waited for without the GIL
   int body_index(py::handle body) const;
+  // A copy of one of a body's last-step contact lists, read under the world's lock.
+  template <class T>
+  py::array_t<T> contact_copy(py::handle body, std::vector<T> sim::BodyContact::*list) const {
+    const int i = body_index(body);
+    auto lk = lock();
+    return copy_vector(world_.bodies()[i]->contact.*list);
+  }
   void require_probe(const char* what) const;
   void apply_drive();  // under the world's mutex, before a step
 
