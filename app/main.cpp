@@ -178,6 +178,9 @@ int main(int argc, char** argv) {
     c->add_flag("--no-images", no_images, "no PNG frames (with --video: the video only; else CSV/JSON only)");
     c->add_option("--video", ro.video, "also encode the frames with ffmpeg: FILE.mp4 | FILE.webm | FILE.gif");
     c->add_option("--vtk", ro.vtk, "also write the bodies and the probe as a ParaView series: DIR/series.pvd");
+    c->add_option("--sheet", ro.sheet, "also a contact sheet FILE.png: chosen frames (rows) x methods, labelled");
+    c->add_option("--sheet-frames", ro.sheet_frames, "the sheet's frames, 0-based, comma-separated (default: four)")
+        ->delimiter(',');
     c->add_flag("-q,--quiet", ro.quiet, "no progress output");
     c->add_flag("--resume", ro.resume,
                 "continue the interrupted run in --out from its last complete frame (same command line)");
@@ -346,6 +349,17 @@ int main(int argc, char** argv) {
 #else
         throw sim::InputError("--video: this build has no renderer");
 #endif
+      }
+      if (!ro.sheet_frames.empty() && ro.sheet.empty())
+        throw sim::InputError("--sheet-frames: expected --sheet FILE.png as well");
+      if (!ro.sheet.empty()) {
+        namespace fs = std::filesystem;
+        const fs::path sp(ro.sheet);
+        std::error_code ec;
+        if (sp.extension() != ".png")
+          throw sim::InputError("--sheet " + ro.sheet + ": expected a file name ending in .png");
+        if (!fs::is_directory(sp.parent_path().empty() ? fs::path(".") : sp.parent_path(), ec))
+          throw sim::InputError("--sheet " + ro.sheet + ": expected an existing folder for it");
       }
       if (frames > 0) sets.push_back("/render/frames=" + std::to_string(frames));
       if (width > 0) sets.push_back("/render/width=" + std::to_string(width));

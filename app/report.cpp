@@ -8,6 +8,7 @@
 
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
+#include "sim/base/atomic_file.hpp"
 #include "render/png_writer.hpp"
 #endif
 
@@ -52,7 +53,14 @@ const render::Rgb kPalette[10] = {
 void write_plot(const std::string& backend, const render::Plot& pl, const std::filesystem::path& file) {
   auto ctx = render::create_context(backend);
   render::Renderer renderer(*ctx);
-  render::write_png(file.string(), renderer.plot(pl, 1200, 700));
+  write_plot_files(pl, file, renderer.plot(pl, 1200, 700));
+}
+
+void write_plot_files(const render::Plot& pl, const std::filesystem::path& png, const render::Image& img) {
+  render::write_png(png.string(), img);
+  std::filesystem::path svg = png;
+  svg.replace_extension(".svg");
+  sim::write_file_atomic(svg.string(), render::plot_svg(pl, img.width, img.height));
 }
 #endif
 

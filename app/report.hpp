@@ -18,8 +18,11 @@ std::string today();              // UTC, YYYY-MM-DD
 #ifdef SOFTCONTACT_HAVE_RENDER
 extern const render::Rgb kPalette[10];  // ten: one per study knob, none repeated
 constexpr size_t kColors = 10;
-// The plot at 1200 × 700 px as a PNG, through a context of its own on `backend`.
+// The plot at 1200 × 700 px as a PNG, through a context of its own on `backend`, and as an SVG
+// beside it (same name, .svg).
 void write_plot(const std::string& backend, const render::Plot& pl, const std::filesystem::path& file);
+// img (pl rasterised) to png, and pl as SVG of the same size beside it.
+void write_plot_files(const render::Plot& pl, const std::filesystem::path& png, const render::Image& img);
 #endif
 
 }  // namespace app

@@ -27,7 +27,44 @@ std::string frame_name(int f) {
   return name;
 }
 
-std::string csv_header() { return "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth\n"; }
+std::vector<int> pair_bodies(const sim::Scene& s) {
+  std::vector<char> in(s.bodies.size(), 0);
+  for (const auto& [a, b] : s.pairs)
+    if (b != sim::kProbe && b != a) in[a] = in[b] = 1;
+  std::vector<int> r;
+  for (size_t i = 0; i < in.size(); ++i)
+    if (in[i]) r.push_back(static_cast<int>(i));
+  return r;
+}
+
+std::string csv_header(const sim::Scene& s) {
+  std::string h = "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth,frame,px,py,pz";
+  for (int b : pair_bodies(s)) {
+    const std::string& n = s.bodies[b].name;
+    h += "," + n + "_fx," + n + "_fy," + n + "_fz";
+  }
+  return h + "\n";
+}
+
+sim::Vec3 net_response(const sim::World& w, int body) {
+  const sim::MatX3& R = w.bodies()[body]->contact.response;
+  return R.rows() > 0 ? sim::Vec3(R.colwise().sum().transpose()) : sim::Vec3::Zero();
+}
+
+std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<int>& bodies) {
+  const sim::Vec3& F = r.probe_force;
+  const sim::Vec3 p = w.has_probe() ? w.probe_position() : sim::Vec3::Zero();
+  char line[512];
+  std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g,%d,%.9g,%.9g,%.9g", r.t, F.x(), F.y(), F.z(),
+                F.norm(), r.n_colliding, r.n_border, r.n_stage4, r.max_depth, frame, p.x(), p.y(), p.z());
+  std::string row = line;
+  for (int b : bodies) {
+    const sim::Vec3 net = net_response(w, b);
+    std::snprintf(line, sizeof line, ",%.9g,%.9g,%.9g", net.x(), net.y(), net.z());
+    row += line;
+  }
+  return row + "\n";
+}
 
 void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const std::vector<analysis::Continuity>& cont,
                       const fs::path& out) {

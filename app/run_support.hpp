@@ -29,8 +29,9 @@ struct Track {
   std::string name;
   sim::World world;
   std::ostringstream csv;
-  std::vector<double> t, fmag;  // per step: time, |F|
-  std::vector<sim::Vec3> f;     // per step: feedback force (N)
+  std::vector<double> t, fmag;    // per step: time, |F|
+  std::vector<sim::Vec3> f;       // per step: feedback force (N)
+  std::vector<sim::Vec3> pair_f;  // per step: net contact force on the first pair body (N), see pair_bodies
   sim::StageTimes ms;
   double max_depth = 0, last_depth = 0, conservation = 0;
   long long nan_count = 0;
@@ -82,7 +83,13 @@ class Progress {
 std::string hex64(uint64_t h);
 nlohmann::json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, double total_ms);
 std::string frame_name(int f);  // frame_00042.png
-std::string csv_header();       // forces.csv's columns
+// forces.csv: one row per step. The probe's feedback force, the set sizes, the deepest point, the
+// frame the step is drawn in, the probe's position (0 without one) and, for each body in a
+// body–body pair (pair_bodies), the net contact response force on it.
+std::vector<int> pair_bodies(const sim::Scene& s);
+std::string csv_header(const sim::Scene& s);
+sim::Vec3 net_response(const sim::World& w, int body);  // Σ of the body's contact response forces (N)
+std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<int>& bodies);
 // force_continuity.csv of a comparison: one row a method.
 void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const std::vector<analysis::Continuity>& cont,
                       const std::filesystem::path& out);

@@ -1,5 +1,6 @@
 #include "runner.hpp"
 
+#include "report.hpp"
 #include "run_support.hpp"
 #include "version.hpp"
 #include "writers/vtk_series.hpp"
@@ -63,6 +64,7 @@ class Run {
     if (opt.resume && !opt.vtk.empty()) throw sim::InputError("--vtk: not with --resume (run again without --resume)");
     if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
     if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
+    sheet_frames = choose_sheet_frames();  // bad input: before anything is written
     prepare_output();
     start_tracks();
     start_frames();
@@ -75,6 +77,7 @@ class Run {
       for (int f = 0; f < frames && !stopped; ++f) {
         const bool replay = f < resume_from;  // --resume: this frame is on disk already
         // Every frame spf steps, the last what remains of the run (a run steps to its end).
+        frame_now = f;
         for (int k = 0; k < spf && steps_done < steps; ++k) {
           step_all();
           ++steps_done;
@@ -195,12 +198,13 @@ class Run {
     spf = scene.steps_per_frame();
     steps = scene.run_steps();
     haptic = opt.haptic_rate > 0;
+    csv_bodies = pair_bodies(scene);
     for (auto& tr : tracks) {
       if (haptic) {
         tr->csv << "t,fx,fy,fz,f_mag,n_probe_contacts,max_depth,deformation_t\n";
-        tr->steps_csv << csv_header();
+        tr->steps_csv << csv_header(scene);
       } else {
-        tr->csv << csv_header();
+        tr->csv << csv_header(scene);
       }
     }
   }
@@ -209,21 +213,42 @@ class Run {
   // on the writer's.
   void start_frames() {
 #ifdef SOFTCONTACT_HAVE_RENDER
-    if (drawing()) {
-      writer = std::make_unique<render::PngWriter>(4);
+    if (drawing() || !opt.sheet.empty()) {
       renderer = std::make_unique<render::RenderThread>(opt.backend);
       static_cast<sim::DrawOptions&>(ro) = scene.render;
       // Comparisons: a near-square grid, so each panel keeps the scene's aspect ratio (2×2 for four).
       const int n = static_cast<int>(opt.methods.size());
       ro.columns = n <= 2 ? n : static_cast<int>(std::ceil(std::sqrt(double(n))));
+    }
+    if (drawing()) {
+      writer = std::make_unique<render::PngWriter>(4);
       if (!opt.video.empty()) {
         video = std::make_unique<render::VideoEncoder>(opt.video, ro.width, ro.height, scene.render.fps);
         writer->set_video(video.get());
       }
     }
 #else
-    if (drawing()) throw sim::InputError("this build has no renderer: use --no-images (and no --video)");
+    if (drawing() || !opt.sheet.empty())
+      throw sim::InputError("this build has no renderer: use --no-images (and no --video or --sheet)");
 #endif
+  }
+
+  // --sheet-frames, checked against the run's frames; by default four spread over the run
+  // (the first and the last among them).
+  std::vector<int> choose_sheet_frames() const {
+    if (opt.sheet.empty()) return {};
+    std::vector<int> r = opt.sheet_frames;
+    const int frames = scene.frames();
+    if (r.empty())
+      for (int k = 0; k < std::min(4, frames); ++k) r.push_back(frames <= 4 ? k : k * (frames - 1) / 3);
+    for (int f : r)
+      if (f < 0 || f >= frames)
+        throw sim::InputError("--sheet-frames: expected frame indices from 0 to " + std::to_string(frames - 1) +
+                              ", found " + std::to_string(f));
+    std::sort(r.begin(), r.end());
+    r.erase(std::unique(r.begin(), r.end()), r.end());
+    if (r.size() > 16) throw sim::InputError("--sheet-frames: expected at most 16 frames");
+    return r;
   }
 
   // One time step of every method still running (and, in haptic mode, its ticks up to the step's end).
@@ -266,30 +291,35 @@ class Run {
       tr->t.push_back(r.t);
       tr->f.push_back(F);
       tr->fmag.push_back(F.norm());
-      char line[256];
-      std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g\n", r.t, F.x(), F.y(), F.z(), F.norm(),
-                    r.n_colliding, r.n_border, r.n_stage4, r.max_depth);
-      (haptic ? tr->steps_csv : tr->csv) << line;
+      (haptic ? tr->steps_csv : tr->csv) << csv_row(r, frame_now, tr->world, csv_bodies);
+      if (!csv_bodies.empty()) tr->pair_f.push_back(net_response(tr->world, csv_bodies[0]));
       tr->history.push(tr->fmag.back());
     }
   }
 
-  // The frame's snapshots and its render job; a replayed frame (--resume) only fixes the camera.
+  // The frame's snapshots (one per track, shared by the VTK series, the contact sheet and the
+  // render job) and its render job; a replayed frame (--resume) only fixes the camera.
   void draw_frame(int f, bool replay) {
-    for (size_t i = 0; i < vtk.size() && !replay; ++i)
-      if (tracks[i]->failed.empty()) vtk[i]->write_frame(f, sim::make_snapshot(tracks[i]->world, tracks[i]->last));
-#ifndef SOFTCONTACT_HAVE_RENDER
-    (void)f, (void)replay;
+    const bool for_vtk = !vtk.empty() && !replay;
+    const bool for_sheet = std::find(sheet_frames.begin(), sheet_frames.end(), f) != sheet_frames.end();
+#ifdef SOFTCONTACT_HAVE_RENDER
+    const bool for_frame = drawing() && !(replay && camera);
 #else
-    if (drawing() && !(replay && camera)) {
-      std::vector<sim::FrameSnapshot> snaps;  // the render job's own copy of the state
-      for (auto& tr : tracks) {
-        snaps.push_back(sim::make_snapshot(tr->world, tr->last));
-        for (const auto& b : snaps.back().bodies) tr->nan_count += (!b.x.array().isFinite()).count();
-      }
+    const bool for_frame = false;
+#endif
+    if (!for_vtk && !for_sheet && !for_frame) return;
+    std::vector<sim::FrameSnapshot> snaps;
+    for (auto& tr : tracks) snaps.push_back(sim::make_snapshot(tr->world, tr->last));
+    for (size_t i = 0; i < vtk.size() && for_vtk; ++i)
+      if (tracks[i]->failed.empty()) vtk[i]->write_frame(f, snaps[i]);
+#ifdef SOFTCONTACT_HAVE_RENDER
+    if (for_sheet) sheet.push_back({f, snaps});
+    if (for_frame) {
+      for (size_t i = 0; i < tracks.size(); ++i)
+        for (const auto& b : snaps[i].bodies) tracks[i]->nan_count += (!b.x.array().isFinite()).count();
       const int cols = std::max(1, ro.columns), rows = (static_cast<int>(tracks.size()) + cols - 1) / cols;
       const double aspect = (double(ro.width) / cols) / (double(ro.height) / rows);
-      if (!camera) { camera = scene.render.camera ? *scene.render.camera : render::frame_all(snaps[0], 35, aspect); }
+      if (!camera) camera = render::scene_camera(scene.render.camera, scene.render, snaps[0], aspect);
       if (!replay) {  // a replayed frame only needed the camera
         std::vector<render::Panel> panels(tracks.size());
         for (size_t i = 0; i < tracks.size(); ++i) {
@@ -311,8 +341,43 @@ class Run {
         });
       }
     }
+#else
+    (void)f;
 #endif
   }
+
+#ifdef SOFTCONTACT_HAVE_RENDER
+  // --sheet: the chosen frames (rows) × the methods (columns), each cell labelled with its method
+  // and time, at the scene's aspect ratio and 480 px wide (narrower when many methods).
+  void write_sheet() {
+    if (opt.sheet.empty() || sheet.empty()) return;
+    const int cols = static_cast<int>(tracks.size()), rows = static_cast<int>(sheet.size());
+    const int cw = std::max(160, std::min(480, 8192 / cols));
+    const int ch =
+        std::max(90, std::min(static_cast<int>(std::lround(double(cw) * ro.height / ro.width)), 8192 / rows));
+    render::RenderOptions so = ro;
+    so.hud = false;  // the labels only
+    so.columns = cols;
+    so.width = cw * cols;
+    so.height = ch * rows;
+    so.point_size = std::max(4.0, ro.point_size * cw / (double(ro.width) / std::max(1, ro.columns)));
+    const render::Camera cam =
+        render::scene_camera(scene.render.camera, scene.render, sheet[0].snaps[0], double(cw) / ch);
+    std::vector<render::Panel> panels;
+    for (const SheetRow& row : sheet)
+      for (int i = 0; i < cols; ++i) {
+        render::Panel p;
+        p.frame = &row.snaps[i];
+        p.camera = cam;
+        char lab[160];
+        std::snprintf(lab, sizeof lab, "%s   t = %.3f s (frame %d)", tracks[i]->name.c_str(), row.snaps[i].t,
+                      row.frame);
+        p.label = lab;
+        panels.push_back(std::move(p));
+      }
+    render::write_png(opt.sheet, renderer->call([&](render::Renderer& R) { return R.render(panels, so); }));
+  }
+#endif
 
   // Every frame drawn (and pushed), then every frame written.
   void finish_frames() {
@@ -449,13 +514,21 @@ class Run {
       if (opt.compare || tracks.size() > 1) j["methods"] = methods;
       if (haptic) j["haptic"] = methods[0]["haptic"];
 
-      if (opt.compare && scene.probe) {
-        write_continuity(tracks, cont, out);
+      // A comparison's force plot and continuity table: the probe's feedback force, or without a
+      // probe the net contact force on the first body of a body–body pair (fig. 4).
+      const bool pair_plot = !scene.probe && !csv_bodies.empty();
+      if (opt.compare && (scene.probe || pair_plot)) {
+        std::vector<Continuity> pc;
+        for (auto& tr : tracks) pc.push_back(scene.probe ? force_continuity(tr->f) : force_continuity(tr->pair_f));
+        write_continuity(tracks, pc, out);
 #ifdef SOFTCONTACT_HAVE_RENDER
         if (renderer) {
           render::Plot pl;
-          pl.title = scene.name +
-                     ": probe feedback force |F| per time step (dt = " + std::to_string(dt * 1e3).substr(0, 5) + " ms)";
+          const std::string what =
+              scene.probe ? "probe feedback force |F|" : "net contact force |F| on " + scene.bodies[csv_bodies[0]].name;
+          char dts[32];
+          std::snprintf(dts, sizeof dts, "%.3g", dt * 1e3);
+          pl.title = scene.name + ": " + what + " per time step (dt = " + dts + " ms)";
           pl.xlabel = "t (s)";
           pl.ylabel = "|F| (N)";
           const render::Rgb palette[] = {
@@ -465,14 +538,20 @@ class Run {
             se.name = tracks[i]->name;
             se.color = palette[i % 4];
             se.x = tracks[i]->t;
-            se.y = tracks[i]->fmag;
+            if (scene.probe) se.y = tracks[i]->fmag;
+            else
+              for (const sim::Vec3& F : tracks[i]->pair_f) se.y.push_back(F.norm());
             pl.series.push_back(std::move(se));
           }
-          render::write_png((out / "force_continuity.png").string(),
-                            renderer->call([&](render::Renderer& R) { return R.plot(pl, 1200, 600); }));
+          write_plot_files(pl, out / "force_continuity.png",
+                           renderer->call([&](render::Renderer& R) { return R.plot(pl, 1200, 600); }));
         }
 #endif
       }
+#ifdef SOFTCONTACT_HAVE_RENDER
+      write_sheet();
+      if (!opt.sheet.empty()) j["sheet"] = {{"file", opt.sheet}, {"frames", sheet_frames}};
+#endif
       j["resumed_from_frame"] = resume_from;
       sim::write_file_atomic((out / "run.json").string(), j.dump(2) + "\n");
     } catch (const std::runtime_error& e) {
@@ -503,6 +582,8 @@ class Run {
   std::vector<std::unique_ptr<VtkSeries>> vtk;  // --vtk: one series a track
   double dt = 0;
   int frames = 0, spf = 0, steps = 0;
+  int frame_now = 0;            // the frame the steps being taken are drawn in
+  std::vector<int> csv_bodies;  // forces.csv's per-body columns (pair_bodies)
   bool haptic = false;
 #ifdef SOFTCONTACT_HAVE_RENDER
   // The render thread is destroyed first (declared last), as its jobs push to the writer, which
@@ -512,7 +593,13 @@ class Run {
   std::unique_ptr<render::RenderThread> renderer;
   render::RenderOptions ro;
   std::optional<render::Camera> camera;
+  struct SheetRow {
+    int frame;
+    std::vector<sim::FrameSnapshot> snaps;  // one per track
+  };
+  std::vector<SheetRow> sheet;  // --sheet: the chosen frames' snapshots
 #endif
+  std::vector<int> sheet_frames;
   std::optional<Progress> progress;
   Clock::time_point t_start;
   double render_ms = 0, encode_ms = 0, total_ms = 0;

@@ -22,6 +22,8 @@ struct RunOptions {
   bool images = true;  // false: no PNG frames (with no video either: simulate and write CSV/JSON only)
   std::string video;   // .mp4/.webm/.gif: the frames encoded by ffmpeg (render/video_encoder.hpp)
   std::string vtk;     // a folder: the bodies as a ParaView time series (app/writers/vtk_series.hpp)
+  std::string sheet;   // a .png: a contact sheet of sheet_frames (rows) × methods (columns)
+  std::vector<int> sheet_frames;  // 0-based; empty = four spread over the run
   bool quiet = false;
   bool resume = false;  // continue the interrupted run in `out` from its last complete frame
   int threads_hint = 0;

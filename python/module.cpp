@@ -107,7 +107,7 @@ py::array_t<uint8_t> render_world(const PyWorld& w, std::optional<int> width, st
     if (!g_render) g_render = std::make_unique<render::RenderThread>(backend);
     render::Panel p;
     p.frame = &snap;
-    p.camera = sc.render.camera ? *sc.render.camera : render::frame_all(snap, 35, double(ro.width) / ro.height);
+    p.camera = render::scene_camera(sc.render.camera, sc.render, snap, double(ro.width) / ro.height);
     p.hud = std::move(info);
     img = g_render->call([&](render::Renderer& r) { return r.render({p}, ro); });
   }

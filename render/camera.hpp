@@ -1,6 +1,7 @@
 // Cameras: the view and projection matrices the passes use, and a camera that frames a snapshot.
 #pragma once
 #include <Eigen/Core>
+#include <optional>
 
 #include "sim/mesh/geometry.hpp"
 #include "sim/snapshot.hpp"
@@ -21,5 +22,11 @@ sim::Aabb snapshot_bounds(const sim::FrameSnapshot& f);
 // A camera that frames every body and the probe from `view_dir` (from the target toward the eye).
 Camera frame_all(const sim::FrameSnapshot& f, double fov_deg, double aspect,
                  const sim::Vec3& view_dir = sim::Vec3(0.35, -1.0, 0.75), const sim::Vec3& up = sim::Vec3::UnitZ());
+
+// The camera a run draws with: the scene's fixed one, else frame_all from the options' view_dir.
+inline Camera scene_camera(const std::optional<Camera>& fixed, const sim::DrawOptions& o, const sim::FrameSnapshot& f,
+                           double aspect) {
+  return fixed ? *fixed : frame_all(f, 35, aspect, o.view_dir);
+}
 
 }  // namespace render

@@ -27,6 +27,7 @@ class ForceHistory {
     info.scene = std::move(scene);
     info.method = std::move(method);
     info.history_seconds = static_cast<double>(len_) * dt_;
+    info.history_filled = static_cast<double>(h_.size()) / static_cast<double>(len_);
     const size_t bucket = std::max<size_t>(1, (h_.size() + 299) / 300);
     for (size_t a = 0; a < h_.size(); a += bucket) {
       float m = 0;

@@ -11,7 +11,7 @@
   X(PFNGLCLEARPROC, Clear) X(PFNGLCLEARCOLORPROC, ClearColor) X(PFNGLVIEWPORTPROC, Viewport)          \
   X(PFNGLENABLEPROC, Enable) X(PFNGLDISABLEPROC, Disable) X(PFNGLBLENDFUNCPROC, BlendFunc)            \
   X(PFNGLBLENDEQUATIONPROC, BlendEquation) X(PFNGLDEPTHFUNCPROC, DepthFunc)                         \
-  X(PFNGLDEPTHMASKPROC, DepthMask) X(PFNGLSCISSORPROC, Scissor) X(PFNGLGETERRORPROC, GetError)      \
+  X(PFNGLDEPTHMASKPROC, DepthMask) X(PFNGLCULLFACEPROC, CullFace) X(PFNGLSCISSORPROC, Scissor) X(PFNGLGETERRORPROC, GetError)      \
   X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETINTEGERVPROC, GetIntegerv)                             \
   X(PFNGLREADPIXELSPROC, ReadPixels) X(PFNGLPIXELSTOREIPROC, PixelStorei)                           \
   X(PFNGLDRAWARRAYSPROC, DrawArrays) X(PFNGLDRAWELEMENTSPROC, DrawElements)                         \

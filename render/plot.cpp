@@ -6,14 +6,76 @@
 #include <cmath>
 #include <cstdio>
 
+#include "fonts.hpp"
+
 namespace render {
 
-void build_plot(const Plot& pl, int width, int height) {
-  ImGuiIO& io = ImGui::GetIO();
-  io.DisplaySize = ImVec2(float(width), float(height));
-  io.DeltaTime = 1.0f / 30.0f;
-  ImGui::NewFrame();
-  ImDrawList* dl = ImGui::GetBackgroundDrawList();
+namespace {
+
+double nice_step(double range) {
+  const double raw = range / 6, p10 = std::pow(10.0, std::floor(std::log10(raw)));
+  const double m = raw / p10;
+  return p10 * (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10);
+}
+
+// Tick positions in axis units; on a log axis decades, plus 2 and 5 when few decades show.
+std::vector<double> ticks(double a, double b, bool log) {
+  std::vector<double> t;
+  if (!log) {
+    const double st = nice_step(b - a);
+    for (double v = std::ceil(a / st) * st; v <= b + 1e-12 * std::abs(b); v += st) t.push_back(v);
+    return t;
+  }
+  const bool fine = b - a < 3;
+  for (double d = std::floor(a); d <= b; d += 1)
+    for (double m : {1.0, 2.0, 5.0}) {
+      if (m != 1.0 && !fine) continue;
+      const double v = d + std::log10(m);
+      if (v >= a && v <= b) t.push_back(v);
+    }
+  return t;
+}
+
+ImU32 imcol(const Rgb& c) {
+  auto b = [](float v) { return static_cast<int>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f); };
+  return IM_COL32(b(c[0]), b(c[1]), b(c[2]), 255);
+}
+
+// The rasterised plot: ImGui's background draw list.
+class ImGuiCanvas : public PlotCanvas {
+ public:
+  explicit ImGuiCanvas(ImDrawList* dl) : dl_(dl) {}
+  void line(P a, P b, const Rgb& c, float w) override { dl_->AddLine({a.x, a.y}, {b.x, b.y}, imcol(c), w); }
+  void polyline(const std::vector<P>& pts, const Rgb& c, float w) override {
+    // ImGui polylines index with 16-bit indices: long series in chunks.
+    for (size_t a = 0; a + 1 < pts.size(); a += 4000) {
+      const size_t n = std::min<size_t>(4001, pts.size() - a);
+      dl_->AddPolyline(reinterpret_cast<const ImVec2*>(pts.data() + a), static_cast<int>(n), imcol(c), ImDrawFlags_None,
+                       w);
+    }
+  }
+  void rect(P lo, P hi, const Rgb& c) override { dl_->AddRect({lo.x, lo.y}, {hi.x, hi.y}, imcol(c)); }
+  void disc(P c, float r, const Rgb& col) override { dl_->AddCircleFilled({c.x, c.y}, r, imcol(col), 16); }
+  void text(P p, const std::string& s, const Rgb& c, Size size) override {
+    ImFont* f = pick(size);
+    dl_->AddText(f, f->FontSize, {p.x, p.y}, imcol(c), s.c_str());
+  }
+  float text_width(const std::string& s, Size size) override {
+    ImFont* f = pick(size);
+    return f->CalcTextSizeA(f->FontSize, 1e9f, 0, s.c_str()).x;
+  }
+  float line_height(Size size) override { return pick(size)->FontSize; }
+
+ private:
+  static ImFont* pick(Size s) { return font(s == Size::title ? Font::plot_title : Font::plot); }
+  ImDrawList* dl_;
+};
+static_assert(sizeof(PlotCanvas::P) == sizeof(ImVec2));
+
+}  // namespace
+
+void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
+  using P = PlotCanvas::P;
   // Data range (in log10 units on a logarithmic axis).
   auto tx = [&](double x) { return pl.log_x ? (x > 0 ? std::log10(x) : NAN) : x; };
   auto ty = [&](double y) { return pl.log_y ? (y > 0 ? std::log10(y) : NAN) : y; };
@@ -33,78 +95,72 @@ void build_plot(const Plot& pl, int width, int height) {
   }
   if (pl.log_y) y0 -= 0.05 * (y1 - y0);
   y1 += 0.05 * (y1 - y0);
-  const float L = 80, R = float(width) - 20, T = 40, B = float(height) - 50;
+  const Rgb ink = {0.12f, 0.12f, 0.12f}, grid = {0.88f, 0.88f, 0.88f};
+  const float lh = cv.line_height(), th = cv.line_height(PlotCanvas::Size::title);
+  char buf[64];
+  auto tick_text = [&](double v, bool log) {
+    v = log ? std::pow(10.0, v) : v;
+    std::snprintf(buf, sizeof buf, "%.3g", std::abs(v) < 1e-12 ? 0.0 : v);
+    return std::string(buf);
+  };
+  const std::vector<double> xt = ticks(x0, x1, pl.log_x), yt = ticks(y0, y1, pl.log_y);
+  float ytw = 0;  // the widest y tick label sets the left margin
+  for (double y : yt) ytw = std::max(ytw, cv.text_width(tick_text(y, pl.log_y)));
+  // Title, then the y label on its own line above the axes: nothing overlaps the data.
+  const float L = std::max(60.0f, ytw + 22.0f), R = float(width) - 24, T = 14 + th + 10 + lh + 10;
+  const float B = float(height) - (2 * lh + 26);
   auto X = [&](double x) { return L + float((x - x0) / (x1 - x0)) * (R - L); };
   auto Y = [&](double y) { return B - float((y - y0) / (y1 - y0)) * (B - T); };
-  const ImU32 ink = IM_COL32(40, 40, 40, 255), grid = IM_COL32(225, 225, 225, 255);
-  auto nice_step = [](double range) {
-    const double raw = range / 6, p10 = std::pow(10.0, std::floor(std::log10(raw)));
-    const double m = raw / p10;
-    return p10 * (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10);
-  };
-  // Tick positions in axis units; on a log axis decades, plus 2 and 5 when few decades show.
-  auto ticks = [&](double a, double b, bool log) {
-    std::vector<double> t;
-    if (!log) {
-      const double st = nice_step(b - a);
-      for (double v = std::ceil(a / st) * st; v <= b + 1e-12; v += st) t.push_back(v);
-      return t;
-    }
-    const bool fine = b - a < 3;
-    for (double d = std::floor(a); d <= b; d += 1)
-      for (double m : {1.0, 2.0, 5.0}) {
-        if (m != 1.0 && !fine) continue;
-        const double v = d + std::log10(m);
-        if (v >= a && v <= b) t.push_back(v);
-      }
-    return t;
-  };
-  char buf[64];
-  for (double x : ticks(x0, x1, pl.log_x)) {
-    dl->AddLine(ImVec2(X(x), T), ImVec2(X(x), B), grid);
-    const double v = pl.log_x ? std::pow(10.0, x) : x;
-    std::snprintf(buf, sizeof buf, "%.3g", std::abs(v) < 1e-12 ? 0.0 : v);
-    dl->AddText(ImVec2(X(x) - 10, B + 6), ink, buf);
+  for (double x : xt) {
+    cv.line({X(x), T}, {X(x), B}, grid, 1);
+    cv.line({X(x), B}, {X(x), B + 5}, ink, 1);
+    const std::string s = tick_text(x, pl.log_x);
+    cv.text({X(x) - cv.text_width(s) / 2, B + 8}, s, ink);
   }
-  for (double y : ticks(y0, y1, pl.log_y)) {
-    dl->AddLine(ImVec2(L, Y(y)), ImVec2(R, Y(y)), grid);
-    const double v = pl.log_y ? std::pow(10.0, y) : y;
-    std::snprintf(buf, sizeof buf, "%.3g", std::abs(v) < 1e-12 ? 0.0 : v);
-    dl->AddText(ImVec2(8, Y(y) - 7), ink, buf);
+  for (double y : yt) {
+    cv.line({L, Y(y)}, {R, Y(y)}, grid, 1);
+    cv.line({L - 5, Y(y)}, {L, Y(y)}, ink, 1);
+    const std::string s = tick_text(y, pl.log_y);
+    cv.text({L - 8 - cv.text_width(s), Y(y) - lh / 2}, s, ink);
   }
-  dl->AddRect(ImVec2(L, T), ImVec2(R, B), ink);
-  dl->AddText(ImVec2(L, 4), ink, pl.title.c_str());
-  dl->AddText(ImVec2((L + R) / 2 - 30, B + 26), ink, pl.xlabel.c_str());
-  dl->AddText(ImVec2(8, T - 22), ink, pl.ylabel.c_str());
-  float ly = T + 10;
-  // Legend in the top-right corner, as wide as its longest label (plus a 30 px swatch).
+  cv.rect({L, T}, {R, B}, ink);
+  cv.text({L, 14}, pl.title, ink, PlotCanvas::Size::title);
+  cv.text({(L + R) / 2 - cv.text_width(pl.xlabel) / 2, B + 14 + lh}, pl.xlabel, ink);
+  cv.text({std::max(4.0f, L - ytw - 14), T - lh - 8}, pl.ylabel, ink);
+  // Legend in the top-right corner, as wide as its longest label (plus a 30 px swatch), on white.
   float label_w = 0;
-  for (const auto& se : pl.series) label_w = std::max(label_w, ImGui::CalcTextSize(se.name.c_str()).x);
-  const float lx = std::max(L + 10.0f, R - 10.0f - 38.0f - label_w);
+  for (const auto& se : pl.series) label_w = std::max(label_w, cv.text_width(se.name));
+  const float lx = std::max(L + 10.0f, R - 14.0f - 38.0f - label_w);
+  float ly = T + 10;
   for (const auto& se : pl.series) {
-    const ImU32 col = IM_COL32(int(se.color[0] * 255), int(se.color[1] * 255), int(se.color[2] * 255), 255);
-    std::vector<ImVec2> pts;
+    std::vector<P> pts;
     pts.reserve(se.x.size());
     for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
       const double x = tx(se.x[i]), y = ty(se.y[i]);
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
-      pts.emplace_back(X(x), Y(y));
+      pts.push_back({X(x), Y(y)});
       if (i < se.labels.size() && !se.labels[i].empty())
-        dl->AddText(ImVec2(pts.back().x + 6, pts.back().y - 16), col, se.labels[i].c_str());
+        cv.text({pts.back().x + 7, pts.back().y - lh - 2}, se.labels[i], se.color);
     }
-    // ImGui polylines index with 16-bit indices: draw long series in chunks.
-    if (se.line)
-      for (size_t a = 0; a + 1 < pts.size(); a += 4000) {
-        const size_t n = std::min<size_t>(4001, pts.size() - a);
-        dl->AddPolyline(pts.data() + a, static_cast<int>(n), col, ImDrawFlags_None, 1.6f);
-      }
+    if (se.line) cv.polyline(pts, se.color, 1.6f);
     if (se.markers)
-      for (const auto& p : pts) dl->AddCircleFilled(p, 4.5f, col, 12);
-    if (se.line) dl->AddLine(ImVec2(lx, ly + 7), ImVec2(lx + 30, ly + 7), col, 3.0f);
-    if (se.markers) dl->AddCircleFilled(ImVec2(lx + 15, ly + 7), 4.5f, col, 12);
-    dl->AddText(ImVec2(lx + 38, ly), ink, se.name.c_str());
-    ly += 18;
+      for (const auto& p : pts) cv.disc(p, 4.5f, se.color);
   }
+  for (const auto& se : pl.series) {
+    if (se.line) cv.line({lx, ly + lh / 2}, {lx + 30, ly + lh / 2}, se.color, 3.0f);
+    if (se.markers) cv.disc({lx + 15, ly + lh / 2}, 4.5f, se.color);
+    cv.text({lx + 38, ly}, se.name, ink);
+    ly += lh + 4;
+  }
+}
+
+void build_plot(const Plot& pl, int width, int height) {
+  ImGuiIO& io = ImGui::GetIO();
+  io.DisplaySize = ImVec2(float(width), float(height));
+  io.DeltaTime = 1.0f / 30.0f;
+  ImGui::NewFrame();
+  ImGuiCanvas cv(ImGui::GetBackgroundDrawList());
+  draw_plot(pl, width, height, cv);
   ImGui::Render();
 }
 

@@ -24,8 +24,33 @@ struct Plot {
   std::vector<Series> series;
 };
 
+// What a plot is drawn on: pixels with y down, colours 0–1. The layout (axes, ticks, labels,
+// legend) is written once against this, for the rasteriser (ImGui) and the SVG writer alike.
+class PlotCanvas {
+ public:
+  struct P {
+    float x, y;
+  };
+  virtual ~PlotCanvas() = default;
+  virtual void line(P a, P b, const Rgb& c, float width) = 0;
+  virtual void polyline(const std::vector<P>& pts, const Rgb& c, float width) = 0;
+  virtual void rect(P lo, P hi, const Rgb& c) = 0;  // outline
+  virtual void disc(P c, float r, const Rgb& col) = 0;
+  enum class Size { body, title };
+  // Text with its top-left corner at p; text_width in the same pixels.
+  virtual void text(P p, const std::string& s, const Rgb& c, Size size = Size::body) = 0;
+  virtual float text_width(const std::string& s, Size size = Size::body) = 0;
+  virtual float line_height(Size size = Size::body) = 0;
+};
+
+// Lays out pl over width × height pixels on the canvas.
+void draw_plot(const Plot& pl, int width, int height, PlotCanvas& canvas);
+
 // One ImGui frame (NewFrame … Render) drawing pl over width × height pixels; the caller holds
 // the ImGui context and rasterises the draw data.
 void build_plot(const Plot& pl, int width, int height);
+
+// The same plot as an SVG document (vector, for a paper), text in DejaVu Sans / a sans-serif.
+std::string plot_svg(const Plot& pl, int width, int height);
 
 }  // namespace render

@@ -9,6 +9,7 @@
 
 #include "camera.hpp"
 #include "context.hpp"
+#include "fonts.hpp"
 #include "gl.hpp"
 #include "hud.hpp"
 #include "plot.hpp"
@@ -18,9 +19,20 @@ namespace render {
 Rgb default_body_color(const std::string& name) {
   std::string n = name;
   for (auto& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (n.find("kidney") != std::string::npos) return {0.56f, 0.20f, 0.16f};
-  if (n.find("tumo") != std::string::npos) return {0.95f, 0.86f, 0.72f};
-  return {0.62f, 0.68f, 0.78f};
+  // Tissue colours kept away from the point sets' red and blue: a muted rose-grey kidney, cream
+  // tumours, a sage grey for anything else.
+  if (n.find("kidney") != std::string::npos) return {0.74f, 0.62f, 0.64f};
+  if (n.find("tumo") != std::string::npos) return {0.95f, 0.88f, 0.70f};
+  return {0.66f, 0.74f, 0.66f};
+}
+
+Rgb body_color(const Panel& p, const RenderOptions& o, size_t i, const std::string& name) {
+  if (i < p.colors.size()) return p.colors[i];
+  if (i < o.bodies.size() && o.bodies[i].has_color) {
+    const sim::Vec3& c = o.bodies[i].color;
+    return {float(c.x()), float(c.y()), float(c.z())};
+  }
+  return default_body_color(name);
 }
 
 struct Renderer::Impl {
@@ -55,7 +67,7 @@ struct Renderer::Impl {
     io.LogFilename = nullptr;
     unsigned char* px = nullptr;
     int w = 0, h = 0;
-    io.Fonts->AddFontDefault();
+    load_fonts(*io.Fonts);
     io.Fonts->GetTexDataAsRGBA32(&px, &w, &h);
     gl::GenTextures(1, &font_tex);
     gl::BindTexture(GL_TEXTURE_2D, font_tex);
@@ -157,6 +169,26 @@ struct Renderer::Impl {
     gl::Uniform3f(gl::GetUniformLocation(p, name), c[0], c[1], c[2]);
   }
 
+  // Indexed triangles of the bound array: opaque as they come; translucent blended without depth
+  // writes, back faces first, so a body's far side shows through its near side.
+  void draw_maybe_translucent(bool translucent, GLsizei count) {
+    if (!translucent) {
+      gl::DrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
+      return;
+    }
+    gl::Enable(GL_BLEND);
+    gl::BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    gl::DepthMask(GL_FALSE);
+    gl::Enable(GL_CULL_FACE);
+    gl::CullFace(GL_FRONT);
+    gl::DrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
+    gl::CullFace(GL_BACK);
+    gl::DrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
+    gl::Disable(GL_CULL_FACE);
+    gl::DepthMask(GL_TRUE);
+    gl::Disable(GL_BLEND);
+  }
+
   void draw_scene(const Panel& pn, const RenderOptions& o, int vx, int vy, int vw, int vh) {
     const sim::FrameSnapshot& f = *pn.frame;
     gl::Viewport(vx, vy, vw, vh);
@@ -188,32 +220,39 @@ struct Renderer::Impl {
     gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_shininess"), 48.0f);
     gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_specular"), 0.25f);
     gl::BindVertexArray(vao);
-    for (size_t bi = 0; bi < f.bodies.size(); ++bi) {
-      const auto& b = f.bodies[bi];
-      const sim::MatX3 N = sim::vertex_normals(b.x, *b.faces);
-      scratch.resize(static_cast<size_t>(b.x.rows()) * 6);
-      for (int i = 0; i < b.x.rows(); ++i)
-        for (int k = 0; k < 3; ++k) {
-          scratch[i * 6 + k] = float(b.x(i, k));
-          scratch[i * 6 + 3 + k] = float(N(i, k));
-        }
-      idx.resize(static_cast<size_t>(b.faces->rows()) * 3);
-      for (int t = 0; t < b.faces->rows(); ++t)
-        for (int k = 0; k < 3; ++k) idx[t * 3 + k] = static_cast<uint32_t>((*b.faces)(t, k));
-      gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
-      gl::BufferData(GL_ARRAY_BUFFER, scratch.size() * sizeof(float), scratch.data(), GL_STREAM_DRAW);
-      gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-      gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, idx.size() * sizeof(uint32_t), idx.data(), GL_STREAM_DRAW);
-      gl::EnableVertexAttribArray(0);
-      gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(0));
-      gl::EnableVertexAttribArray(1);
-      gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
-      set_rgb(mesh_prog, "u_color", bi < pn.colors.size() ? pn.colors[bi] : default_body_color(b.name));
-      gl::Enable(GL_POLYGON_OFFSET_FILL);
-      gl::PolygonOffset(1.0f, 1.0f);
-      gl::DrawElements(GL_TRIANGLES, static_cast<GLsizei>(idx.size()), GL_UNSIGNED_INT, nullptr);
-      gl::Disable(GL_POLYGON_OFFSET_FILL);
-    }
+    // Opaque bodies, then translucent ones and the probe over them (blended, no depth writes; back
+    // faces before front faces), so what lies behind a translucent surface shows.
+    auto opacity = [&](size_t bi) { return bi < o.bodies.size() ? o.bodies[bi].opacity : 1.0; };
+    for (int pass = 0; pass < 2; ++pass)
+      for (size_t bi = 0; bi < f.bodies.size(); ++bi) {
+        const bool translucent = opacity(bi) < 1.0;
+        if (translucent != (pass == 1)) continue;
+        const auto& b = f.bodies[bi];
+        const sim::MatX3 N = sim::vertex_normals(b.x, *b.faces);
+        scratch.resize(static_cast<size_t>(b.x.rows()) * 6);
+        for (int i = 0; i < b.x.rows(); ++i)
+          for (int k = 0; k < 3; ++k) {
+            scratch[i * 6 + k] = float(b.x(i, k));
+            scratch[i * 6 + 3 + k] = float(N(i, k));
+          }
+        idx.resize(static_cast<size_t>(b.faces->rows()) * 3);
+        for (int t = 0; t < b.faces->rows(); ++t)
+          for (int k = 0; k < 3; ++k) idx[t * 3 + k] = static_cast<uint32_t>((*b.faces)(t, k));
+        gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
+        gl::BufferData(GL_ARRAY_BUFFER, scratch.size() * sizeof(float), scratch.data(), GL_STREAM_DRAW);
+        gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+        gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, idx.size() * sizeof(uint32_t), idx.data(), GL_STREAM_DRAW);
+        gl::EnableVertexAttribArray(0);
+        gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(0));
+        gl::EnableVertexAttribArray(1);
+        gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+        set_rgb(mesh_prog, "u_color", body_color(pn, o, bi, b.name));
+        gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_alpha"), float(opacity(bi)));
+        gl::Enable(GL_POLYGON_OFFSET_FILL);
+        gl::PolygonOffset(1.0f, 1.0f);
+        draw_maybe_translucent(translucent, static_cast<GLsizei>(idx.size()));
+        gl::Disable(GL_POLYGON_OFFSET_FILL);
+      }
     if (f.has_probe) {
       gl::BindVertexArray(sphere_vao);
       Mat4 model = Mat4::Identity();
@@ -223,7 +262,8 @@ struct Renderer::Impl {
       set_mat(mesh_prog, "u_mvp", vp * model);
       set_rgb(mesh_prog, "u_color", o.probe_color);
       gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_specular"), 0.45f);
-      gl::DrawElements(GL_TRIANGLES, sphere_count, GL_UNSIGNED_INT, nullptr);
+      gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_alpha"), float(o.probe_opacity));
+      draw_maybe_translucent(o.probe_opacity < 1.0, sphere_count);
     }
     gl::check("surface pass");
     // Lines: wireframe and force arrows.
@@ -263,10 +303,11 @@ struct Renderer::Impl {
       gl::Disable(GL_BLEND);
       gl::check("line pass");
     }
-    // Points: red colliding, blue stage-4, green border (drawn last so they sit on top).
+    // Points: blue stage-4, green border, red colliding on top. First every point, with the depth
+    // test off, smaller and outlined (those behind a surface read as behind, but show); then the
+    // ones in front, at full size over them.
     gl::UseProgram(point_prog);
     set_mat(point_prog, "u_mvp", vp);
-    gl::Uniform1f(gl::GetUniformLocation(point_prog, "u_size"), o.point_size);
     gl::Uniform1f(gl::GetUniformLocation(point_prog, "u_depth_bias"), 2e-3f);
     gl::Enable(GL_PROGRAM_POINT_SIZE);
     gl::BindVertexArray(vao);
@@ -283,10 +324,22 @@ struct Renderer::Impl {
       set_rgb(point_prog, "u_color", c);
       gl::DrawArrays(GL_POINTS, 0, static_cast<GLsizei>(set.size()));
     };
-    for (const auto& b : f.bodies) {
-      if (o.show_stage4) draw_set(b, b.stage4, o.stage4_color);
-      if (o.show_colliding) draw_set(b, b.colliding, o.colliding_color);
-      if (o.show_border) draw_set(b, b.border, o.border_color);
+    for (int hidden = o.show_hidden_points ? 1 : 0; hidden >= 0; --hidden) {
+      if (hidden) gl::Disable(GL_DEPTH_TEST);
+      // Colliding points a quarter larger: the fewest, and the ones the figures are about.
+      auto size = [&](double k) {
+        gl::Uniform1f(gl::GetUniformLocation(point_prog, "u_size"), float(o.point_size * k * (hidden ? 0.8 : 1.0)));
+      };
+      gl::Uniform1i(gl::GetUniformLocation(point_prog, "u_hidden"), hidden);
+      size(1.0);
+      for (const auto& b : f.bodies)
+        if (o.show_stage4) draw_set(b, b.stage4, o.stage4_color);
+      for (const auto& b : f.bodies)
+        if (o.show_border) draw_set(b, b.border, o.border_color);
+      size(1.25);
+      for (const auto& b : f.bodies)
+        if (o.show_colliding) draw_set(b, b.colliding, o.colliding_color);
+      gl::Enable(GL_DEPTH_TEST);
     }
     gl::Disable(GL_PROGRAM_POINT_SIZE);
     gl::check("point pass");

@@ -18,7 +18,7 @@ namespace render {
 
 class GlContext;
 
-// Default colours by body name: "kidney" kidney-red-brown, "tumour"/"tumor" pale, others grey-blue.
+// Default colours by body name ("kidney", "tumour"/"tumor", others), clear of the point colours.
 Rgb default_body_color(const std::string& name);
 
 // The scene's drawing options (sim::DrawOptions: size, HUD, point sets, arrows) and the renderer's own.
@@ -36,6 +36,7 @@ struct HudInfo {
   std::string scene, method;
   std::vector<float> force_history;  // |F| of the probe over the last seconds (N)
   double history_seconds = 0;
+  double history_filled = 1;  // the share of the window the history covers so far (it ends at "now")
 };
 
 struct Panel {

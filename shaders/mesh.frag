@@ -8,6 +8,7 @@ uniform vec3 u_key_dir;
 uniform vec3 u_fill_dir;
 uniform float u_shininess;
 uniform float u_specular;
+uniform float u_alpha;  // 1 opaque
 out vec4 o_color;
 void main() {
   vec3 n = normalize(v_nrm);
@@ -19,5 +20,5 @@ void main() {
   float fill = max(dot(n, normalize(u_fill_dir)), 0.0);
   float spec = pow(max(dot(n, h), 0.0), u_shininess) * u_specular;
   vec3 c = u_color * (0.18 + 0.70 * key + 0.22 * fill) + vec3(spec);
-  o_color = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 1.1)), 1.0);
+  o_color = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 1.1)), u_alpha);
 }

@@ -300,6 +300,15 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
         a.fail_at(a.ptr(), "expected some vertices of this body inside or near \"" + to + "\"");
       a.finish();
     }
+    BodyLook look;
+    if (b.has("color")) {
+      look.has_color = true;
+      look.color = b.vec3("color", look.color, "RGB, 0 to 1");
+      if (look.color.minCoeff() < 0 || look.color.maxCoeff() > 1)
+        b.fail("color", "expected RGB components between 0 and 1");
+    }
+    look.opacity = b.number("opacity", 1.0, 0.05, 1, "1 opaque, less is translucent");
+    s.render.bodies.push_back(look);
     b.finish();
     body_by_name[bc.name] = static_cast<int>(s.bodies.size());
     s.bodies.push_back(std::move(bc));
@@ -364,6 +373,11 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rs.wireframe = r.boolean("wireframe", rs.wireframe);
     rs.force_arrows = r.boolean("force_arrows", rs.force_arrows);
     rs.force_arrow_scale = r.number("force_arrow_scale", rs.force_arrow_scale, 0, 1e3, "m per N", true);
+    rs.view_dir = r.vec3("view_dir", rs.view_dir, "toward the eye");
+    if (!(rs.view_dir.cross(Vec3::UnitZ()).norm() > 1e-6 * rs.view_dir.norm()))
+      r.fail("view_dir", "expected a direction that is not vertical (the camera's up is +z)");
+    rs.probe_opacity = r.number("probe_opacity", rs.probe_opacity, 0.05, 1, "1 opaque, less is translucent");
+    rs.show_hidden_points = r.boolean("show_hidden_points", rs.show_hidden_points);
     if (r.has("camera")) {
       JsonObject c = r.child("camera");
       Camera cam;

@@ -2,7 +2,10 @@
 #pragma once
 #include <sys/wait.h>
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -37,3 +40,12 @@ inline CliResult cli_env(const std::string& env, const std::string& args, const 
 }
 
 inline CliResult cli(const std::string& args, const std::string& tag) { return cli_env("", args, tag); }
+
+// An empty path TempDir()/suite/name (removed if present, its parent made): each test file has a
+// suite folder of its own, so names cannot collide between tests that ctest runs in parallel.
+inline std::string fresh_dir(const std::string& suite, const std::string& name) {
+  const std::filesystem::path d = std::filesystem::path(testing::TempDir()) / suite / name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d.parent_path());
+  return d.string();
+}

@@ -19,11 +19,7 @@ using nlohmann::json;
 
 namespace {
 const std::string kScenes = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/";
-std::string tmp(const std::string& name) {
-  const std::string d = testing::TempDir() + "/cli_" + name;
-  fs::remove_all(d);
-  return d;
-}
+std::string tmp(const std::string& name) { return fresh_dir("cli", name); }
 void testutil_write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 std::vector<std::string> lines(const std::string& s) {
   std::vector<std::string> v;
@@ -47,6 +43,15 @@ void expect_run_json(const json& j, int steps) {
 }
 }  // namespace
 
+namespace {
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> v;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
+  return v;
+}
+}  // namespace
+
 TEST(Cli, RunEachShippedSceneForAFewFrames) {
   struct S {
     const char* file;
@@ -60,11 +65,27 @@ TEST(Cli, RunEachShippedSceneForAFewFrames) {
     expect_run_json(j, 3 * s.steps_per_frame);
     const auto rows = lines(slurp(out + "/forces.csv"));
     ASSERT_EQ(rows.size(), size_t(3 * s.steps_per_frame + 1)) << s.file;
-    EXPECT_EQ(rows[0], "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth");
-    EXPECT_EQ(std::count(rows[1].begin(), rows[1].end(), ','), 8);
+    // fig4 (a body–body pair) adds the net contact force on each of its two bodies.
+    const bool pair = std::string(s.file) == "fig4_two_tumours.json";
+    EXPECT_EQ(rows[0], std::string("t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth,frame,px,py,pz") +
+                           (pair ? ",tumour_a_fx,tumour_a_fy,tumour_a_fz,tumour_b_fx,tumour_b_fy,tumour_b_fz" : ""));
+    EXPECT_EQ(std::count(rows[1].begin(), rows[1].end(), ','), pair ? 18 : 12);
+    // The frame column: the first frame's steps, then the last frame's.
+    EXPECT_EQ(split_csv(rows[1])[9], "0");
+    EXPECT_EQ(split_csv(rows.back())[9], "2");
+    if (pair) {  // the two bodies' net contact forces are equal and opposite (stages 3–4 conserve it)
+      for (size_t k = 1; k < rows.size(); k += 17) {
+        const auto v = split_csv(rows[k]);
+        for (int c = 0; c < 3; ++c) {
+          const double a = std::stod(v[13 + c]), b = std::stod(v[16 + c]);
+          EXPECT_NEAR(a, -b, 1e-9 * (1 + std::abs(a))) << rows[k];
+        }
+      }
+      EXPECT_GT(std::abs(std::stod(split_csv(rows[1])[13])), 0.1) << "fig4 starts in deep contact: " << rows[1];
+    }
   }
   // fig4 starts in deep contact: its first step has colliding points (column n_colliding).
-  const auto rows = lines(slurp(testing::TempDir() + "/cli_fig4_two_tumours.json/forces.csv"));
+  const auto rows = lines(slurp(testing::TempDir() + "/cli/fig4_two_tumours.json/forces.csv"));
   ASSERT_GT(rows.size(), 2u);
   std::stringstream ss(rows[1]);
   std::string cell;
@@ -165,6 +186,22 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"run " + kScenes + "fig6_kidney_probe.json --set /probe/path/keys/0/p=[1e30,0,0] --out " + out + "/o",
        "/probe/path/keys/0/p: expected coordinates of magnitude <= 1e9 m"},
       {"run " + out + "/boxnomax.json --out " + out + "/o", "/bodies/0/fixed/0/max: expected the box's corner"},
+      // Drawing keys and the contact sheet.
+      {"run " + kScenes + "fig4_two_tumours.json --set /bodies/0/color=[2,0,0] --out " + out + "/o",
+       "/bodies/0/color: expected RGB components between 0 and 1"},
+      {"run " + kScenes + "fig4_two_tumours.json --set /bodies/1/opacity=0 --out " + out + "/o",
+       "/bodies/1/opacity: expected a number in [0.05, 1]"},
+      {"run " + kScenes + "fig4_two_tumours.json --set /render/view_dir=[0,0,2] --out " + out + "/o",
+       "/render/view_dir: expected a direction that is not vertical"},
+      {"compare " + kScenes + "fig4_two_tumours.json --sheet " + out + "/s.jpg --out " + out + "/o",
+       "--sheet " + out + "/s.jpg: expected a file name ending in .png"},
+      {"compare " + kScenes + "fig4_two_tumours.json --sheet " + out + "/nodir/s.png --out " + out + "/o",
+       "expected an existing folder for it"},
+      {"run " + kScenes + "fig4_two_tumours.json --sheet-frames 1 --out " + out + "/o",
+       "--sheet-frames: expected --sheet FILE.png as well"},
+      {"run " + kScenes + "fig4_two_tumours.json --frames 3 --sheet " + out + "/s.png --sheet-frames 0,3 --out " + out +
+           "/o",
+       "--sheet-frames: expected frame indices from 0 to 2, found 3"},
   };
   ASSERT_EQ(::mkfifo((out + "/fifo.json").c_str(), 0600), 0);
   ASSERT_EQ(::mkfifo((out + "/fifo.msh").c_str(), 0600), 0);
@@ -303,10 +340,11 @@ TEST(Cli, KilledRunLeavesOnlyCompleteFilesAndResumesToTheSameImages) {
 TEST(Cli, FullDiskOrUnwritableFolderIsAClearErrorAndExitCode1) {
   const std::string out = tmp("fulldisk");
   fs::create_directories(out);
-  // A 20 KiB file-size limit (SIGXFSZ ignored) makes writes fail with EFBIG like a full disk.
-  const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 20; exec '" SOFTCONTACT_CLI "' run '" + kScenes +
+  // A 60 KiB file-size limit (SIGXFSZ ignored) makes writes fail with EFBIG like a full disk: the
+  // frames (~80 KiB) fail, forces.csv (~44 KiB) and run.json fit.
+  const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 60; exec '" SOFTCONTACT_CLI "' run '" + kScenes +
                           "fig4_two_tumours.json' --out '" + out +
-                          "/run' --frames 10 --width 320 --height 180 -q\" 2>'" + out + "/err' </dev/null";
+                          "/run' --frames 10 --width 640 --height 360 -q\" 2>'" + out + "/err' </dev/null";
   const int st = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(st));
   EXPECT_EQ(WEXITSTATUS(st), 1);
@@ -332,15 +370,6 @@ TEST(Cli, FullDiskOrUnwritableFolderIsAClearErrorAndExitCode1) {
   EXPECT_NE(r.err.find("cannot create the output folder"), std::string::npos) << r.err;
   EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
 }
-
-namespace {
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> v;
-  std::stringstream ss(line);
-  for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
-  return v;
-}
-}  // namespace
 
 TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   // A coarse Hertz block for 0.3 s (the probe touches at ~0.12 s): two knobs, small values.

@@ -13,11 +13,7 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kFig6 = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json";
 
-std::string tmp(const std::string& name) {
-  const std::string d = testing::TempDir() + "/cli_diff_" + name;
-  fs::remove_all(d);
-  return d;
-}
+std::string tmp(const std::string& name) { return fresh_dir("cli_diff", name); }
 size_t count_lines(const std::string& s) {
   std::stringstream ss(s);
   size_t n = 0;
@@ -53,9 +49,10 @@ TEST(CliDiff, CatchesTheContactRegressionsAtItsDefaults) {
     r = cli("diff " + golden + f11 + " " + now + f11, now + "_png");
     EXPECT_EQ(r.code, 1) << g.name << ": " << r.out;
     EXPECT_EQ(r.out.rfind("differ: ", 0), 0u) << r.out;
-    // The global fraction the old defaults allowed (0.2 %) lets each of them through.
-    EXPECT_EQ(cli("diff " + golden + f11 + " " + now + f11 + " --max-fraction 0.002", now + "_loose").code, 0)
-        << g.name;
+    // A global fraction of 0.2 % lets a regression that moves few pixels (a softer tumour) through:
+    // hence the per-pixel default.
+    if (std::string(g.name) == "soft_tumour")
+      EXPECT_EQ(cli("diff " + golden + f11 + " " + now + f11 + " --max-fraction 0.002", now + "_loose").code, 0);
     // Folders: a line per differing frame, a diff image for each into --out, forces.csv compared.
     const std::string out = now + "_diffs";
     r = cli("diff " + golden + " " + now + " --out " + out, now + "_dir");

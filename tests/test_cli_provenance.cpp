@@ -13,11 +13,7 @@ using nlohmann::json;
 
 namespace {
 const std::string kScenes = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/";
-std::string tmp(const std::string& name) {
-  const std::string d = testing::TempDir() + "/cli_prov_" + name;
-  fs::remove_all(d);
-  return d;
-}
+std::string tmp(const std::string& name) { return fresh_dir("cli_prov", name); }
 }  // namespace
 
 TEST(CliProvenance, VersionNamesTheReleaseAndTheCommit) {

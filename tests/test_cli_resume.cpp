@@ -14,11 +14,7 @@ using nlohmann::json;
 namespace {
 const std::string kFig5 = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json";
 const std::string kSmall = " --width 160 --height 90 -q";
-std::string tmp(const std::string& name) {
-  const std::string d = testing::TempDir() + "/cli_resume_" + name;
-  fs::remove_all(d);
-  return d;
-}
+std::string tmp(const std::string& name) { return fresh_dir("cli_resume", name); }
 std::string frame(int f) {
   char b[32];
   std::snprintf(b, sizeof b, "/frame_%05d.png", f);

@@ -3,14 +3,19 @@
 // Update the goldens with `make goldens` (SOFTCONTACT_UPDATE_GOLDENS=1).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <sstream>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "cli_util.hpp"
 #include "render/context.hpp"
 #include "render/image.hpp"
 #include "render/image_diff.hpp"
+#include "render/plot.hpp"
 #include "render/png_writer.hpp"
 #include "render/renderer.hpp"
 #include "render_test_util.hpp"
@@ -19,6 +24,7 @@
 #include "sim/snapshot.hpp"
 
 using namespace render;
+using nlohmann::json;
 namespace fs = std::filesystem;
 
 namespace {
@@ -287,10 +293,147 @@ TEST(Goldens, EglRendersTheSameFramesAsOsMesa) {
 }
 
 TEST(Goldens, TheDemoFrameShowsWhatThePaperShows) {
-  // Semantic check of the HUD-less kidney frame: the kidney's red-brown, the yellow probe,
+  // Semantic check of the HUD-less kidney frame: the kidney's rose grey, the yellow probe,
   // red colliding and blue stage-4 points are all there.
   const Image im = render_golden(goldens()[1], "osmesa");
-  EXPECT_GT(count_pixels(im, 120, 45, 35, 45), 20000) << "kidney";
-  EXPECT_GT(count_pixels(im, 220, 185, 20, 60), 1500) << "yellow probe";
+  EXPECT_GT(count_pixels(im, 170, 145, 150, 40), 20000) << "kidney";
+  EXPECT_GT(count_pixels(im, 190, 165, 70, 45), 1500) << "yellow probe (translucent over the tissue)";
   EXPECT_GT(count_pixels(im, 30, 60, 230, 60), 100) << "blue stage-4 points";
+}
+
+namespace {
+// Pixels of the colliding colour: saturated red, as the point shader draws it (lit or flat).
+int colliding_pixels(const Image& im) {
+  int n = 0;
+  for (int y = 0; y < im.height; ++y)
+    for (int x = 0; x < im.width; ++x) {
+      const uint8_t* p = im.px(x, y);
+      n += p[0] > 110 && p[1] < 70 && p[2] < 70 && p[0] > 2 * p[1];
+    }
+  return n;
+}
+
+// forces.csv: the colliding-set size at the end of each frame (its last step's row).
+std::map<int, int> colliding_per_frame(const std::string& csv) {
+  std::istringstream in(slurp(csv));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  for (std::istringstream h(line); std::getline(h, line, ',');) head.push_back(line);
+  const auto col = [&](const std::string& n) { return std::find(head.begin(), head.end(), n) - head.begin(); };
+  const size_t c_frame = col("frame"), c_n = col("n_colliding");
+  EXPECT_LT(c_frame, head.size()) << csv << ": no frame column";
+  std::map<int, int> r;
+  while (std::getline(in, line)) {
+    std::vector<std::string> v;
+    for (std::istringstream l(line); std::getline(l, line, ',');) v.push_back(line);
+    if (v.size() == head.size()) r[std::stoi(v[c_frame])] = std::stoi(v[c_n]);
+  }
+  return r;
+}
+}  // namespace
+
+// The paper's figures are about the colliding points: in every frame of the shipped contact
+// scenes that has some, they show (also under the probe and inside the tumours' interface) —
+// at least 8 pixels of the colliding colour per colliding point (a drawn point has ~35) — and a
+// frame without any has no such pixels.
+TEST(Contact, EveryFrameWithCollidingPointsShowsThem) {
+  struct Case {
+    std::string scene, method;
+    int frames;
+  };
+  for (const Case& c : {Case{"fig6_kidney_probe", "paper", 18}, Case{"fig4_two_tumours", "paper", 8},
+                        Case{"fig4_two_tumours", "intersected", 8}}) {
+    const std::string out = kBin + "/visible_" + c.scene + "_" + c.method;
+    fs::remove_all(out);
+    const CliResult r = cli("run " + kSrc + "/scenes/" + c.scene + ".json --no-hud -q --method " + c.method +
+                                " --frames " + std::to_string(c.frames) + " --out '" + out + "'",
+                            out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::map<int, int> n = colliding_per_frame(out + "/forces.csv");
+    ASSERT_EQ(static_cast<int>(n.size()), c.frames);
+    int with_contact = 0;
+    for (const auto& [f, k] : n) {
+      char name[32];
+      std::snprintf(name, sizeof name, "/frame_%05d.png", f);
+      const int px = colliding_pixels(read_png(out + name));
+      if (k > 0) {
+        ++with_contact;
+        EXPECT_GE(px, 8 * k) << c.scene << " " << c.method << " frame " << f << ": " << k << " colliding points";
+      } else {
+        EXPECT_EQ(px, 0) << c.scene << " " << c.method << " frame " << f << ": no colliding point";
+      }
+    }
+    EXPECT_GT(with_contact, 3) << c.scene << ": the run should show contact";
+  }
+}
+
+// --sheet: chosen frames (rows) × methods (columns), 480 px cells at the scene's aspect ratio;
+// with --no-images the sheet is the only image written.
+TEST(Sheet, CompareSheetIsFramesByMethods) {
+  const std::string out = fresh_dir("render", "sheet");
+  fs::create_directories(out);
+  CliResult r =
+      cli("compare " + kSrc + "/scenes/fig4_two_tumours.json --methods paper,intersected --frames 6 --no-images " +
+              "-q --sheet " + out + "/sheet.png --sheet-frames 5,0,2 --out " + out + "/run",
+          out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Image im = read_png(out + "/sheet.png");
+  EXPECT_EQ(im.width, 2 * 480);
+  EXPECT_EQ(im.height, 3 * 270);
+  EXPECT_FALSE(fs::exists(out + "/run/frame_00000.png"));
+  const json j = json::parse(slurp(out + "/run/run.json"));
+  EXPECT_EQ(j["sheet"]["frames"], json::array({0, 2, 5}));
+  // Each cell differs from the others: rows are different times, columns different methods.
+  auto cell = [&](int row, int col) {
+    std::string px;
+    for (int y = row * 270 + 40; y < (row + 1) * 270; ++y)
+      px.append(reinterpret_cast<const char*>(im.px(col * 480, y)), 480 * 4);
+    return px;
+  };
+  EXPECT_NE(cell(0, 0), cell(0, 1));
+  EXPECT_NE(cell(0, 0), cell(2, 0));
+  // The default: four frames spread over the run, first and last among them.
+  r = cli("run " + kSrc + "/scenes/fig4_two_tumours.json --frames 10 --no-images -q --sheet " + out +
+              "/one.png --out " + out + "/run1",
+          out + "_1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(slurp(out + "/run1/run.json"))["sheet"]["frames"], json::array({0, 3, 6, 9}));
+  EXPECT_EQ(read_png(out + "/one.png").height, 4 * 270);
+}
+
+// The offline plots as SVG: the same layout as the PNG, every series a polyline, labels as text.
+TEST(Plot, SvgHasTheSeriesTheLabelsAndEscapedText) {
+  Plot pl;
+  pl.title = "|F| <per step> & more";
+  pl.xlabel = "t (s)";
+  pl.ylabel = "|F| (N)";
+  Plot::Series a;
+  a.name = "paper";
+  a.color = {0.85f, 0.1f, 0.1f};
+  a.x = {0, 1, 2};
+  a.y = {0, 0.5, 0.2};
+  a.markers = true;
+  a.labels = {"", "peak", ""};
+  pl.series.push_back(a);
+  a.name = "linear";
+  a.markers = false;
+  a.labels.clear();
+  pl.series.push_back(a);
+  const std::string svg = plot_svg(pl, 800, 500);
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("width=\"800\" height=\"500\""), std::string::npos);
+  EXPECT_NE(svg.find("|F| &lt;per step&gt; &amp; more"), std::string::npos);
+  EXPECT_EQ(svg.find("<per step>"), std::string::npos);
+  auto count = [&](const std::string& k) {
+    size_t n = 0;
+    for (size_t p = svg.find(k); p != std::string::npos; p = svg.find(k, p + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("<polyline"), 2u);
+  EXPECT_EQ(count("<circle"), 3u + 1u);  // the markers and the legend's swatch
+  EXPECT_NE(svg.find(">peak</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">t (s)</text>"), std::string::npos);
+  EXPECT_NE(svg.find("stroke=\"#d91a1a\""), std::string::npos);
+  EXPECT_EQ(svg.substr(svg.size() - 7), "</svg>\n");
 }

@@ -1,0 +1,30 @@
+#include "fonts.hpp"
+
+#include <imgui.h>
+
+#include <filesystem>
+
+namespace render {
+
+namespace {
+constexpr const char* kSans = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+constexpr float kSize[] = {15.0f, 17.0f, 19.0f};  // px: hud, plot, plot_title
+}  // namespace
+
+bool load_fonts(ImFontAtlas& atlas) {
+  std::error_code ec;
+  const bool have = std::filesystem::is_regular_file(kSans, ec);
+  for (float px : kSize) {
+    ImFont* f = have ? atlas.AddFontFromFileTTF(kSans, px) : nullptr;
+    if (!f) atlas.AddFontDefault();
+  }
+  return have;
+}
+
+ImFont* font(Font f) {
+  ImFontAtlas* a = ImGui::GetIO().Fonts;
+  const int i = static_cast<int>(f);
+  return i < a->Fonts.Size ? a->Fonts[i] : ImGui::GetFont();
+}
+
+}  // namespace render
