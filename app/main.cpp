@@ -350,17 +350,6 @@ int main(int argc, char** argv) {
         throw sim::InputError("--video: this build has no renderer");
 #endif
       }
-      if (!ro.sheet_frames.empty() && ro.sheet.empty())
-        throw sim::InputError("--sheet-frames: expected --sheet FILE.png as well");
-      if (!ro.sheet.empty()) {
-        namespace fs = std::filesystem;
-        const fs::path sp(ro.sheet);
-        std::error_code ec;
-        if (sp.extension() != ".png")
-          throw sim::InputError("--sheet " + ro.sheet + ": expected a file name ending in .png");
-        if (!fs::is_directory(sp.parent_path().empty() ? fs::path(".") : sp.parent_path(), ec))
-          throw sim::InputError("--sheet " + ro.sheet + ": expected an existing folder for it");
-      }
       if (frames > 0) sets.push_back("/render/frames=" + std::to_string(frames));
       if (width > 0) sets.push_back("/render/width=" + std::to_string(width));
       if (height > 0) sets.push_back("/render/height=" + std::to_string(height));

@@ -236,7 +236,15 @@ class Run {
   // --sheet-frames, checked against the run's frames; by default four spread over the run
   // (the first and the last among them).
   std::vector<int> choose_sheet_frames() const {
+    if (!opt.sheet_frames.empty() && opt.sheet.empty())
+      throw sim::InputError("--sheet-frames: expected --sheet FILE.png as well");
     if (opt.sheet.empty()) return {};
+    const fs::path sp(opt.sheet);
+    std::error_code ec;
+    if (sp.extension() != ".png")
+      throw sim::InputError("--sheet " + opt.sheet + ": expected a file name ending in .png");
+    if (!fs::is_directory(sp.parent_path().empty() ? fs::path(".") : sp.parent_path(), ec))
+      throw sim::InputError("--sheet " + opt.sheet + ": expected an existing folder for it");
     std::vector<int> r = opt.sheet_frames;
     const int frames = scene.frames();
     if (r.empty())

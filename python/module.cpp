@@ -118,7 +118,8 @@ py::array_t<uint8_t> render_world(const PyWorld& w, std::optional<int> width, st
 
 void run(py::handle source, const std::string& out, std::optional<int> frames, std::optional<int> width,
          std::optional<int> height, std::optional<bool> hud, std::optional<std::string> method, bool images, bool quiet,
-         const std::string& backend, py::handle overrides, const std::string& video, const std::string& vtk) {
+         const std::string& backend, py::handle overrides, const std::string& video, const std::string& vtk,
+         const std::string& sheet, const std::vector<int>& sheet_frames) {
   // Parsed once, below, with the CLI's extra settings (as the CLI loads it).
   const PyScene s = source_of(source, overrides, py::none());
   // The CLI's own options, as the overrides it would add (so run.json records them the same way).
@@ -135,6 +136,8 @@ void run(py::handle source, const std::string& out, std::optional<int> frames, s
   ro.quiet = quiet;
   ro.video = video;
   ro.vtk = vtk;
+  ro.sheet = sheet;
+  ro.sheet_frames = sheet_frames;
   if (!video.empty()) render::VideoEncoder::check(video);  // before any work, as the CLI
   ro.overrides = s.overrides;
   ro.overrides.insert(ro.overrides.end(), extra.begin(), extra.end());
@@ -294,11 +297,12 @@ PYBIND11_MODULE(softcontact, m) {
         "down. The GIL is released while drawing.");
   m.def("run", &run, "scene"_a, "out"_a, "frames"_a = py::none(), "width"_a = py::none(), "height"_a = py::none(),
         "hud"_a = py::none(), "method"_a = py::none(), "images"_a = true, "quiet"_a = true, "backend"_a = "osmesa",
-        "overrides"_a = py::none(), "video"_a = "", "vtk"_a = "",
+        "overrides"_a = py::none(), "video"_a = "", "vtk"_a = "", "sheet"_a = "", "sheet_frames"_a = std::vector<int>{},
         "run(scene, out, frames=None, width=None, height=None, hud=None, method=None, images=True, quiet=True, "
-        "backend='osmesa', overrides=None, video='', vtk='')\n\n"
+        "backend='osmesa', overrides=None, video='', vtk='', sheet='', sheet_frames=[])\n\n"
         "What `softcontact run` does: frames, forces.csv and run.json in out. scene: a Scene, a path or a dict; "
-        "video: FILE.mp4|.webm|.gif encoded by ffmpeg; vtk: a folder for the ParaView series. "
+        "video: FILE.mp4|.webm|.gif encoded by ffmpeg; vtk: a folder for the ParaView series; sheet: a .png "
+        "contact sheet of sheet_frames (0-based; empty: four spread over the run). "
         "Raises SceneError for a bad scene, RuntimeError if the run fails.");
 
   // The renderer's thread and GL context go before the interpreter does.

@@ -113,4 +113,5 @@ def render(world: World, width: Optional[int] = None, height: Optional[int] = No
 def run(scene: Union[Scene, str, PathLike[str], Mapping[str, Any]], out: str, frames: Optional[int] = None,
         width: Optional[int] = None, height: Optional[int] = None, hud: Optional[bool] = None,
         method: Optional[str] = None, images: bool = True, quiet: bool = True, backend: str = "osmesa",
-        overrides: Overrides = None, video: str = "", vtk: str = "") -> None: ...
+        overrides: Overrides = None, video: str = "", vtk: str = "", sheet: str = "",
+        sheet_frames: Sequence[int] = ()) -> None: ...

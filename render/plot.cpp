@@ -55,6 +55,7 @@ class ImGuiCanvas : public PlotCanvas {
     }
   }
   void rect(P lo, P hi, const Rgb& c) override { dl_->AddRect({lo.x, lo.y}, {hi.x, hi.y}, imcol(c)); }
+  void fill(P lo, P hi, const Rgb& c) override { dl_->AddRectFilled({lo.x, lo.y}, {hi.x, hi.y}, imcol(c)); }
   void disc(P c, float r, const Rgb& col) override { dl_->AddCircleFilled({c.x, c.y}, r, imcol(col), 16); }
   void text(P p, const std::string& s, const Rgb& c, Size size) override {
     ImFont* f = pick(size);
@@ -127,11 +128,6 @@ void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
   cv.text({L, 14}, pl.title, ink, PlotCanvas::Size::title);
   cv.text({(L + R) / 2 - cv.text_width(pl.xlabel) / 2, B + 14 + lh}, pl.xlabel, ink);
   cv.text({std::max(4.0f, L - ytw - 14), T - lh - 8}, pl.ylabel, ink);
-  // Legend in the top-right corner, as wide as its longest label (plus a 30 px swatch), on white.
-  float label_w = 0;
-  for (const auto& se : pl.series) label_w = std::max(label_w, cv.text_width(se.name));
-  const float lx = std::max(L + 10.0f, R - 14.0f - 38.0f - label_w);
-  float ly = T + 10;
   for (const auto& se : pl.series) {
     std::vector<P> pts;
     pts.reserve(se.x.size());
@@ -145,6 +141,28 @@ void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
     if (se.line) cv.polyline(pts, se.color, 1.6f);
     if (se.markers)
       for (const auto& p : pts) cv.disc(p, 4.5f, se.color);
+  }
+  // The legend on white, in the top corner (right or left) that covers fewer data points.
+  float label_w = 0;
+  for (const auto& se : pl.series) label_w = std::max(label_w, cv.text_width(se.name));
+  const float lw = 38.0f + label_w + 10.0f, lhh = float(pl.series.size()) * (lh + 4) + 12.0f;
+  const float right = std::max(L + 10.0f, R - 10.0f - lw), left = L + 10.0f;
+  auto covered = [&](float x) {
+    size_t n = 0;
+    for (const auto& se : pl.series)
+      for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
+        const double a = tx(se.x[i]), b = ty(se.y[i]);
+        if (!std::isfinite(a) || !std::isfinite(b)) continue;
+        const float px = X(a), py = Y(b);
+        n += px >= x && px <= x + lw && py >= T + 4 && py <= T + 4 + lhh;
+      }
+    return n;
+  };
+  const float lx = covered(left) < covered(right) ? left : right;
+  float ly = T + 10;
+  if (!pl.series.empty()) {
+    cv.fill({lx - 4, T + 4}, {lx + lw, T + 4 + lhh}, {1, 1, 1});
+    cv.rect({lx - 4, T + 4}, {lx + lw, T + 4 + lhh}, grid);
   }
   for (const auto& se : pl.series) {
     if (se.line) cv.line({lx, ly + lh / 2}, {lx + 30, ly + lh / 2}, se.color, 3.0f);

@@ -35,6 +35,7 @@ class PlotCanvas {
   virtual void line(P a, P b, const Rgb& c, float width) = 0;
   virtual void polyline(const std::vector<P>& pts, const Rgb& c, float width) = 0;
   virtual void rect(P lo, P hi, const Rgb& c) = 0;  // outline
+  virtual void fill(P lo, P hi, const Rgb& c) = 0;  // filled
   virtual void disc(P c, float r, const Rgb& col) = 0;
   enum class Size { body, title };
   // Text with its top-left corner at p; text_width in the same pixels.

@@ -49,6 +49,10 @@ class SvgCanvas : public PlotCanvas {
     os << "<rect x=\"" << lo.x << "\" y=\"" << lo.y << "\" width=\"" << hi.x - lo.x << "\" height=\"" << hi.y - lo.y
        << "\" fill=\"none\" stroke=\"" << hex(c) << "\"/>\n";
   }
+  void fill(P lo, P hi, const Rgb& c) override {
+    os << "<rect x=\"" << lo.x << "\" y=\"" << lo.y << "\" width=\"" << hi.x - lo.x << "\" height=\"" << hi.y - lo.y
+       << "\" fill=\"" << hex(c) << "\"/>\n";
+  }
   void disc(P c, float r, const Rgb& col) override {
     os << "<circle cx=\"" << c.x << "\" cy=\"" << c.y << "\" r=\"" << r << "\" fill=\"" << hex(col) << "\"/>\n";
   }

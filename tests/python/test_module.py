@@ -108,6 +108,18 @@ def test_run_does_what_the_cli_run_does(tmp_path):
     assert run_json(tmp_path / "dt")["overrides"][0] == "/simulation/dt=0.0005"
 
 
+def test_run_writes_the_clis_contact_sheet(tmp_path):
+    cli("run", FIG6, "--no-images", "-q", "--frames", 4, "--width", 320, "--height", 180,
+        "--sheet", tmp_path / "cli.png", "--sheet-frames", "1,3", "--out", tmp_path / "cli")
+    sc.run(FIG6, out=str(tmp_path / "py"), frames=4, width=320, height=180, images=False,
+           sheet=str(tmp_path / "py.png"), sheet_frames=[1, 3])
+    assert (tmp_path / "cli.png").read_bytes() == (tmp_path / "py.png").read_bytes()
+    assert run_json(tmp_path / "py")["sheet"]["frames"] == [1, 3]
+    with pytest.raises(sc.SceneError, match="--sheet-frames: expected frame indices from 0 to 3, found 7"):
+        sc.run(FIG6, out=str(tmp_path / "bad"), frames=4, images=False, sheet=str(tmp_path / "b.png"),
+               sheet_frames=[7])
+
+
 def test_arrays_have_their_documented_shapes_and_are_copies():
     scene = sc.load_scene(FIG6)
     world = sc.World(scene)
