@@ -292,3 +292,26 @@ TEST(Stage4, SharesWeighByInverseSquareDistance) {
   EXPECT_NEAR(F(2, 2), -1.0, 1e-12);
   EXPECT_NEAR(F(0, 2), -5.0, 1e-12);
 }
+
+// Listing 1 is breadth-first: ring d passes on to ring d + 1 in the order the rings were found.
+// On a unit square rooted at 0 with the force at the root, 0 splits (1 − λ)·F equally over 1 and
+// 3 (both at distance 1); then 1, first in its ring, passes to 2, and 3 finds no kid. A
+// last-in-first-out queue would let 3 pass to 2 instead, and a depth-first walk (0 → 1 → 2 → 3)
+// would give 0 a single kid.
+TEST(Stage3, BreadthFirstRingsPassInTheirOrder) {
+  const Adjacency adj = graph(4, {{0, 1}, {1, 2}, {2, 3}, {3, 0}});
+  MatX3 X(4, 3);
+  X << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  MatX3 F = MatX3::Zero(4, 3);
+  F.row(0) << 0, 0, -1;
+  const double l = 0.3;
+  RedistScratch s;
+  std::vector<int> roots;
+  stage3(X, adj, {0, 1, 2, 3}, {0.9, 0.5, 0.1, 0.5}, l, 1.0, F, s, roots);
+  ASSERT_EQ(roots, std::vector<int>{0});
+  EXPECT_NEAR(F(0, 2), -l, 1e-15);
+  EXPECT_NEAR(F(1, 2), -l * (1 - l) / 2, 1e-15);
+  EXPECT_NEAR(F(2, 2), -(1 - l) * (1 - l) / 2, 1e-15);
+  EXPECT_NEAR(F(3, 2), -(1 - l) / 2, 1e-15);
+  EXPECT_NEAR(total(F).z(), -1.0, 1e-15);
+}
