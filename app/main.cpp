@@ -6,6 +6,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "claims.hpp"
 #include "diff.hpp"
 #include "hertz.hpp"
 #include "runner.hpp"
@@ -277,6 +278,21 @@ int main(int argc, char** argv) {
   hertz->add_flag("--no-images", no_images, "no hertz.png");
   hertz->add_flag("-q,--quiet", ho.quiet, "no progress output");
 
+  app::ClaimsOptions co;
+  auto* claims = app.add_subcommand(
+      "claims",
+      "Each method over its own parameter: smoothness against residual penetration, the baselines' stable k: "
+      "DIR/claims.csv, claims.md, trade_off.png/.svg");
+  claims->add_option("SCENE", co.scene, "scene with a probe or a body-body pair (.json)")->required();
+  claims->add_option("--out", co.out, "output folder")->capture_default_str();
+  claims->add_option("--set", co.sets, "override a scene value: /json/pointer=VALUE (repeatable)");
+  claims->add_option("--duration", co.duration, "simulated seconds (default: the scene's)")->check(CLI::PositiveNumber);
+  claims->add_option("--backend", co.backend, "osmesa | egl")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"osmesa", "egl"}));
+  claims->add_flag("--no-images", no_images, "no trade_off.png");
+  claims->add_flag("-q,--quiet", co.quiet, "no progress output");
+
   std::string demo_out = "out/demo";
   auto* demo = app.add_subcommand("demo", "Render the kidney-probe scene (scenes/fig6_kidney_probe.json)");
   demo->add_option("--out", demo_out, "output folder")->capture_default_str();
@@ -295,6 +311,11 @@ int main(int argc, char** argv) {
   try {
     if (*info) return cmd_info(file, sets);
     if (*mesh) return cmd_mesh_stats(shape, h, mesh_out);
+    if (*claims) {
+      co.images = !no_images;
+      app::install_interrupt_handler();
+      return app::run_claims(co);
+    }
     if (*diff) {
       dop.detect_antialiasing = !count_aa;
       return app::run_diff(dop);

@@ -390,13 +390,17 @@ void World::redistribute_colliding(StepReport& rep) {
   const int nb = static_cast<int>(bodies_.size());
   redist_before_.assign(nb, Vec3::Zero());
   redist_mag_.assign(nb, 0.0);
+  redist_torque_.assign(nb, Vec3::Zero());
   for (int i = 0; i < nb; ++i) {
     Body& A = *bodies_[i];
     BodyContact& c = A.contact;
     c.border.clear();
     if (c.colliding.empty()) continue;
     MatX3& F = own_force_[i];
-    for (int v : c.colliding) redist_before_[i] += row3(F, v), redist_mag_[i] += F.row(v).norm();
+    for (int v : c.colliding) {
+      redist_before_[i] += row3(F, v), redist_mag_[i] += F.row(v).norm();
+      redist_torque_[i] += row3(A.state.x, v).cross(row3(F, v));
+    }
     const auto t0 = Clock::now();
     if (rp.stage3())
       stage3(A.state.x, A.rest.adj, c.colliding, c.depth, rp.attenuation, A.rest.mean_edge, F, rscratch_, roots_,
@@ -421,12 +425,16 @@ void World::redistribute_border(StepReport& rep) {
       stage4(A.state.x, A.rest.adj, c.colliding, c.border, rp.attenuation,
              stage4_budget(rp.mu, A.num_vertices(), static_cast<int>(c.colliding.size())), A.rest.mean_edge, F,
              rscratch_, c.stage4);
-    Vec3 after = Vec3::Zero();
-    for (int v : c.colliding) after += row3(F, v);
-    for (int v : c.stage4) after += row3(F, v);
+    Vec3 after = Vec3::Zero(), torque = Vec3::Zero();
+    for (int v : c.colliding) after += row3(F, v), torque += row3(A.state.x, v).cross(row3(F, v));
+    for (int v : c.stage4) after += row3(F, v), torque += row3(A.state.x, v).cross(row3(F, v));
     rep.ms.stage4 += ms_between(t0);
     if (redist_mag_[i] > 0)
       rep.conservation_error = std::max(rep.conservation_error, (after - redist_before_[i]).norm() / redist_mag_[i]);
+    // The moment's change in units of Σ|F|·ℓ: 1 is the whole force moved sideways by a mean edge.
+    if (redist_mag_[i] > 0)
+      rep.torque_error =
+          std::max(rep.torque_error, (torque - redist_torque_[i]).norm() / (redist_mag_[i] * A.rest.mean_edge));
     rep.n_colliding += static_cast<int>(c.colliding.size());
     rep.n_border += static_cast<int>(c.border.size());
     rep.n_stage4 += static_cast<int>(c.stage4.size());

@@ -78,6 +78,9 @@ struct StepReport {
   int n_colliding = 0, n_border = 0, n_stage4 = 0;
   double max_depth = 0;           // deepest penetration this step, m
   double conservation_error = 0;  // max over bodies: |ΣF after − ΣF before| / Σ|F| of redistribution
+  // max over bodies: |Σx×F after − Σx×F before| / (Σ|F|·ℓ) of redistribution, ℓ the body's mean
+  // edge: stages 3–4 keep the force, not its moment (sim/METHOD.md)
+  double torque_error = 0;
   int momentum_capped = 0;        // bodies whose penalty impulse hit the momentum cap this step
   int n_self = 0;                 // colliding points found by self-collision (before merging)
   int depth_fallbacks = 0;        // colliding points whose close-feature depth fell back
@@ -243,6 +246,7 @@ class World {
   std::vector<char> touched_;                   // per body: it has a response force this step
   std::vector<Vec3> redist_before_;             // per body: Σ F over its colliding points before stage 3
   std::vector<double> redist_mag_;              // per body: Σ |F| over them
+  std::vector<Vec3> redist_torque_;             // per body: Σ x×F over them before stage 3
   std::vector<Integrated> integrated_;
   std::vector<std::exception_ptr> errors_;
   SpatialHash hash_, tri_hash_;

@@ -517,3 +517,38 @@ TEST(Cli, HapticRateWritesTheFeedbackForceAtThatRate) {
   EXPECT_EQ(r.code, 2) << r.err;  // no probe
   EXPECT_FALSE(fs::exists(tmp("haptic_bad") + "/run.json"));
 }
+
+// claims: every method over its parameter on a short fig5, the baselines' measured stable k, and
+// the torque change only where stages 3–4 run.
+TEST(Cli, ClaimsSweepsEachMethodAndBoundsTheBaselinesStiffness) {
+  const std::string out = tmp("claims");
+  const CliResult r =
+      cli("claims " + kScenes + "fig5_force_continuity.json --duration 0.4 --no-images -q --out " + out, out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = lines(slurp(out + "/claims.csv"));
+  ASSERT_EQ(rows.size(), 26u);  // the header, 6 + 6 k, 4 n_s, 3 + 3 + 3 of the paper's parameters
+  const auto head = split_csv(rows[0]);
+  const auto col = [&](const std::string& n) { return std::find(head.begin(), head.end(), n) - head.begin(); };
+  int paper = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const auto v = split_csv(rows[i]);
+    const double torque = std::stod(v[col("torque_error_max")]);
+    if (v[1] == "paper") {
+      ++paper;
+      EXPECT_GT(torque, 0) << rows[i];  // redistribution moves the moment
+    } else {
+      EXPECT_EQ(torque, 0) << rows[i];  // no stage 3–4: nothing moves
+    }
+    if (v[col("diverged")] == "0") EXPECT_GT(std::stod(v[col("residual_penetration_mm")]), 0) << rows[i];
+  }
+  EXPECT_EQ(paper, 9);
+  const auto lim = lines(slurp(out + "/stable_k.csv"));
+  ASSERT_EQ(lim.size(), 3u);
+  for (size_t i = 1; i < 3; ++i) {
+    const auto v = split_csv(lim[i]);
+    EXPECT_GT(std::stod(v[1]), 0) << lim[i];     // some swept k is stable …
+    EXPECT_LT(std::stod(v[3]), 0.05) << lim[i];  // … and smooth there
+  }
+  const std::string md = slurp(out + "/claims.md");
+  EXPECT_NE(md.find("stability estimate 4·m/Δt²"), std::string::npos);
+}
