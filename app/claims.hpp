@@ -1,8 +1,8 @@
 // `claims`: the paper's method and the standard penalties each swept over its own parameter, in
 // the plane of force smoothness (RMS jump / mean of the contact force) against accuracy (residual
 // penetration), with the explicit baselines' stability limit of k derived from the scene's
-// masses and Δt. In: a scene with a probe or a body–body pair. Out: DIR/claims.csv, claims.md,
-// trade_off.png and .svg, each written atomically.
+// masses and Δt and measured. In: a scene with a probe or a body–body pair. Out: DIR/claims.csv,
+// stable_k.csv, claims.md, trade_off.png and .svg, each written atomically.
 #pragma once
 #include <string>
 #include <vector>

@@ -282,7 +282,7 @@ int main(int argc, char** argv) {
   auto* claims = app.add_subcommand(
       "claims",
       "Each method over its own parameter: smoothness against residual penetration, the baselines' stable k: "
-      "DIR/claims.csv, claims.md, trade_off.png/.svg");
+      "DIR/claims.csv, stable_k.csv, claims.md, trade_off.png/.svg");
   claims->add_option("SCENE", co.scene, "scene with a probe or a body-body pair (.json)")->required();
   claims->add_option("--out", co.out, "output folder")->capture_default_str();
   claims->add_option("--set", co.sets, "override a scene value: /json/pointer=VALUE (repeatable)");
