@@ -179,7 +179,8 @@ int run_claims(const ClaimsOptions& opt) {
   };
   std::vector<Limit> limits;
   for (const char* m : {"linear", "exponential"}) {
-    Limit L{m};
+    Limit L;
+    L.method = m;
     double best = INFINITY;
     auto chatters = [&](const Outcome& o) { return o.diverged || (o.smooth > 5 * best && o.smooth > 0.05); };
     double k_hi = 0;

@@ -539,7 +539,7 @@ TEST(Cli, ClaimsSweepsEachMethodAndBoundsTheBaselinesStiffness) {
     } else {
       EXPECT_EQ(torque, 0) << rows[i];  // no stage 3–4: nothing moves
     }
-    if (v[col("diverged")] == "0") EXPECT_GT(std::stod(v[col("residual_penetration_mm")]), 0) << rows[i];
+    if (v[col("diverged")] == "0") { EXPECT_GT(std::stod(v[col("residual_penetration_mm")]), 0) << rows[i]; }
   }
   EXPECT_EQ(paper, 9);
   const auto lim = lines(slurp(out + "/stable_k.csv"));

@@ -51,8 +51,9 @@ TEST(CliDiff, CatchesTheContactRegressionsAtItsDefaults) {
     EXPECT_EQ(r.out.rfind("differ: ", 0), 0u) << r.out;
     // A global fraction of 0.2 % lets a regression that moves few pixels (a softer tumour) through:
     // hence the per-pixel default.
-    if (std::string(g.name) == "soft_tumour")
+    if (std::string(g.name) == "soft_tumour") {
       EXPECT_EQ(cli("diff " + golden + f11 + " " + now + f11 + " --max-fraction 0.002", now + "_loose").code, 0);
+    }
     // Folders: a line per differing frame, a diff image for each into --out, forces.csv compared.
     const std::string out = now + "_diffs";
     r = cli("diff " + golden + " " + now + " --out " + out, now + "_dir");
