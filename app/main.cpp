@@ -241,7 +241,7 @@ int main(int argc, char** argv) {
   study->add_option(
       "--knobs", knobs_list,
       "comma-separated subset of: resolution, dt, solver, preconditioner, stiffness_reuse, model, depth, attenuation, mu, "
-      "share_ramp, stiffness_share (named as the scene keys they set)");
+      "share_ramp, cancel_elastic, stiffness_share (named as the scene keys they set)");
   study->add_option("--values", value_lists, "KNOB=V1,V2,… replaces a knob's values (repeatable), e.g. dt=2,1,0.5");
   study->add_option("--duration", so.duration, "simulated seconds per configuration (default: the scene's)")
       ->check(CLI::PositiveNumber);

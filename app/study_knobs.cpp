@@ -153,6 +153,10 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
     k.push_back(unit_knob("share_ramp", "stage 3's share ramp, × the mean edge (0: eq. 3–4 as printed)",
                           {"0", "0.03", "0.1", "0.3"}, rp.share_ramp, "/simulation/response/share_ramp"));
   }
+  if (rp.method == sim::Method::Paper || rp.method == sim::Method::Intersected)
+    k.push_back(choice_knob("cancel_elastic", "stage 2 also cancels the standing elastic force (false: eq. 1 as printed)",
+                            {"false", "true"}, rp.cancel_elastic ? "true" : "false", "",
+                            "/simulation/response/cancel_elastic"));
   if ((rp.method == sim::Method::Paper || rp.method == sim::Method::Intersected) && rp.effective_mass) {
     // θ trades depth for a calmer resting contact (fewer CG iterations): README, speed section.
     k.push_back(unit_knob("stiffness_share", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},

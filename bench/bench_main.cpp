@@ -125,6 +125,19 @@ BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_ramp, "fig6_kidney_probe.json", Metho
                   "/simulation/response/share_ramp=0.1")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(50);
+// The stage-2 variant that cancels the standing elastic force, and the stages 3–4 moment
+// correction (sim/METHOD.md): what each costs per step beside the printed method.
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_cancel, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/response/cancel_elastic=true")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
+BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_moment, "fig6_kidney_probe.json", Method::Paper, 1450,
+                  "/simulation/response/torque_correction=true")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(50);
+BENCHMARK_CAPTURE(BM_SceneStep, fig4_paper_cancel, "fig4_two_tumours.json", Method::Paper, 50,
+                  "/simulation/response/cancel_elastic=true")
+    ->Unit(benchmark::kMillisecond);
 // The ramp at 0.03 of the mean edge, which the study finds as accurate as the printed stage 3 on fig5.
 // clang-format off
 BENCHMARK_CAPTURE(BM_SceneStep, fig6_paper_ramp0.03, "fig6_kidney_probe.json", Method::Paper, 1450,

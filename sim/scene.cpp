@@ -219,6 +219,9 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rp.effective_mass = r.string("mass", "effective", {"effective", "point"}) == "effective";
     rp.stiffness_share = r.number("stiffness_share", rp.stiffness_share, 0, 1, "θ of the effective mass m + θΔt²k");
     rp.share_ramp = r.number("share_ramp", rp.share_ramp, 0, 1, "stage 3's share ramp, a fraction of the mean edge");
+    rp.cancel_elastic = r.boolean("cancel_elastic", rp.cancel_elastic);
+    rp.cancel_ramp = r.number("cancel_ramp", rp.cancel_ramp, 0, 1, "cancel_elastic's ramp, a fraction of the mean edge");
+    rp.torque_correction = r.boolean("torque_correction", rp.torque_correction);
     r.finish();
   }
   {

@@ -137,9 +137,12 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
   const bool cap_on = momentum && A.derived.free_body;
   double v_need = 0;
   cf_.clear();
+  hold_.clear();
   // Effective mass m_i + θ·Δt²·k_ii against the push, the bare m_i for the approach momentum
   // (sim/METHOD.md).
   const double keff = rp.effective_mass ? rp.stiffness_share * dt * dt : 0.0;
+  const bool cancel = momentum && params.cancel_elastic;
+  const MatX3* fa = cancel ? &standing_force(A) : nullptr;
   for (auto& c : cs) {
     PenaltyInputs in;
     in.dt = dt;
@@ -149,10 +152,12 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
     in.momentum_mass = A.rest.mass[c.vertex];
     in.mass = in.momentum_mass + keff * A.derived.k_diag[c.vertex];
     in.friction_i = A.cfg.material.friction;
+    in.cancel_ramp = rp.cancel_ramp * A.rest.mean_edge;
     if (c.other == kProbe) {
       in.v_contact = v_probe;
       in.mass_other = 0;
       in.friction_j = probe_.friction;
+      if (cancel) in.f_normal = row3(*fa, c.vertex).dot(in.dir);
     } else {
       const Body& B = *bodies_[c.other];
       in.v_contact.setZero();
@@ -168,8 +173,28 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
       bool any_free = false;
       for (int k = 0; k < 4; ++k) any_free |= !B.cfg.fixed[B.cfg.mesh.T(c.tet, k)];
       if (!any_free) in.mass_other = in.momentum_mass_other = 0;
+      if (cancel) {
+        // The relative push of the standing forces: m_red·(f_i/m_i − f_c/m_c)·r, bare masses.
+        const double mi = in.momentum_mass, mc = in.momentum_mass_other;
+        Vec3 a = row3(*fa, c.vertex) / mi;
+        double mred = mi;
+        if (mc > 0) {
+          const MatX3& fb = standing_force(B);
+          Vec3 fc = Vec3::Zero();
+          for (int k = 0; k < 4; ++k) fc += c.bary[k] * row3(fb, B.cfg.mesh.T(c.tet, k));
+          a -= fc / mc;
+          mred = mi * mc / (mi + mc);
+        }
+        in.f_normal = mred * a.dot(in.dir);
+      }
     }
     cf_.push_back(penalty_force(in, params));
+    if (cancel) {
+      // The cancellation's part of the force, held at the point (stages 3–4 do not move it).
+      ResponseParams plain = params;
+      plain.cancel_elastic = false;
+      hold_.push_back(cf_.back() - penalty_force(in, plain));
+    }
     if (momentum) {
       const double vn = (in.v_point - in.v_contact).dot(in.dir);
       v_need = std::max(v_need, in.depth / (std::max(rp.depth_steps, 1.0) * dt) - vn);
@@ -188,6 +213,27 @@ double World::stage2_forces(const Body& A, const std::vector<Contact>& cs, doubl
     capped = scale < 1.0;
   }
   return scale;
+}
+
+// The force already on B's vertices before the response: elastic at the current positions, plus
+// the weight of the free ones when gravity is on. Fixed vertices get 0 (nothing moves them).
+const MatX3& World::standing_force(const Body& B) {
+  size_t i = 0;
+  while (i < bodies_.size() && bodies_[i].get() != &B) ++i;
+  if (standing_.size() != bodies_.size()) {
+    standing_.assign(bodies_.size(), MatX3());
+    standing_ready_.assign(bodies_.size(), 0);
+  }
+  if (!standing_ready_[i]) {
+    MatX3& f = standing_[i];
+    B.model->elastic_forces(B.state.x, f);
+    for (int v = 0; v < f.rows(); ++v) {
+      if (B.cfg.fixed[v]) f.row(v).setZero();
+      else if (cfg_.effects.gravity) f.row(v) += B.rest.mass[v] * cfg_.effects.g.transpose();
+    }
+    standing_ready_[i] = 1;
+  }
+  return standing_[i];
 }
 
 // One step of the paper's section 3: stage 1 finds the colliding points and their depths, stage 2
@@ -349,6 +395,9 @@ void World::penalty(StepReport& rep, const Vec3& v_probe) {
   const int nb = static_cast<int>(bodies_.size());
   const ResponseParams params = step_params();
   touched_.assign(nb, 0);
+  standing_ready_.assign(nb, 0);
+  held_.resize(nb);
+  for (auto& h : held_) h.clear();
   for (int i = 0; i < nb; ++i) {
     auto& cs = contacts_[i];
     Body& A = *bodies_[i];
@@ -367,7 +416,12 @@ void World::penalty(StepReport& rep, const Vec3& v_probe) {
     for (size_t k = 0; k < cs.size(); ++k) {
       const Contact& c = cs[k];
       const Vec3 F = scale * cf_[k];
-      own_force_[i].row(c.vertex) += F.transpose();
+      if (hold_.empty()) {
+        own_force_[i].row(c.vertex) += F.transpose();
+      } else {
+        own_force_[i].row(c.vertex) += (F - scale * hold_[k]).transpose();
+        held_[i].emplace_back(c.vertex, scale * hold_[k]);
+      }
       if (c.other == kProbe) {
         rep.probe_force -= F;
       } else {
@@ -425,6 +479,8 @@ void World::redistribute_border(StepReport& rep) {
       stage4(A.state.x, A.rest.adj, c.colliding, c.border, rp.attenuation,
              stage4_budget(rp.mu, A.num_vertices(), static_cast<int>(c.colliding.size())), A.rest.mean_edge, F,
              rscratch_, c.stage4);
+    if (rp.torque_correction && (rp.stage3() || rp.stage4()))
+      restore_moment(A.state.x, c.colliding, c.stage4, redist_torque_[i], F);
     Vec3 after = Vec3::Zero(), torque = Vec3::Zero();
     for (int v : c.colliding) after += row3(F, v), torque += row3(A.state.x, v).cross(row3(F, v));
     for (int v : c.stage4) after += row3(F, v), torque += row3(A.state.x, v).cross(row3(F, v));
@@ -435,6 +491,7 @@ void World::redistribute_border(StepReport& rep) {
     if (redist_mag_[i] > 0)
       rep.torque_error =
           std::max(rep.torque_error, (torque - redist_torque_[i]).norm() / (redist_mag_[i] * A.rest.mean_edge));
+    for (const auto& [v, H] : held_[i]) F.row(v) += H.transpose();
     rep.n_colliding += static_cast<int>(c.colliding.size());
     rep.n_border += static_cast<int>(c.border.size());
     rep.n_stage4 += static_cast<int>(c.stage4.size());
@@ -448,6 +505,7 @@ HapticSample World::probe_feedback(double t) {
   const double dt = cfg_.dt;
   const ResponseParams params = step_params();
   const Vec3 pos = probe_.path.position(t), v_probe = probe_.path.velocity(t);
+  standing_ready_.assign(bodies_.size(), 0);
   std::vector<Contact> cs;
   for (auto [a, b] : pairs_) {
     if (b != kProbe) continue;

@@ -159,7 +159,7 @@ class World {
  public:
   explicit World(WorldConfig cfg);
   int add_body(BodyConfig b);  // throws InputError
-  void set_probe(Probe p);  // also mid-run: the probe jumps to p.path at the current time
+  void set_probe(Probe p);     // also mid-run: the probe jumps to p.path at the current time
   // Drives the probe from outside (a script, a haptic device) instead of its path, from the next
   // step on: that step moves it to `position` (m) with `velocity` (m/s), the v_j of eq. (1); a step
   // without a new call leaves it where it is, at rest. set_probe() returns it to a path. Throws
@@ -222,7 +222,8 @@ class World {
   void gather_attachment_loads();
   double stage2_forces(const Body& A, const std::vector<Contact>& cs, double dt, const Vec3& v_probe,
                        const ResponseParams& params, bool& capped);
-  ResponseParams step_params() const;  // the response parameters with the scene's effects applied
+  const MatX3& standing_force(const Body& B);  // elastic + gravity force on B's vertices now, once per step
+  ResponseParams step_params() const;          // the response parameters with the scene's effects applied
 
   WorldConfig cfg_;
   std::vector<std::unique_ptr<Body>> bodies_;
@@ -260,7 +261,12 @@ class World {
   RedistScratch rscratch_;
   std::vector<int> roots_;
   std::vector<Aabb> boxes_;
-  std::vector<Vec3> cf_;  // stage-2 force per contact of the body in hand
+  std::vector<Vec3> cf_;              // stage-2 force per contact of the body in hand
+  std::vector<MatX3> standing_;       // per body: standing_force, with cancel_elastic only
+  std::vector<char> standing_ready_;
+  std::vector<Vec3> hold_;  // per contact of the body in hand: cancel_elastic's part of cf_
+  std::vector<std::vector<std::pair<int, Vec3>>> held_;  // per body: those parts, added after stage 4
+  double cancel_ramp_ = std::getenv("CR") ? std::atof(std::getenv("CR")) : 0.1;  // per body: standing_ holds this step's
 };
 
 }  // namespace sim

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -518,30 +519,50 @@ TEST(Cli, HapticRateWritesTheFeedbackForceAtThatRate) {
   EXPECT_FALSE(fs::exists(tmp("haptic_bad") + "/run.json"));
 }
 
-// claims: every method over its parameter on a short fig5, the baselines' measured stable k, and
-// the torque change only where stages 3–4 run.
+// claims: every method over its parameter on a short fig5, the baselines' measured stable k, the
+// torque change only where stages 3–4 run and do not restore it, the force error against the
+// fine reference, and the contact surface per step for each method at the scene's settings.
 TEST(Cli, ClaimsSweepsEachMethodAndBoundsTheBaselinesStiffness) {
   const std::string out = tmp("claims");
   const CliResult r =
       cli("claims " + kScenes + "fig5_force_continuity.json --duration 0.4 --no-images -q --out " + out, out);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto rows = lines(slurp(out + "/claims.csv"));
-  ASSERT_EQ(rows.size(), 26u);  // the header, 6 + 6 k, 4 n_s, 3 + 3 + 3 of the paper's parameters
+  // The header, 6 + 6 k, 4 n_s, 3 + 3 + 3 of the paper's parameters, 3 + 3 + 3 of the variants, 7
+  // methods at the scene's settings.
+  ASSERT_EQ(rows.size(), 42u);
   const auto head = split_csv(rows[0]);
   const auto col = [&](const std::string& n) { return std::find(head.begin(), head.end(), n) - head.begin(); };
   int paper = 0;
   for (size_t i = 1; i < rows.size(); ++i) {
     const auto v = split_csv(rows[i]);
     const double torque = std::stod(v[col("torque_error_max")]);
+    ASSERT_EQ(v.size(), head.size()) << rows[i];
+    const bool kept = rows[i].find("+moment") != std::string::npos;
     if (v[1] == "paper") {
       ++paper;
-      EXPECT_GT(torque, 0) << rows[i];  // redistribution moves the moment
+      if (kept) EXPECT_LT(torque, 1e-9) << rows[i];  // the correction restores the moment
+      else EXPECT_GT(torque, 1e-3) << rows[i];       // redistribution moves the moment
     } else {
       EXPECT_EQ(torque, 0) << rows[i];  // no stage 3–4: nothing moves
     }
-    if (v[col("diverged")] == "0") { EXPECT_GT(std::stod(v[col("residual_penetration_mm")]), 0) << rows[i]; }
+    if (v[col("diverged")] == "0") {
+      EXPECT_GT(std::stod(v[col("residual_penetration_mm")]), 0) << rows[i];
+      const double fe = std::stod(v[col("force_error")]);
+      EXPECT_TRUE(fe > 0 && fe < 10) << rows[i];
+    }
   }
-  EXPECT_EQ(paper, 9);
+  EXPECT_EQ(paper, 18);
+  // The contact surface over time: each of the 7 methods, one row per step of the 0.4 s run.
+  const auto surf = lines(slurp(out + "/surface.csv"));
+  ASSERT_EQ(surf.size(), 1u + 7u * 400u);
+  std::map<std::string, double> area_max;
+  for (size_t i = 1; i < surf.size(); ++i) {
+    const auto v = split_csv(surf[i]);
+    area_max[v[0]] = std::max(area_max[v[0]], std::stod(v[3]));
+  }
+  ASSERT_EQ(area_max.size(), 7u);
+  for (const auto& [m, a] : area_max) EXPECT_GT(a, 1.0) << m;  // mm²: the probe touches in 0.4 s
   const auto lim = lines(slurp(out + "/stable_k.csv"));
   ASSERT_EQ(lim.size(), 3u);
   for (size_t i = 1; i < 3; ++i) {

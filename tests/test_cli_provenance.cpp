@@ -37,9 +37,7 @@ TEST(CliProvenance, RunJsonRemakesTheRunBitForBit) {
   EXPECT_EQ(j["format"], "softcontact-run");
   const std::string version = cli("--version", a + "_v").out, commit = j["version"]["commit"];
   EXPECT_EQ(version.rfind("softcontact " + j["version"]["softcontact"].get<std::string>() + " (", 0), 0u) << version;
-  if (!commit.empty()) {
-    EXPECT_NE(version.find("commit " + commit + ")"), std::string::npos) << version;
-  }
+  if (!commit.empty()) { EXPECT_NE(version.find("commit " + commit + ")"), std::string::npos) << version; }
   EXPECT_NE(j["command_line"].get<std::string>().find("run " + kScenes + "fig6_kidney_probe.json --frames 12"),
             std::string::npos);
   EXPECT_EQ(j["overrides"], json::array({"/simulation/response/mu=0.4", "/render/frames=12", "/render/width=320",

@@ -105,3 +105,26 @@ TEST(Penalty, Baselines) {
   EXPECT_THROW(parse_method("bogus"), InputError);
   EXPECT_EQ(parse_method("intersected"), Method::Intersected);
 }
+
+// cancel_elastic: the push also cancels the standing normal force, ramped in over cancel_ramp.
+TEST(Penalty, CancelElasticAddsTheStandingForceRampedInByDepth) {
+  ResponseParams p;
+  PenaltyInputs in;
+  in.dt = 1e-3;
+  in.depth = 2e-4;
+  in.mass = in.momentum_mass = 1e-3;
+  in.f_normal = -0.5;  // the elastic force pushes the point 0.5 N into the contact
+  in.cancel_ramp = 1e-4;
+  const double printed = momentum_penalty(in, p).z();
+  EXPECT_NEAR(printed, 1e-3 * (2e-4 / (2 * 1e-3)) / 1e-3, 1e-12);  // eq. 1: off by default, f_normal unread
+  p.cancel_elastic = true;
+  EXPECT_NEAR(momentum_penalty(in, p).z(), printed + 0.5, 1e-12);  // past the ramp: in full
+  in.depth = 0.5e-4;                                               // half way up the ramp: half of it
+  const double plain = 1e-3 * (0.5e-4 / (2 * 1e-3)) / 1e-3;
+  EXPECT_NEAR(momentum_penalty(in, p).z(), plain + 0.25, 1e-12);
+  in.depth = 0;  // a point joining at depth 0 brings no force
+  EXPECT_EQ(momentum_penalty(in, p).z(), 0.0);
+  in.depth = 2e-4;
+  in.f_normal = 10.0;  // a standing force pulling the point out: no adhesion, the push is 0
+  EXPECT_EQ(momentum_penalty(in, p).z(), 0.0);
+}

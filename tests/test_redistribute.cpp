@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "sim/contact/redistribute.hpp"
@@ -314,4 +315,41 @@ TEST(Stage3, BreadthFirstRingsPassInTheirOrder) {
   EXPECT_NEAR(F(2, 2), -(1 - l) * (1 - l) / 2, 1e-15);
   EXPECT_NEAR(F(3, 2), -(1 - l) / 2, 1e-15);
   EXPECT_NEAR(total(F).z(), -1.0, 1e-15);
+}
+
+// The moment correction: afterwards the set's moment is the target and its sum unchanged, and the
+// correction is the smallest such (a rigid-rotation field b × r, orthogonal to every other
+// correction that keeps both: adding one of those only makes it longer).
+TEST(Moment, RestoreMomentKeepsTheSumAndReachesTheTargetWithTheLeastChange) {
+  const int n = 13;  // point 12 is outside the set
+  MatX3 X(n, 3), F = MatX3::Zero(n, 3);
+  for (int i = 0; i < n; ++i) {
+    X.row(i) << std::sin(1.3 * i), std::cos(0.7 * i), 0.1 * i;
+    F.row(i) << 0.2 * std::cos(i), 0.1 * i - 0.4, 1.0 + 0.05 * i;
+  }
+  const std::vector<int> a = {0, 2, 3, 5, 7}, b = {1, 4, 6, 8, 9, 10, 11};
+  const Vec3 target(0.3, -0.2, 0.05), sum0 = total(F);
+  const MatX3 F0 = F;
+  EXPECT_LT(restore_moment(X, a, b, target, F), 1e-12);
+  Vec3 m = Vec3::Zero();
+  for (int i = 0; i < 12; ++i) m += row3(X, i).cross(row3(F, i));  // the set's moment
+  EXPECT_LT((m - target).norm(), 1e-12);
+  EXPECT_LT((total(F) - sum0).norm(), 1e-12);
+  // The least change: ΔF is a rotation field b × (x − c) with zero sum, orthogonal to every field
+  // with zero sum and moment (b·Σ r × h = 0), so adding one only lengthens it. A rotation field
+  // satisfies (ΔF_i − ΔF_j)·(x_i − x_j) = 0 for every pair.
+  const MatX3 d = F - F0;
+  for (int i : a)
+    for (int j : b) EXPECT_NEAR((d.row(i) - d.row(j)).dot(X.row(i) - X.row(j)), 0.0, 1e-12) << i << " " << j;
+  for (int i = 0; i < n; ++i)  // nothing outside the set moves
+    if (std::find(a.begin(), a.end(), i) == a.end() && std::find(b.begin(), b.end(), i) == b.end()) {
+      EXPECT_EQ(d.row(i).norm(), 0.0);
+    }
+  // Collinear points cannot carry a moment about their line: the component along it is left.
+  MatX3 L(3, 3), FL = MatX3::Zero(3, 3);
+  L << 0, 0, 0, 1, 0, 0, 2, 0, 0;
+  const double left = restore_moment(L, {0, 1}, {2}, Vec3(1, 0, 0), FL);
+  EXPECT_NEAR(left, 1.0, 1e-12);
+  EXPECT_TRUE(FL.allFinite());
+  EXPECT_LT(FL.norm(), 1e-12);
 }

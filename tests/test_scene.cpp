@@ -41,7 +41,8 @@ json full_scene() {
               "path": {"interp": "linear", "loop": true, "keys": [{"t": 0, "p": [0, 0, 0.02]}, {"t": 1, "p": [0, 0, 0.01]}]}},
     "simulation": {"dt": 0.0005, "duration": 0.01, "method": "exponential",
       "response": {"attenuation": 0.4, "mu": 0.2, "depth_steps": 3, "stiffness": 50, "alpha": 200,
-                   "depth": "closest_surface", "mass": "point", "stiffness_share": 0.7, "share_ramp": 0.2},
+                   "depth": "closest_surface", "mass": "point", "stiffness_share": 0.7, "share_ramp": 0.2,
+                   "cancel_elastic": true, "cancel_ramp": 0.25, "torque_correction": true},
       "effects": {"gravity": true, "gravity_vector": [0, 0, -9.8], "damping": false, "friction": false,
                   "stage3": false, "stage4": true, "self_collision": true},
       "solver": {"cg_max_iterations": 40, "cg_tolerance": 1e-6, "rotation_iterations": 4, "rotation_tolerance": 1e-6, "xpbd_iterations": 8,
@@ -93,6 +94,9 @@ TEST(Scene, EveryKeyIsReadAndRoundTrips) {
   EXPECT_EQ(s2.world.response.depth, DepthMethod::ClosestSurface);
   EXPECT_FALSE(s2.world.response.effective_mass);
   EXPECT_EQ(s2.world.response.share_ramp, 0.2);
+  EXPECT_TRUE(s2.world.response.cancel_elastic);
+  EXPECT_EQ(s2.world.response.cancel_ramp, 0.25);
+  EXPECT_TRUE(s2.world.response.torque_correction);
   EXPECT_FALSE(s2.world.response.stage3());
   EXPECT_FALSE(s2.world.effects.damping);
   EXPECT_TRUE(s2.world.effects.gravity);
@@ -138,6 +142,8 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
       {"/simulation/pairs/0/1", "\"kidnee\"", "/simulation/pairs/0/1: expected the name of a body or \"probe\""},
       {"/simulation/pairs/2", "[\"probe\", \"probe\"]", "/simulation/pairs/2: expected at least one body"},
       {"/simulation/response/share_ramp", "1.5", "/simulation/response/share_ramp: expected a number in [0, 1]"},
+      {"/simulation/response/cancel_ramp", "-0.1", "/simulation/response/cancel_ramp: expected a number in [0, 1]"},
+      {"/simulation/response/cancel_elastic", "1", "/simulation/response/cancel_elastic: expected true or false"},
       {"/simulation/effects/self_collision", "1", "/simulation/effects/self_collision: expected true or false"},
       {"/simulation/solver/warm_start_history", "9",
        "/simulation/solver/warm_start_history: expected an integer in [0, 8]"},

@@ -475,3 +475,61 @@ TEST(World, ADrivenProbeReproducesTheScriptedPathAndRestsWhenNotMoved) {
   World no_probe = build_world(load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json", {}));
   EXPECT_THROW(no_probe.drive_probe(Vec3::Zero(), Vec3::Zero()), InputError);
 }
+
+// cancel_elastic (sim/METHOD.md, "Which mass"): fig4's resting contact keeps less than 0.3 mm of
+// its depth (printed: 0.45 mm intersected, 0.62 mm paper; cancelled 0.19 and 0.24) and settles.
+TEST(World, CancelElasticLeavesFig4sRestingDepthBelowAThirdOfAMillimetre) {
+  const std::string file = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json";
+  for (const char* m : {"intersected", "paper"}) {
+    double printed = 0, cancelled = 0, vmax = 0;
+    for (bool cancel : {false, true}) {
+      const Scene sc =
+          load_scene(file, {std::string("/simulation/method=\"") + m + "\"",
+                            std::string("/simulation/response/cancel_elastic=") + (cancel ? "true" : "false")});
+      World w = build_world(sc);
+      double depth = 0;
+      for (int s = 1; s <= 600; ++s) {
+        const StepReport r = w.step();
+        depth = r.max_depth;
+        if (cancel && s > 560)
+          for (auto& b : w.bodies()) vmax = std::max(vmax, b->state.v.rowwise().norm().maxCoeff());
+      }
+      (cancel ? cancelled : printed) = depth;
+    }
+    std::printf("fig4 %s: resting depth %.3f mm printed, %.3f mm cancelled, fastest vertex %.2f mm/s\n", m,
+                printed * 1e3, cancelled * 1e3, vmax * 1e3);
+    EXPECT_GT(printed, 0.4e-3) << m;
+    EXPECT_GT(cancelled, 0) << m;  // still in contact
+    EXPECT_LT(cancelled, 0.3e-3) << m;
+    // Intersected comes to rest (< 1 mm/s, 0.57 measured); the paper's method keeps a small cycle
+    // (1.46 mm/s measured, the same at 600, 1200 and 2400 steps: stages 3–4 move the rest of the
+    // push, cause not isolated), bounded here at 5 mm/s.
+    EXPECT_LT(vmax, std::string(m) == "paper" ? 5e-3 : 1e-3) << m;
+  }
+}
+
+// torque_correction: stages 3–4 keep stage 2's moment and sum on fig5 (without it they move the
+// moment by up to 0.6 Σ|F|·ℓ).
+TEST(World, TorqueCorrectionKeepsTheMomentAndTheSum) {
+  const std::string file = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig5_force_continuity.json";
+  for (bool on : {false, true}) {
+    const Scene sc = load_scene(file, {std::string("/simulation/response/torque_correction=") + (on ? "true" : "false"),
+                                       "/simulation/duration=0.4"});
+    World w = build_world(sc);
+    double torque = 0, sum = 0;
+    int contact = 0;
+    for (int s = 0; s < sc.steps(); ++s) {
+      const StepReport r = w.step();
+      torque = std::max(torque, r.torque_error);
+      sum = std::max(sum, r.conservation_error);
+      contact += r.n_colliding > 0;
+    }
+    EXPECT_GT(contact, 100);
+    EXPECT_LT(sum, 1e-9) << on;
+    if (on) {
+      EXPECT_LT(torque, 1e-9);
+    } else {
+      EXPECT_GT(torque, 0.05);
+    }
+  }
+}

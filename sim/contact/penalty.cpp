@@ -38,7 +38,10 @@ Vec3 momentum_penalty(const PenaltyInputs& in, const ResponseParams& p) {
   // speed meets the effective mass m. Cancelling the approach with m instead overshoots by M/m
   // and, with the implicit elastic step, drives a period-2 cycle (sim/METHOD.md).
   const double v_target = in.depth / (std::max(p.depth_steps, 1.0) * in.dt);
-  const double fn = std::max(0.0, (m * v_target - mp * vn) / in.dt);
+  // A point joining the colliding set at depth 0 brings no force with it: the cancellation ramps in.
+  const double ramp = in.cancel_ramp > 0 ? std::min(1.0, in.depth / in.cancel_ramp) : 1.0;
+  const double f_cancel = p.cancel_elastic ? ramp * in.f_normal : 0.0;
+  const double fn = std::max(0.0, (m * v_target - mp * vn) / in.dt - f_cancel);
   Vec3 F = fn * in.dir;
   if (p.friction) {
     // Eq. (2): f = −λ_i λ_j (V(p) − V(c)) on the sliding part, capped so that one step does not

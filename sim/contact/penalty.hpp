@@ -21,6 +21,10 @@ struct PenaltyInputs {
   // approach velocity to cancel is carried by m (sim/METHOD.md, "Which mass").
   double momentum_mass = 0, momentum_mass_other = 0;
   double friction_i = 0, friction_j = 0;  // λ_i, λ_j of eq. (2)
+  // With ResponseParams::cancel_elastic: the elastic and gravity force on the point along dir (N),
+  // relative to the contact point's (m_red·(f_i/m_i − f_c/m_c)·r, bare masses); < 0 pushes inward.
+  double f_normal = 0;
+  double cancel_ramp = 0;  // m: the cancellation grows as min(1, depth / cancel_ramp); 0 = in full at any depth
 };
 
 // The paper's stage-2 force (see METHOD.md "Equation (1)" and "Equation (2)").

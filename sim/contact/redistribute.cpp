@@ -1,5 +1,6 @@
 #include "sim/contact/redistribute.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -175,6 +176,38 @@ void stage4(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
     f[3 * p + 1] -= gy;
     f[3 * p + 2] -= gz;
   }
+}
+
+double restore_moment(const MatX3& X, const std::vector<int>& a, const std::vector<int>& b_pts, const Vec3& moment,
+                      MatX3& F) {
+  const size_t n = a.size() + b_pts.size();
+  if (n == 0) return 0;
+  auto each = [&](auto&& fn) {
+    for (int v : a) fn(v);
+    for (int v : b_pts) fn(v);
+  };
+  Vec3 c = Vec3::Zero(), m = Vec3::Zero();
+  each([&](int v) { c += row3(X, v); });
+  c /= double(n);
+  // The moment about c equals the moment about the origin: ΔF sums to zero.
+  each([&](int v) { m += row3(X, v).cross(row3(F, v)); });
+  const Vec3 dm = moment - m;
+  Mat3 J = Mat3::Zero();  // Σ (|r|² I − r rᵀ): the map b ↦ Σ r × (b × r)
+  each([&](int v) {
+    const Vec3 r = row3(X, v) - c;
+    J += r.squaredNorm() * Mat3::Identity() - r * r.transpose();
+  });
+  Eigen::SelfAdjointEigenSolver<Mat3> es(J);
+  const double floor_ev = 1e-12 * std::max(J.trace(), 0.0);
+  Vec3 b = Vec3::Zero(), left = Vec3::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 e = es.eigenvectors().col(k);
+    const double ev = es.eigenvalues()[k];
+    if (ev > floor_ev && ev > 0) b += e * (e.dot(dm) / ev);
+    else left += e * e.dot(dm);
+  }
+  each([&](int v) { F.row(v) += b.cross(row3(X, v) - c).transpose(); });
+  return left.norm();
 }
 
 }  // namespace sim

@@ -50,6 +50,14 @@ void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
 void stage4(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<int>& border,
             double lambda, long long budget, double ell, MatX3& F, RedistScratch& s, std::vector<int>& reached);
 
+// The moment correction (ResponseParams::torque_correction). Adds ΔF_i = b × (x_i − c) over the
+// points of `a` and `b_pts` (c their centroid): Σ ΔF = 0, and b minimises Σ|ΔF|² subject to
+// Σ x_i × F_i = moment afterwards. A set whose points are (nearly) collinear cannot carry a moment
+// about their line: that component is left (eigenvalues below 1e-12 of the trace are dropped).
+// Returns |ΔM| left uncorrected (N·m; 0 up to round-off on a set spanning a plane).
+double restore_moment(const MatX3& X, const std::vector<int>& a, const std::vector<int>& b_pts, const Vec3& moment,
+                      MatX3& F);
+
 inline long long stage4_budget(double mu, int n_points, int n_colliding) {
   double b = std::floor(mu * n_points - n_colliding);
   return b > 0 ? static_cast<long long>(b) : 0;

@@ -33,6 +33,17 @@ struct ResponseParams {
   // point joining or leaving the colliding set does not move a share of the contact force with
   // it. 0 = eq. (3)–(4) as printed (sim/METHOD.md, Listing 1, 7.).
   double share_ramp = 0.0;
+  // Stage 2 variant (momentum methods): the push also cancels the normal part of the elastic and
+  // gravity force already on the point, F_n = max(0, (M v* − m v_n)/Δt − f·r), so a resting
+  // contact keeps no steady depth. false = eq. (1) as printed (sim/METHOD.md, "Which mass").
+  // The cancellation is held at the colliding point (stages 3–4 redistribute the rest) and ramps
+  // in over a depth of cancel_ramp × the mean edge, so a point joining the set at depth 0 brings no
+  // force with it (0 = in full at once: fig5's force chatters).
+  bool cancel_elastic = false;
+  double cancel_ramp = 0.1;  // [0, 1], a fraction of the body's mean edge
+  // Stages 3–4 variant: a least-squares correction of the redistributed forces that keeps their
+  // sum and restores their moment to stage 2's (sim/METHOD.md, "The moment"). false = as printed.
+  bool torque_correction = false;
   // Effects a scene may switch off (they only matter for the paper's method).
   bool stage3_on = true;  // redistribution among the colliding points
   bool stage4_on = true;  // diffusion into the non-colliding points
