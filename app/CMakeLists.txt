@@ -13,11 +13,14 @@ add_custom_target(softcontact_version
 
 # The commands as a library: the CLI (main.cpp) and the Python module's run() are two faces of it.
 add_library(cli STATIC version.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp
-  study_result.cpp hertz.cpp claims.cpp report.cpp writers/vtk_series.cpp)
+  study_result.cpp hertz.cpp claims.cpp report.cpp mesh_cmd.cpp writers/vtk_series.cpp)
 target_link_libraries(cli PUBLIC sim analysis PRIVATE softcontact_warnings)
 add_dependencies(cli softcontact_version)
 target_include_directories(cli PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(cli PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET sim_copyleft_tetgen)  # the optional copyleft mesher (sim/CMakeLists.txt)
+  target_link_libraries(cli PUBLIC sim_copyleft_tetgen)
+endif()
 if(TARGET render)
   target_link_libraries(cli PUBLIC render)
   target_compile_definitions(cli PUBLIC SOFTCONTACT_HAVE_RENDER=1)

@@ -7,6 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "claims.hpp"
+#include "mesh_cmd.hpp"
+#ifdef SOFTCONTACT_HAVE_TETGEN
+#include "sim/copyleft/tetgen.hpp"
+#endif
 #include "diff.hpp"
 #include "hertz.hpp"
 #include "runner.hpp"
@@ -139,6 +143,9 @@ std::vector<sim::Method> parse_methods(const std::string& list) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef SOFTCONTACT_HAVE_TETGEN
+  sim::copyleft::register_tetgen();  // surfaces → tets through the optional TetGen component
+#endif
   CLI::App app{"softcontact: collision response between deformable tissues (Wang et al.), rendered off-screen"};
   app.require_subcommand(1);
   app.set_version_flag("--version", app::version_line());
@@ -151,8 +158,21 @@ int main(int argc, char** argv) {
 
   std::string shape = "kidney", mesh_out;
   double h = 0.005;
-  auto* mesh = app.add_subcommand("mesh", "Mesh a procedural shape, print its statistics, optionally write it");
+  app::MeshFromOptions mfo;
+  auto* mesh = app.add_subcommand(
+      "mesh", "Mesh a procedural shape or tetrahedralize a surface file (--from), print its statistics, write it");
   mesh->add_option("--shape", shape, "sphere | ellipsoid | kidney | box")->capture_default_str();
+  auto* mesh_from = mesh->add_option("--from", mfo.from, "surface file: .stl (ASCII or binary), .obj, .ply");
+  mesh->add_option("--max-edge", mfo.mesh.max_edge,
+                   "with --from: target longest edge (m, after --units); 0: TetGen's sizing")
+      ->check(CLI::NonNegativeNumber);
+  mesh->add_option("--quality", mfo.mesh.quality, "with --from: radius-edge ratio bound (TetGen -q)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.1, 10.0));
+  mesh->add_option("--units", mfo.units, "with --from: the file's length unit")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"m", "cm", "mm"}));
+  mesh->add_flag("--msh", mfo.msh, "with --from: also write BASE.msh (Gmsh 4.1)");
   mesh->add_option("--h", h, "lattice spacing (m)")->capture_default_str()->check(CLI::PositiveNumber);
   mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele");
 
@@ -310,6 +330,10 @@ int main(int argc, char** argv) {
   }
   try {
     if (*info) return cmd_info(file, sets);
+    if (*mesh && mesh_from->count() > 0) {
+      mfo.out = mesh_out;
+      return app::run_mesh_from(mfo);
+    }
     if (*mesh) return cmd_mesh_stats(shape, h, mesh_out);
     if (*claims) {
       co.images = !no_images;

@@ -15,6 +15,9 @@
 #include "render/render_thread.hpp"
 #include "render/renderer.hpp"
 #include "render/video_encoder.hpp"
+#ifdef SOFTCONTACT_HAVE_TETGEN
+#include "sim/copyleft/tetgen.hpp"
+#endif
 
 namespace py = pybind11;
 using namespace pybind11::literals;
@@ -158,6 +161,9 @@ void run(py::handle source, const std::string& out, std::optional<int> frames, s
 }  // namespace
 
 PYBIND11_MODULE(softcontact, m) {
+#ifdef SOFTCONTACT_HAVE_TETGEN
+  sim::copyleft::register_tetgen();  // scenes that mesh a surface file, as the CLI
+#endif
   m.doc() =
       "softcontact: collision response between deformable tissues (stages 1-4 of the paper), "
       "scene files, off-screen rendering.\n\n"

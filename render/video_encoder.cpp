@@ -8,6 +8,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "sim/base/process.hpp"
+
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -27,16 +29,6 @@ namespace render {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string find_on_path(const std::string& exe) {
-  const char* p = std::getenv("PATH");
-  std::stringstream ss(p ? p : "/usr/bin:/bin");
-  for (std::string dir; std::getline(ss, dir, ':');) {
-    const std::string f = (dir.empty() ? "." : dir) + "/" + exe;
-    if (access(f.c_str(), X_OK) == 0) return f;
-  }
-  return {};
-}
 
 std::string extension(const std::string& path) {
   std::string e = fs::path(path).extension().string();
@@ -74,7 +66,7 @@ std::string VideoEncoder::check(const std::string& path) {
     throw sim::InputError("--video " + path + ": the folder " + dir.string() + " does not exist");
   if (access(dir.c_str(), W_OK) != 0)
     throw sim::InputError("--video " + path + ": the folder " + dir.string() + " is not writable");
-  const std::string ff = find_on_path("ffmpeg");
+  const std::string ff = sim::find_on_path("ffmpeg");
   if (ff.empty())
     throw sim::InputError(
         "--video: ffmpeg not found on PATH (Debian: apt-get install ffmpeg; `make demo` installs it)");

@@ -1,5 +1,7 @@
 #include "sim/scene.hpp"
 
+#include "sim/mesh/surface_mesher.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -65,7 +67,22 @@ void read_nodes(JsonObject& parent_obj, const std::string& key, int parent, std:
 TetMesh read_body_mesh(JsonObject& m, const std::string& base_dir) {
   const bool has_file = m.has("file"), has_shape = m.has("shape");
   if (has_file && has_shape) m.fail_at(m.ptr(), "expected exactly one of \"file\" or \"shape\", found both");
-  if (has_file) return read_mesh(existing_file(m, "file", base_dir, "mesh file")).mesh;
+  if (has_file) {
+    const std::string f = existing_file(m, "file", base_dir, "mesh file");
+    const double scale = unit_scale(m.string("units", "m", {"m", "cm", "mm"}));
+    if (!is_surface_file(f)) {
+      TetMesh t = read_mesh(f).mesh;
+      t.V *= scale;
+      return t;
+    }
+    // A surface: checked, tetrahedralized by the registered mesher, cached (sim/mesh/surface_mesher.hpp).
+    VolumeMeshOptions vo;
+    vo.max_edge = m.number("max_edge", 0, 0, 1, "m, the longest edge inside (0: TetGen's own sizing)");
+    vo.quality = m.number("quality", vo.quality, 1.1, 10, "radius-edge ratio bound");
+    try {
+      return mesh_surface_file(f, scale, vo, default_mesh_cache()).mesh;
+    } catch (const InputError& e) { m.fail_at(m.ptr(), e.what()); }
+  }
   ShapeSpec s;
   s.shape = m.string("shape", "sphere", {"sphere", "ellipsoid", "kidney", "box"});
   const Vec3 def = s.shape == "kidney" ? Vec3(1, 1, 1) : Vec3(0.01, 0.01, 0.01);
@@ -220,7 +237,8 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
     rp.stiffness_share = r.number("stiffness_share", rp.stiffness_share, 0, 1, "θ of the effective mass m + θΔt²k");
     rp.share_ramp = r.number("share_ramp", rp.share_ramp, 0, 1, "stage 3's share ramp, a fraction of the mean edge");
     rp.cancel_elastic = r.boolean("cancel_elastic", rp.cancel_elastic);
-    rp.cancel_ramp = r.number("cancel_ramp", rp.cancel_ramp, 0, 1, "cancel_elastic's ramp, a fraction of the mean edge");
+    rp.cancel_ramp =
+        r.number("cancel_ramp", rp.cancel_ramp, 0, 1, "cancel_elastic's ramp, a fraction of the mean edge");
     rp.torque_correction = r.boolean("torque_correction", rp.torque_correction);
     r.finish();
   }
@@ -287,6 +305,15 @@ Scene parse_scene(const json& doc, const std::string& file, const std::string& b
       for (int v = 0; v < bc.mesh.V.rows(); ++v) bc.mesh.V.row(v) = (A * Vec3(local.V.row(v).transpose())).transpose();
     }
     validate_mesh(bc.mesh, file + ": /bodies/" + std::to_string(i) + "/mesh");
+    {
+      // Surfaces from segmentation are often in millimetres: a body a kilometre across is more
+      // likely a missing "units" than an organ.
+      const double size = (bc.mesh.V.colwise().maxCoeff() - bc.mesh.V.colwise().minCoeff()).norm();
+      if (size > 1.0 || size < 1e-3)
+        std::fprintf(stderr, "softcontact: warning: %s: /bodies/%zu/mesh: the body is %.3g m across; %s\n",
+                     file.c_str(), i, size,
+                     size > 1.0 ? "is it in mm or cm (\"units\")?" : "is it in m while the file is in mm?");
+    }
     if (b.has("attach")) {
       JsonObject a = b.child("attach");
       const std::string to = a.required_string("to");

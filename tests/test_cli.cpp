@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -572,4 +573,92 @@ TEST(Cli, ClaimsSweepsEachMethodAndBoundsTheBaselinesStiffness) {
   }
   const std::string md = slurp(out + "/claims.md");
   EXPECT_NE(md.find("stability estimate 4·m/Δt²"), std::string::npos);
+}
+
+// mesh --from: a surface file in millimetres tetrahedralized by TetGen; the volume fills the
+// surface; .node/.ele and .msh 4.1 read back by info.
+TEST(Cli, MeshFromASurfaceFileWritesTetGenAndGmsh) {
+  const std::string out = tmp("mesh_from");
+  fs::create_directories(out);
+  const CliResult r = cli(
+      "mesh --from " + kScenes + "meshes/lump_mm.stl --units mm --max-edge 0.004 --msh --out " + out + "/lump", out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_NEAR(j["volume_over_surface"].get<double>(), 1.0, 1e-9);
+  EXPECT_GT(j["tets"].get<int>(), 1000);
+  EXPECT_GT(j["min_dihedral_deg"].get<double>(), 1.0);
+  // 15 × 10 × 8 mm radii: 4/3·π·abc = 5.03e-6 m³, the 1280-triangle surface a little under it.
+  EXPECT_NEAR(j["surface"]["volume"].get<double>(), 4.0 / 3.0 * M_PI * 0.015 * 0.010 * 0.008, 0.02 * 5.03e-6);
+  for (const char* ext : {".node", ".ele", ".msh"}) {
+    const CliResult i = cli("info " + out + "/lump" + ext, out + "_info");
+    ASSERT_EQ(i.code, 0) << ext << i.err;
+    EXPECT_EQ(json::parse(i.out)["tets"], j["tets"]) << ext;
+  }
+}
+
+// Malformed surface files: one line naming the file (and line, byte or triangle), exit 2, and
+// no output file.
+TEST(Cli, MalformedSurfaceFilesExitTwoWithOneLine) {
+  const std::string dir = tmp("bad_surfaces");
+  fs::create_directories(dir);
+  auto put = [&](const std::string& name, const std::string& bytes) {
+    std::ofstream(dir + "/" + name, std::ios::binary) << bytes;
+    return dir + "/" + name;
+  };
+  std::string stl(84, '\0');
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {put("open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n"), "expected a closed surface"},
+      {put("flipped_open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "expected a closed surface"},
+      {put("truncated.stl", stl.substr(0, 80) + std::string("\x02\0\0\0", 4) + std::string(60, '\0')),
+       "byte 80: expected a binary STL"},
+      {put("nan.stl", "solid a\nfacet normal 0 0 1\nouter loop\nvertex 0 0 NaN\n"),
+       "nan.stl:4: expected a vertex coordinate"},
+      {put("empty.stl", stl), "expected at least one triangle, found none"},
+      {put("empty.ply",
+           "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\n"
+           "element face 0\nproperty list uchar int vertex_indices\nend_header\n"),
+       "expected at least one triangle"},
+  };
+  for (const auto& [file, expect] : cases) {
+    const CliResult r = cli("mesh --from " + file + " --out " + dir + "/out", dir + "_r");
+    EXPECT_EQ(r.code, 2) << file << ": " << r.err;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << file << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << file << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir + "/out.node")) << file;
+  }
+}
+
+// scenes/own_mesh.json meshes its STL on load into the cache, runs with the probe (finite forces,
+// contact), and a second load reads the cache instead of meshing again; a body metres across warns.
+TEST(Cli, OwnMeshSceneMeshesOnceIntoTheCacheAndRuns) {
+  const std::string out = tmp("own_mesh"), cache = tmp("own_mesh_cache");
+  fs::remove_all(cache);
+  const std::string env = "SOFTCONTACT_CACHE='" + cache + "' ";
+  CliResult r = cli_env(env, "run " + kScenes + "own_mesh.json --no-images -q --out " + out, out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<fs::path> entries;
+  for (const auto& e : fs::directory_iterator(cache)) entries.push_back(e.path());
+  ASSERT_EQ(entries.size(), 2u);  // one .node, one .ele
+  const auto stamp = fs::last_write_time(entries[0]);
+  const auto rows = lines(slurp(out + "/forces.csv"));
+  ASSERT_GT(rows.size(), 900u);
+  int contact = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const auto v = split_csv(rows[i]);
+    for (const auto& c : v) ASSERT_TRUE(std::isfinite(std::stod(c))) << rows[i];
+    contact += std::stod(v[5]) > 0;
+  }
+  EXPECT_GT(contact, 300);  // the probe presses for most of the second
+  r = cli_env(env, "info " + kScenes + "own_mesh.json", out + "_again");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(fs::last_write_time(entries[0]), stamp);  // read from the cache, not written again
+  size_t n = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(cache)) ++n;
+  EXPECT_EQ(n, 2u);
+  // Read in metres, the millimetre file is a body 38 m across: the load warns.
+  r = cli_env(env, "info " + kScenes + "own_mesh.json --set /bodies/0/mesh/units=\"m\" --set /bodies/0/mesh/max_edge=0",
+              out + "_m");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("\"units\""), std::string::npos) << r.err;
 }

@@ -28,5 +28,6 @@ TetMesh parse_vtk(const std::string& text, const std::string& name);
 // Writers (used by tests and `softcontact mesh`): 0-based TetGen, Gmsh 2.2, VTK.
 void write_tetgen(const std::string& base_path, const TetMesh& m, int first_index = 0);
 std::string to_vtk(const TetMesh& m);
+std::string to_gmsh41(const TetMesh& m);  // ASCII .msh 4.1: one volume entity, 4-node tets
 
 }  // namespace sim

@@ -1,5 +1,5 @@
-# One libFuzzer binary per parser: fuzz_scene, fuzz_gmsh, fuzz_vtk, fuzz_tetgen.
-foreach(target scene gmsh vtk tetgen)
+# One libFuzzer binary per parser: fuzz_scene, fuzz_gmsh, fuzz_vtk, fuzz_tetgen, fuzz_surface.
+foreach(target scene gmsh vtk tetgen surface)
   add_executable(fuzz_${target} fuzz_targets.cpp)
   target_compile_definitions(fuzz_${target} PRIVATE FUZZ_TARGET=${target})
   target_link_libraries(fuzz_${target} PRIVATE sim)

@@ -7,10 +7,11 @@
 #include <string>
 
 #include "sim/mesh/mesh_io.hpp"
+#include "sim/mesh/surface.hpp"
 #include "sim/scene.hpp"
 
 #ifndef FUZZ_TARGET
-#error "define FUZZ_TARGET as scene, gmsh, vtk or tetgen"
+#error "define FUZZ_TARGET as scene, gmsh, vtk, tetgen or surface"
 #endif
 #define STR2(x) #x
 #define STR(x) STR2(x)
@@ -29,6 +30,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       (void)sim::parse_scene_text(in, "/nonexistent/fuzz.json");
     } else if (target == "gmsh") {
       validated(sim::parse_gmsh(in, "fuzz.msh"), "fuzz.msh");
+    } else if (target == "surface") {
+      // The first byte picks the reader (O: OBJ, P: PLY, else STL); the surface check follows.
+      const std::string body = in.empty() ? in : in.substr(1);
+      const char k = in.empty() ? 'S' : in[0];
+      sim::SurfaceMesh sm = k == 'O'   ? sim::parse_obj(body, "fuzz.obj")
+                            : k == 'P' ? sim::parse_ply(body, "fuzz.ply")
+                                       : sim::parse_stl(body, "fuzz.stl");
+      (void)sim::check_and_repair_surface(sm, "fuzz");
     } else if (target == "vtk") {
       validated(sim::parse_vtk(in, "fuzz.vtk"), "fuzz.vtk");
     } else {

@@ -13,7 +13,7 @@ cmake --build "$BUILD" -j "$(nproc 2>/dev/null || echo 2)" >/dev/null
 summary="$BUILD/fuzz_summary.txt"
 : >"$summary"
 status=0
-for t in scene gmsh vtk tetgen; do
+for t in scene gmsh vtk tetgen surface; do
   work="$BUILD/corpus/$t" findings="$BUILD/findings/$t"
   rm -rf "$work" "$findings"
   mkdir -p "$work" "$findings"

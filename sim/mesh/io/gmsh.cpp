@@ -180,4 +180,18 @@ TetMesh parse_gmsh(const std::string& text, const std::string& name) {
 
 TetMesh read_gmsh(const std::string& path) { return parse_gmsh(read_text_file(path), path); }
 
+std::string to_gmsh41(const TetMesh& m) {
+  std::ostringstream o;
+  o.precision(17);
+  const long long n = m.V.rows(), t = m.T.rows();
+  o << "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 " << n << " 1 " << n << "\n3 1 0 " << n << "\n";
+  for (long long i = 1; i <= n; ++i) o << i << "\n";
+  for (long long i = 0; i < n; ++i) o << m.V(i, 0) << " " << m.V(i, 1) << " " << m.V(i, 2) << "\n";
+  o << "$EndNodes\n$Elements\n1 " << t << " 1 " << t << "\n3 1 4 " << t << "\n";
+  for (long long k = 0; k < t; ++k)
+    o << k + 1 << " " << m.T(k, 0) + 1 << " " << m.T(k, 1) + 1 << " " << m.T(k, 2) + 1 << " " << m.T(k, 3) + 1 << "\n";
+  o << "$EndElements\n";
+  return o.str();
+}
+
 }  // namespace sim

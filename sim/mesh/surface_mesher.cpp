@@ -1,0 +1,91 @@
+#include "sim/mesh/surface_mesher.hpp"
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "sim/base/read_file.hpp"
+#include "sim/base/types.hpp"
+#include "sim/mesh/mesh_io.hpp"
+
+namespace sim {
+
+namespace {
+std::atomic<SurfaceMesher> g_mesher{nullptr};
+}
+
+void register_surface_mesher(SurfaceMesher m) { g_mesher = m; }
+
+TetMesh mesh_surface(const SurfaceMesh& s, const VolumeMeshOptions& opt, const std::string& name) {
+  const SurfaceMesher m = g_mesher.load();
+  if (!m)
+    throw InputError(name +
+                     ": meshing a surface needs TetGen, which this build leaves out "
+                     "(configure with -DSOFTCONTACT_TETGEN=ON; TetGen is AGPL-3)");
+  return m(s, opt, name);
+}
+
+double unit_scale(const std::string& u) {
+  if (u == "m") return 1.0;
+  if (u == "cm") return 0.01;
+  if (u == "mm") return 0.001;
+  throw InputError("units: expected m, cm or mm, found '" + u + "'");
+}
+
+std::string default_mesh_cache() {
+  if (const char* c = std::getenv("SOFTCONTACT_CACHE")) return c;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/softcontact";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/softcontact";
+  return "";
+}
+
+SurfaceVolume mesh_surface_file(const std::string& path, double scale, const VolumeMeshOptions& opt,
+                                const std::string& cache_dir) {
+  namespace fs = std::filesystem;
+  SurfaceVolume out;
+  const std::string bytes = read_binary_file(path);
+  // The key: the file's bytes, the scale and every option, with the key's format version.
+  std::ostringstream k;
+  k.precision(17);
+  k << "v1 " << scale << " " << opt.max_edge << " " << opt.quality << " " << opt.min_dihedral;
+  const std::string ks = k.str();
+  uint64_t h = fnv1a(bytes.data(), bytes.size(), kFnvOffset);
+  h = fnv1a(ks.data(), ks.size(), h);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  const std::string stem = cache_dir.empty() ? "" : (fs::path(cache_dir) / (std::string("surface-") + hex)).string();
+  SurfaceMesh s;
+  const std::string ext = fs::path(path).extension().string();
+  std::string lower = ext;
+  for (auto& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower == ".stl") s = parse_stl(bytes, path);
+  else if (lower == ".obj") s = parse_obj(bytes, path);
+  else if (lower == ".ply") s = parse_ply(bytes, path);
+  else throw InputError(path + ": expected a surface file ending in .stl, .obj or .ply");
+  s.V *= scale;
+  out.surface = check_and_repair_surface(s, path);
+  if (!stem.empty() && fs::exists(stem + ".ele") && fs::exists(stem + ".node")) {
+    try {
+      out.mesh = read_tetgen(stem + ".node");
+      out.from_cache = true;
+      out.cache_file = stem + ".node";
+      return out;
+    } catch (const InputError&) {  // a damaged cache entry: mesh again and overwrite it
+    }
+  }
+  out.mesh = mesh_surface(s, opt, path);
+  if (!stem.empty()) {
+    std::error_code ec;
+    fs::create_directories(cache_dir, ec);
+    try {
+      write_tetgen(stem, out.mesh);  // .node then .ele, each atomically: an .ele means both are whole
+      out.cache_file = stem + ".node";
+    } catch (const std::exception&) {  // an unwritable cache costs a re-mesh next time, nothing else
+    }
+  }
+  return out;
+}
+
+}  // namespace sim
