@@ -94,9 +94,10 @@ int cmd_info(const std::string& file, const std::vector<std::string>& sets) {
   return 0;
 }
 
-int cmd_mesh_stats(const std::string& shape, double h, const std::string& out) {
+int cmd_mesh_stats(const std::string& shape, double h, const std::string& mesher, const std::string& out) {
   sim::ShapeSpec s;
   s.shape = shape;
+  s.mesher = mesher.empty() ? sim::default_mesher(shape) : mesher;
   s.size = shape == "kidney" ? sim::Vec3(1, 1, 1) : sim::Vec3(0.01, 0.01, 0.01);
   s.h = h;
   auto m = sim::mesh_shape(s);
@@ -106,6 +107,7 @@ int cmd_mesh_stats(const std::string& shape, double h, const std::string& out) {
   auto j = stats_json(st);
   j["shape"] = shape;
   j["h"] = h;
+  j["mesher"] = s.mesher;
   if (!out.empty()) {
     sim::write_tetgen(out, m);
     j["written"] = out;
@@ -156,7 +158,7 @@ int main(int argc, char** argv) {
   info->add_option("FILE", file, "mesh (.node/.ele, .msh, .vtk) or scene (.json)")->required();
   info->add_option("--set", sets, "override a scene value: /json/pointer=VALUE (repeatable)");
 
-  std::string shape = "kidney", mesh_out;
+  std::string shape = "kidney", mesh_out, mesher;
   double h = 0.005;
   app::MeshFromOptions mfo;
   auto* mesh = app.add_subcommand(
@@ -174,6 +176,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"m", "cm", "mm"}));
   mesh->add_flag("--msh", mfo.msh, "with --from: also write BASE.msh (Gmsh 4.1)");
   mesh->add_option("--h", h, "lattice spacing (m)")->capture_default_str()->check(CLI::PositiveNumber);
+  mesh->add_option("--mesher", mesher, "lattice | stuffing (default: stuffing, a box: lattice)")
+      ->check(CLI::IsMember({"lattice", "stuffing"}));
   mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele");
 
   app::RunOptions ro;
@@ -334,7 +338,7 @@ int main(int argc, char** argv) {
       mfo.out = mesh_out;
       return app::run_mesh_from(mfo);
     }
-    if (*mesh) return cmd_mesh_stats(shape, h, mesh_out);
+    if (*mesh) return cmd_mesh_stats(shape, h, mesher, mesh_out);
     if (*claims) {
       co.images = !no_images;
       app::install_interrupt_handler();

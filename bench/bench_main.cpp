@@ -191,7 +191,7 @@ void BM_ContactScaling(benchmark::State& st, Method m) {
   World w(wc);
   BodyConfig b;
   b.name = "kidney";
-  b.mesh = mesh_shape(ShapeSpec{"kidney", Vec3(1, 1, 1), st.range(0) * 1e-4});
+  b.mesh = mesh_shape(ShapeSpec{"kidney", Vec3(1, 1, 1), st.range(0) * 1e-4, "stuffing"});  // as fig6 meshes it
   b.fixed.assign(b.mesh.V.rows(), 0);
   for (int i = 0; i < b.mesh.V.rows(); ++i)
     b.fixed[i] = std::abs(b.mesh.V(i, 0)) < 0.016 && b.mesh.V(i, 1) < -0.012;  // the fig6 hilum box
@@ -248,7 +248,7 @@ void BM_IdleBody(benchmark::State& st) {
   if (st.range(0)) {
     BodyConfig big;
     big.name = "idle";
-    big.mesh = mesh_shape(ShapeSpec{"kidney", Vec3(1, 1, 1), 0.004});
+    big.mesh = mesh_shape(ShapeSpec{"kidney", Vec3(1, 1, 1), 0.004, "stuffing"});
     big.mesh.V.col(0).array() += 0.2;
     s.bodies.push_back(std::move(big));
   }

@@ -3,7 +3,7 @@
 # models and their solvers); world, scene and snapshot on top.
 add_library(sim STATIC
   base/atomic_file.cpp base/read_file.cpp base/parallel.cpp base/simd_available.cpp base/process.cpp
-  mesh/mesh.cpp mesh/mesh_io.cpp mesh/io/tetgen.cpp mesh/io/gmsh.cpp mesh/io/vtk.cpp mesh/mesher.cpp
+  mesh/mesh.cpp mesh/mesh_io.cpp mesh/io/tetgen.cpp mesh/io/gmsh.cpp mesh/io/vtk.cpp mesh/mesher.cpp mesh/stuffing.cpp
   mesh/geometry.cpp mesh/embedding.cpp mesh/surface.cpp mesh/surface_mesher.cpp mesh/io/stl.cpp mesh/io/obj.cpp
   mesh/io/ply.cpp
   contact/spatial_hash.cpp contact/penetration.cpp contact/penalty.cpp contact/redistribute.cpp contact/probe.cpp

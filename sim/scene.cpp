@@ -90,6 +90,7 @@ TetMesh read_body_mesh(JsonObject& m, const std::string& base_dir) {
   for (int i = 0; i < 3; ++i)
     if (!(s.size[i] > 0)) m.fail("size", "expected positive sizes");
   s.h = m.number("h", 0.005, 0, 1, "m, lattice spacing", true);
+  s.mesher = m.string("mesher", default_mesher(s.shape), {"lattice", "stuffing"});
   const int max_tets = m.integer("max_tets", 500000, 1, 20000000);
   try {
     return mesh_shape(s, std::min<long long>(max_tets, g_mesh_limit));

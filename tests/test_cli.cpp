@@ -246,6 +246,23 @@ TEST(Cli, InfoDescribesScenes) {
   EXPECT_TRUE(j["effects"].contains("gravity"));
 }
 
+// `mesh --shape` stuffs curved shapes by default and takes --mesher; the statistics say which.
+TEST(Cli, MeshShapeStuffsByDefaultAndTakesTheLattice) {
+  const std::string out = tmp("mesh_shape");
+  fs::create_directories(out);
+  const CliResult s = cli("mesh --shape kidney --h 0.005", out + "/s");
+  const CliResult l = cli("mesh --shape kidney --h 0.005 --mesher lattice", out + "/l");
+  ASSERT_EQ(s.code, 0) << s.err;
+  ASSERT_EQ(l.code, 0) << l.err;
+  const json js = json::parse(s.out), jl = json::parse(l.out);
+  EXPECT_EQ(js["mesher"], "stuffing");
+  EXPECT_EQ(jl["mesher"], "lattice");
+  EXPECT_EQ(jl["tets"], 9625);
+  EXPECT_GT(js["min_dihedral_deg"].get<double>(), 12.0);
+  EXPECT_EQ(json::parse(cli("mesh --shape box --h 0.005", out + "/b").out)["mesher"], "lattice");
+  EXPECT_EQ(cli("mesh --shape kidney --mesher marching", out + "/bad").code, 2);
+}
+
 class CliSignal : public testing::TestWithParam<int> {};
 
 // Ctrl-C (SIGINT) and SIGTERM (a job scheduler, `kill`) each end the run after the current frame.

@@ -49,7 +49,7 @@ TEST(CliProvenance, RunJsonRemakesTheRunBitForBit) {
   EXPECT_EQ(doc["simulation"]["response"]["mu"], 0.4);
   EXPECT_TRUE(doc["probe"]["path"].contains("keys"));
   ASSERT_EQ(j["meshes"].size(), 3u);
-  EXPECT_EQ(j["meshes"][0]["tets"], 9625);
+  EXPECT_EQ(j["meshes"][0]["tets"], 10433);
   EXPECT_EQ(j["meshes"][0]["hash"].get<std::string>().size(), 16u);
   // Re-made from the run.json alone, moved to another folder.
   fs::create_directories(elsewhere);

@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include "sim/mesh/mesher.hpp"
+#include "sim/mesh/surface.hpp"
 
 using namespace sim;
 
@@ -64,4 +67,85 @@ TEST(Mesher, RejectsUnknownShapesAndHugeCounts) {
       EXPECT_EQ(what.find('\n'), std::string::npos) << what;
     }
   }
+}
+
+namespace {
+// Every face of a tet mesh is shared by at most two tets, and the faces used once form a closed,
+// consistently oriented, self-intersection-free surface that encloses the mesh's volume.
+SurfaceReport expect_conforming(const TetMesh& m) {
+  std::map<std::array<int, 3>, int> uses;
+  for (int t = 0; t < m.T.rows(); ++t)
+    for (int f = 0; f < 4; ++f) {
+      std::array<int, 3> k{m.T(t, (f + 1) % 4), m.T(t, (f + 2) % 4), m.T(t, (f + 3) % 4)};
+      std::sort(k.begin(), k.end());
+      ++uses[k];
+    }
+  int over = 0;
+  for (const auto& [k, n] : uses) over += n > 2;
+  EXPECT_EQ(over, 0);
+  SurfaceMesh s{m.V, boundary_faces(m.T)};
+  SurfaceReport r = check_and_repair_surface(s, "boundary");
+  EXPECT_EQ(r.welded + r.dropped + r.flipped + r.reversed, 0);
+  EXPECT_NEAR(r.volume, mesh_stats(m).volume, 1e-9 * r.volume);
+  return r;
+}
+
+// RMS angle (degrees) between the boundary triangles' normals and the shape's normal at their
+// centroids: a staircase shows as faces turned away from the surface.
+double normal_error_deg(const TetMesh& m, const Sdf& f, double h) {
+  MatX3i F = boundary_faces(m.T);
+  double s2 = 0;
+  for (int i = 0; i < F.rows(); ++i) {
+    const Vec3 a = row3(m.V, F(i, 0)), b = row3(m.V, F(i, 1)), c = row3(m.V, F(i, 2));
+    const Vec3 n = (b - a).cross(c - a).normalized(), p = (a + b + c) / 3.0;
+    Vec3 g;
+    for (int k = 0; k < 3; ++k) {
+      Vec3 e = Vec3::Zero();
+      e[k] = 1e-3 * h;
+      g[k] = f(p + e) - f(p - e);
+    }
+    const double ang = std::acos(std::clamp(n.dot(g.normalized()), -1.0, 1.0)) * 180 / M_PI;
+    s2 += ang * ang;
+  }
+  return std::sqrt(s2 / F.rows());
+}
+}  // namespace
+
+TEST(Stuffing, SphereBoundaryLiesOnTheSphereAndConforms) {
+  ShapeSpec s{"sphere", Vec3(0.01, 0, 0), 0.002, "stuffing"};
+  TetMesh m = mesh_shape(s);
+  // The stuffing paper bounds dihedrals to 10.7–164.8° with its own quad parities; this mesh splits
+  // quads by vertex order instead, so the bound is checked, not inherited.
+  expect_quality(m, 4.0 / 3.0 * M_PI * 1e-6, 0.02, 10.7);
+  EXPECT_EQ(expect_conforming(m).components, 1);
+  RestData rd = compute_rest_data(m, 1000);
+  double worst = 0;
+  for (int v : rd.surface_verts) worst = std::max(worst, std::abs(row3(m.V, v).norm() - 0.01));
+  EXPECT_LT(worst, 1e-6 * s.h);  // every boundary vertex is a root of the SDF
+}
+
+TEST(Stuffing, KidneyAndEllipsoidConformWithASmoothSilhouette) {
+  for (double h : {0.0025, 0.005, 0.0075}) {
+    ShapeSpec k{"kidney", Vec3(1, 1, 1), h, "stuffing"};
+    ShapeSpec lattice = k;
+    lattice.mesher = "lattice";
+    const TetMesh ms = mesh_shape(k), ml = mesh_shape(lattice);
+    SCOPED_TRACE("h = " + std::to_string(h));
+    expect_conforming(ms);
+    EXPECT_GE(mesh_stats(ms).min_dihedral_deg, 10.7);
+    EXPECT_NEAR(mesh_stats(ms).volume, mesh_stats(ml).volume, 0.03 * mesh_stats(ml).volume);
+    // The lattice's boundary keeps faces of its staircase turned away from the kidney's normal;
+    // the stuffed one follows it.
+    const Sdf f = [](const Vec3& p) { return sdf_kidney(p); };
+    const double err_s = normal_error_deg(ms, f, h), err_l = normal_error_deg(ml, f, h);
+    EXPECT_LT(err_s, 0.5 * err_l) << err_s << " against " << err_l;
+  }
+  ShapeSpec e{"ellipsoid", Vec3(0.03, 0.02, 0.01), 0.003, "stuffing"};
+  const TetMesh me = mesh_shape(e);
+  expect_conforming(me);
+  expect_quality(me, 4.0 / 3.0 * M_PI * 0.03 * 0.02 * 0.01, 0.02, 10.7);
+}
+
+TEST(Stuffing, UnknownMesherIsRefused) {
+  EXPECT_THROW(mesh_shape(ShapeSpec{"sphere", Vec3(0.01, 0, 0), 0.003, "marching"}), InputError);
 }

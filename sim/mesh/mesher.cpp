@@ -1,5 +1,8 @@
 #include "sim/mesh/mesher.hpp"
 
+#include "sim/mesh/bcc.hpp"
+#include "sim/mesh/stuffing.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -64,54 +67,12 @@ Vec3 sdf_grad(const Sdf& f, const Vec3& p, double eps) {
 TetMesh mesh_sdf(const Sdf& sdf, const Vec3& lo_in, const Vec3& hi_in, const MesherOptions& opt) {
   const double h = opt.h;
   const Vec3 lo = lo_in - Vec3::Constant(h), hi = hi_in + Vec3::Constant(h);
-  const Eigen::Vector3i n = ((hi - lo) / h).array().ceil().cast<int>().matrix();
-  // Lattice points: corners (i,j,k) in [0,n]^3 and centres (i+½, j+½, k+½) in [0,n)^3.
-  auto corner_id = [&](int i, int j, int k) { return (static_cast<long long>(i) * (n.y() + 1) + j) * (n.z() + 1) + k; };
-  const long long ncorner = static_cast<long long>(n.x() + 1) * (n.y() + 1) * (n.z() + 1);
-  auto centre_id = [&](int i, int j, int k) { return ncorner + (static_cast<long long>(i) * n.y() + j) * n.z() + k; };
-  auto pos = [&](long long id) -> Vec3 {
-    if (id < ncorner) {
-      long long k = id % (n.z() + 1), j = (id / (n.z() + 1)) % (n.y() + 1), i = id / ((n.z() + 1) * (n.y() + 1));
-      return lo + h * Vec3(double(i), double(j), double(k));
-    }
-    id -= ncorner;
-    long long k = id % n.z(), j = (id / n.z()) % n.y(), i = id / (static_cast<long long>(n.z()) * n.y());
-    return lo + h * Vec3(i + 0.5, j + 0.5, k + 0.5);
-  };
+  const BccLattice L(lo, hi, h);
   std::vector<std::array<long long, 4>> tets;
-  // Each pair of face-adjacent cube centres spans 4 tets with the 4 edges of the shared face.
-  for (int i = 0; i < n.x(); ++i)
-    for (int j = 0; j < n.y(); ++j)
-      for (int k = 0; k < n.z(); ++k)
-        for (int ax = 0; ax < 3; ++ax) {
-          int i2 = i + (ax == 0), j2 = j + (ax == 1), k2 = k + (ax == 2);
-          if (i2 >= n.x() || j2 >= n.y() || k2 >= n.z()) continue;
-          long long c1 = centre_id(i, j, k), c2 = centre_id(i2, j2, k2);
-          // Shared face at coordinate (index+1) along ax; its 4 corners in cyclic order.
-          long long q[4];
-          for (int m = 0; m < 4; ++m) {
-            int du = (m == 1 || m == 2), dv = (m >= 2);
-            int ci = i + 1 * (ax == 0), cj = j + (ax == 1), ck = k + (ax == 2);
-            if (ax == 0) {
-              cj = j + du;
-              ck = k + dv;
-            }
-            if (ax == 1) {
-              ci = i + du;
-              ck = k + dv;
-            }
-            if (ax == 2) {
-              ci = i + du;
-              cj = j + dv;
-            }
-            q[m] = corner_id(ci, cj, ck);
-          }
-          for (int m = 0; m < 4; ++m) {
-            std::array<long long, 4> t = {c1, c2, q[m], q[(m + 1) % 4]};
-            Vec3 cen = 0.25 * (pos(t[0]) + pos(t[1]) + pos(t[2]) + pos(t[3]));
-            if (sdf(cen) < 0) tets.push_back(t);
-          }
-        }
+  L.for_each_tet([&](const std::array<long long, 4>& t) {
+    const Vec3 cen = 0.25 * (L.pos(t[0]) + L.pos(t[1]) + L.pos(t[2]) + L.pos(t[3]));
+    if (sdf(cen) < 0) tets.push_back(t);
+  });
   std::unordered_map<long long, int> idmap;
   std::vector<Vec3> verts;
   TetMesh m;
@@ -119,7 +80,7 @@ TetMesh mesh_sdf(const Sdf& sdf, const Vec3& lo_in, const Vec3& hi_in, const Mes
   for (size_t t = 0; t < tets.size(); ++t)
     for (int a = 0; a < 4; ++a) {
       auto [it, ok] = idmap.emplace(tets[t][a], static_cast<int>(verts.size()));
-      if (ok) verts.push_back(pos(tets[t][a]));
+      if (ok) verts.push_back(L.pos(tets[t][a]));
       m.T(static_cast<int>(t), a) = it->second;
     }
   m.V.resize(static_cast<int>(verts.size()), 3);
@@ -210,6 +171,12 @@ TetMesh mesh_shape(const ShapeSpec& s, long long max_tets) {
     throw InputError("shape: spacing h=" + hs.str() + " gives a lattice of " + count +
                      " tets before cutting; expected at most " + std::to_string(max_tets));
   }
+  if (s.mesher == "stuffing") {
+    StuffingOptions o;
+    o.h = s.h;
+    return mesh_sdf_stuffed(f, -half, half, o);
+  }
+  if (s.mesher != "lattice") throw InputError("mesher: expected lattice or stuffing; found '" + s.mesher + "'");
   MesherOptions o;
   o.h = s.h;
   return mesh_sdf(f, -half, half, o);

@@ -5,6 +5,7 @@
 // positive volume, so the result has no inverted tets and a guaranteed quality bound.
 #pragma once
 #include <functional>
+#include <string>
 
 #include "sim/mesh/mesh.hpp"
 
@@ -34,7 +35,13 @@ struct ShapeSpec {
   std::string shape = "sphere";        // sphere | ellipsoid | kidney | box
   Vec3 size = Vec3(0.01, 0.01, 0.01);  // sphere: radius in x; ellipsoid: radii; box: half extents; kidney: scale in x
   double h = 0.005;
+  // lattice: the snapped BCC lattice (nested across h, a 12° floor, a staircase silhouette);
+  // stuffing: isosurface stuffing (boundary on the surface; sim/mesh/stuffing.hpp). The API keeps
+  // the lattice by default; scenes and the CLI take default_mesher(shape).
+  std::string mesher = "lattice";
 };
+// Curved shapes are stuffed (their boundary lies on the surface); a box keeps the lattice, which fits it.
+inline std::string default_mesher(const std::string& shape) { return shape == "box" ? "lattice" : "stuffing"; }
 // Meshes a named shape; throws InputError on unknown shapes or a spacing that would give
 // more than max_tets tets.
 TetMesh mesh_shape(const ShapeSpec& s, long long max_tets = 2'000'000);

@@ -1,0 +1,21 @@
+// Isosurface stuffing (Labelle & Shewchuk, SIGGRAPH 2007) over the BCC lattice of bcc.hpp: the
+// lattice is cut where the SDF changes sign along its edges, vertices too close to a cut are
+// warped onto it, and each lattice tet is filled by a fixed stencil. The boundary lies on the
+// zero level set (its vertices are roots of the SDF), so silhouettes are smooth where the
+// snapped lattice of mesh_sdf keeps a staircase. Quadrilaterals shared by two stencils are split
+// by the diagonal through their lowest-numbered vertex (Dompierre et al. 1999), so the mesh
+// conforms. Not nested across spacings; tets per volume about twice the snapped lattice's.
+#pragma once
+#include "sim/mesh/mesher.hpp"
+
+namespace sim {
+
+struct StuffingOptions {
+  double h = 0.005;              // lattice spacing (m)
+  double alpha_long = 0.24999;   // warp a vertex onto a cut closer than this fraction of a long edge
+  double alpha_short = 0.41189;  // ... of a short edge (the paper's values for 10.7°–164.8° on smooth surfaces)
+};
+
+TetMesh mesh_sdf_stuffed(const Sdf& sdf, const Vec3& lo, const Vec3& hi, const StuffingOptions& opt);
+
+}  // namespace sim
