@@ -1,8 +1,9 @@
 // Surface readers (STL ASCII and binary, OBJ, PLY ASCII and binary), the surface check and its
-// repairs, and (with the TetGen component) the sphere meshed from its surface.
+// repairs, (with the TetGen component) the sphere meshed from its surface, and STL written by Gmsh.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -12,6 +13,7 @@
 #include "sim/mesh/mesh_io.hpp"
 #include "sim/mesh/surface.hpp"
 #include "sim/mesh/surface_mesher.hpp"
+#include "test_util.hpp"
 #ifdef SOFTCONTACT_HAVE_TETGEN
 #include "sim/copyleft/tetgen.hpp"
 #endif
@@ -181,12 +183,13 @@ TEST(Surface, MalformedFilesAreOneLineEach) {
                      b.resize(b.size() - 7);
                      parse_stl(b, "c.stl");
                    }});
-  cases.push_back({"NaN", "c.stl:4: expected a vertex coordinate (a finite number of magnitude <= 1e9), found 'nan'", [&] {
-                     parse_stl(
-                         "solid x\nfacet normal 0 0 1\nouter loop\nvertex nan 0 0\nvertex 1 0 0\n"
-                         "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n",
-                         "c.stl");
-                   }});
+  cases.push_back(
+      {"NaN", "c.stl:4: expected a vertex coordinate (a finite number of magnitude <= 1e9), found 'nan'", [&] {
+         parse_stl(
+             "solid x\nfacet normal 0 0 1\nouter loop\nvertex nan 0 0\nvertex 1 0 0\n"
+             "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n",
+             "c.stl");
+       }});
   cases.push_back({"NaN binary", "c.stl: byte 96: expected a finite coordinate", [&] {
                      std::string b = to_stl_binary(c);
                      const float nan = std::nanf("");
@@ -197,12 +200,13 @@ TEST(Surface, MalformedFilesAreOneLineEach) {
                      std::string b(84, '\0');
                      parse_stl(b, "c.stl");
                    }});
-  cases.push_back({"non-manifold edge", "c.stl: triangle 0: expected a manifold surface, found an edge shared by 3 triangles", [&] {
-                     SurfaceMesh s = c;
-                     s.F.conservativeResize(13, 3);
-                     s.F.row(12) << 0, 1, 7;  // a third triangle on edge 0–1
-                     check_and_repair_surface(s, "c.stl");
-                   }});
+  cases.push_back(
+      {"non-manifold edge", "c.stl: triangle 0: expected a manifold surface, found an edge shared by 3 triangles", [&] {
+         SurfaceMesh s = c;
+         s.F.conservativeResize(13, 3);
+         s.F.row(12) << 0, 1, 7;  // a third triangle on edge 0–1
+         check_and_repair_surface(s, "c.stl");
+       }});
   cases.push_back({"self-intersecting", "expected a surface that does not intersect itself", [&] {
                      SurfaceMesh a = c, s;  // two cubes overlapping, as one file
                      s.V.resize(16, 3);
@@ -258,4 +262,36 @@ TEST(Surface, TetGenMeshesTheSphereWithinTwoPercentOfItsVolume) {
   EXPECT_GT(st.min_dihedral_deg, 5.0);  // measured 7.2–7.4° (TetGen -q1.4/10)
   EXPECT_GT(st.tets, 5000);             // max_edge 2 mm refined the 2 cm sphere
 #endif
+}
+
+// A surface written by a real tool: Gmsh (Debian's `gmsh`, GPL-2+, run as a tool by the test only)
+// meshes a sphere's surface and saves it as ASCII and binary STL, which repeat every vertex per
+// triangle. Both read to the same welded, closed surface within 2 % of the sphere's volume.
+TEST(Surface, GmshWrittenStlReadsWeldsAndEnclosesTheSphere) {
+  const std::string gmsh = find_on_path("gmsh");
+  ASSERT_FALSE(gmsh.empty()) << "the gmsh executable (apt-get install gmsh; make deps installs it)";
+  const auto dir = testutil::temp_dir("gmsh");
+  testutil::write(dir / "sphere.geo",
+                  "SetFactory(\"OpenCASCADE\");\nSphere(1) = {0, 0, 0, 0.01};\n"
+                  "Mesh.MeshSizeMax = 0.002;\n");
+  const double sphere = 4.0 / 3.0 * M_PI * 1e-6;
+  std::vector<SurfaceMesh> read;
+  for (const char* binary : {"0", "1"}) {
+    const std::string out = (dir / (std::string("sphere") + binary + ".stl")).string();
+    const int rc = run_process(
+        {gmsh, "-2", (dir / "sphere.geo").string(), "-format", "stl", "-setnumber", "Mesh.Binary", binary, "-o", out},
+        dir.string(), (dir / "gmsh.log").string());
+    ASSERT_EQ(rc, 0) << "gmsh failed; see " << (dir / "gmsh.log").string();
+    SurfaceMesh s = read_surface(out);
+    const int corners = static_cast<int>(s.V.rows());
+    const SurfaceReport r = check_and_repair_surface(s, out);
+    std::printf("gmsh %s STL: %d triangles, %d vertices read, %d after the check, volume %.5g (sphere %.5g)\n",
+                binary[0] == '1' ? "binary" : "ASCII", r.triangles, corners, r.vertices, r.volume, sphere);
+    EXPECT_EQ(r.components, 1);
+    EXPECT_EQ(r.vertices, r.triangles / 2 + 2);  // a closed genus-0 surface: V = F/2 + 2
+    EXPECT_LT(std::abs(r.volume - sphere) / sphere, 0.02);
+    read.push_back(s);
+  }
+  ASSERT_EQ(read[0].F.rows(), read[1].F.rows());
+  EXPECT_LT((read[0].V - read[1].V).cwiseAbs().maxCoeff(), 1e-6 * 0.01);  // ASCII prints fewer digits
 }
