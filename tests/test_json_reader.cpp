@@ -6,19 +6,10 @@
 
 #include "sim/json_reader.hpp"
 #include "sim/scene.hpp"
+#include "test_util.hpp"
 
 using namespace sim;
-
-namespace {
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) { return e.what(); }
-  return "no error";
-}
-
-}  // namespace
+using testutil::error_of;
 
 TEST(JsonReader, SyntaxErrorsGiveFileLineAndColumn) {
   const std::string path = testing::TempDir() + "/bad_scene.json";

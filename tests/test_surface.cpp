@@ -19,6 +19,7 @@
 #endif
 
 using namespace sim;
+using testutil::error_of;
 
 namespace {
 
@@ -102,13 +103,6 @@ std::string to_ply(const SurfaceMesh& s, bool binary) {
     }
   }
   return b;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) { return e.what(); }
-  return "(no error)";
 }
 
 }  // namespace

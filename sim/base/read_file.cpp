@@ -1,5 +1,6 @@
 #include "sim/base/read_file.hpp"
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 
@@ -7,10 +8,20 @@
 
 namespace sim {
 
+void expect_text(const std::string& bytes, const std::string& path) {
+  if (bytes.find('\0') != std::string::npos) throw InputError(path + ":1: expected a text file, found binary data");
+}
+
 std::string read_text_file(const std::string& path, size_t max_bytes) {
   std::string s = read_binary_file(path, max_bytes);
-  if (s.find('\0') != std::string::npos) throw InputError(path + ":1: expected a text file, found binary data");
+  expect_text(s, path);
   return s;
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
 }
 
 std::string read_binary_file(const std::string& path, size_t max_bytes) {

@@ -11,5 +11,9 @@ namespace sim {
 std::string read_text_file(const std::string& path, size_t max_bytes = size_t(1) << 31);
 // The same checks, binary content allowed.
 std::string read_binary_file(const std::string& path, size_t max_bytes = size_t(1) << 31);
+// Refuses a NUL byte in `bytes` read from `path` as read_text_file does.
+void expect_text(const std::string& bytes, const std::string& path);
+// The path's extension in lower case, with its dot (".stl"), or "" when it has none.
+std::string lower_extension(const std::string& path);
 
 }  // namespace sim

@@ -2,19 +2,12 @@
 
 #include <filesystem>
 
+#include "sim/base/read_file.hpp"
+
 namespace sim {
-namespace {
-
-std::string lower_ext(const std::string& p) {
-  std::string e = std::filesystem::path(p).extension().string();
-  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
-
-}  // namespace
 
 LoadedMesh read_mesh(const std::string& path) {
-  std::string ext = lower_ext(path);
+  std::string ext = lower_extension(path);
   LoadedMesh out;
   if (ext == ".node" || ext == ".ele") out.mesh = read_tetgen(path);
   else if (ext == ".msh") out.mesh = read_gmsh(path);

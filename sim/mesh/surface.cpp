@@ -14,12 +14,6 @@ namespace sim {
 
 namespace {
 
-std::string lower_ext(const std::string& p) {
-  std::string e = std::filesystem::path(p).extension().string();
-  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
-
 uint64_t edge_key(int a, int b) {
   if (a > b) std::swap(a, b);
   return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
@@ -45,17 +39,22 @@ bool segment_crosses(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
 }  // namespace
 
 bool is_surface_file(const std::string& path) {
-  const std::string e = lower_ext(path);
+  const std::string e = lower_extension(path);
   return e == ".stl" || e == ".obj" || e == ".ply";
 }
 
-SurfaceMesh read_surface(const std::string& path) {
-  const std::string e = lower_ext(path);
-  if (e == ".stl") return parse_stl(read_binary_file(path), path);
-  if (e == ".obj") return parse_obj(read_text_file(path), path);
-  if (e == ".ply") return parse_ply(read_binary_file(path), path);
+SurfaceMesh parse_surface(const std::string& bytes, const std::string& path) {
+  const std::string e = lower_extension(path);
+  if (e == ".stl") return parse_stl(bytes, path);
+  if (e == ".ply") return parse_ply(bytes, path);
+  if (e == ".obj") {
+    expect_text(bytes, path);
+    return parse_obj(bytes, path);
+  }
   throw InputError(path + ": expected a surface file ending in .stl, .obj or .ply");
 }
+
+SurfaceMesh read_surface(const std::string& path) { return parse_surface(read_binary_file(path), path); }
 
 double enclosed_volume(const SurfaceMesh& s) {
   double v = 0;

@@ -18,6 +18,8 @@ struct SurfaceMesh {
 
 bool is_surface_file(const std::string& path);  // .stl, .obj or .ply (any case)
 SurfaceMesh read_surface(const std::string& path);
+// The reader `path`'s extension names, over the file's bytes (read_surface and the cached mesher).
+SurfaceMesh parse_surface(const std::string& bytes, const std::string& path);
 // Parsers over the file's bytes (used by read_surface and the fuzz targets); `name` prefixes errors.
 SurfaceMesh parse_stl(const std::string& bytes, const std::string& name);
 SurfaceMesh parse_obj(const std::string& text, const std::string& name);

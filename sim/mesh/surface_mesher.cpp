@@ -56,14 +56,7 @@ SurfaceVolume mesh_surface_file(const std::string& path, double scale, const Vol
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
   const std::string stem = cache_dir.empty() ? "" : (fs::path(cache_dir) / (std::string("surface-") + hex)).string();
-  SurfaceMesh s;
-  const std::string ext = fs::path(path).extension().string();
-  std::string lower = ext;
-  for (auto& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (lower == ".stl") s = parse_stl(bytes, path);
-  else if (lower == ".obj") s = parse_obj(bytes, path);
-  else if (lower == ".ply") s = parse_ply(bytes, path);
-  else throw InputError(path + ": expected a surface file ending in .stl, .obj or .ply");
+  SurfaceMesh s = parse_surface(bytes, path);
   s.V *= scale;
   out.surface = check_and_repair_surface(s, path);
   if (!stem.empty() && fs::exists(stem + ".ele") && fs::exists(stem + ".node")) {
