@@ -146,6 +146,24 @@ TEST(Stuffing, KidneyAndEllipsoidConformWithASmoothSilhouette) {
   expect_quality(me, 4.0 / 3.0 * M_PI * 0.03 * 0.02 * 0.01, 0.02, 10.7);
 }
 
+// Over a sweep of spacings, from fine to coarser than the ellipsoid's 8 mm thickness: no inverted or
+// degenerate tet, and the min dihedral above the paper's 10.7° (measured 10.95° at worst).
+TEST(Stuffing, EverySpacingGivesValidTetsAboveThePapersDihedralBound) {
+  int meshes = 0;
+  for (const char* shape : {"sphere", "ellipsoid", "kidney"})
+    for (double h = 0.0015; h < 0.012; h *= 1.25) {
+      SCOPED_TRACE(std::string(shape) + " h = " + std::to_string(h));
+      const Vec3 size = std::string(shape) == "kidney" ? Vec3(1, 1, 1) : Vec3(0.01, 0.007, 0.004);
+      TetMesh m = mesh_shape(ShapeSpec{shape, size, h, "stuffing"});
+      ASSERT_GT(m.T.rows(), 0);
+      TetMesh copy = m;
+      EXPECT_EQ(validate_mesh(copy, shape).reoriented_tets, 0);
+      EXPECT_GE(mesh_stats(m).min_dihedral_deg, 10.7);
+      ++meshes;
+    }
+  EXPECT_EQ(meshes, 30);
+}
+
 TEST(Stuffing, UnknownMesherIsRefused) {
   EXPECT_THROW(mesh_shape(ShapeSpec{"sphere", Vec3(0.01, 0, 0), 0.003, "marching"}), InputError);
 }
