@@ -106,7 +106,7 @@ Outcome run_one(const std::string& file, const std::vector<std::string>& sets, c
       // and, body–body, how far the colliding points of both bodies lie from one plane.
       const sim::Body& B = *w.bodies()[body];
       double area = 0;
-      for (int v : B.contact.colliding)
+      for (int v : w.contact(body).colliding)
         for (int f : faces_of[v]) {
           const sim::Vec3 a = sim::row3(B.state.x, B.rest.faces(f, 0)), b = sim::row3(B.state.x, B.rest.faces(f, 1)),
                           c = sim::row3(B.state.x, B.rest.faces(f, 2));
@@ -114,7 +114,7 @@ Outcome run_one(const std::string& file, const std::vector<std::string>& sets, c
         }
       pts.clear();
       for (int bi : pair)
-        for (int v : w.bodies()[bi]->contact.colliding) pts.push_back(sim::row3(w.bodies()[bi]->state.x, v));
+        for (int v : w.contact(bi).colliding) pts.push_back(sim::row3(w.bodies()[bi]->state.x, v));
       o.t.push_back(r.t);
       o.depth_mm.push_back(r.max_depth * 1e3);
       o.area_mm2.push_back(area * 1e6);
@@ -154,7 +154,7 @@ Outcome run_one(const std::string& file, const std::vector<std::string>& sets, c
   // The interface of a body–body pair at the end.
   pts.clear();
   for (int b : pair)
-    for (int v : w.bodies()[b]->contact.colliding) pts.push_back(sim::row3(w.bodies()[b]->state.x, v));
+    for (int v : w.contact(b).colliding) pts.push_back(sim::row3(w.bodies()[b]->state.x, v));
   o.end_colliding = static_cast<int>(pts.size());
   o.interface_rms_mm = plane_rms(pts) * 1e3;
   return o;

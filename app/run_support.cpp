@@ -1,5 +1,7 @@
 #include "run_support.hpp"
 
+#include "app/writers/step_report.hpp"
+
 #include "sim/base/atomic_file.hpp"
 
 namespace app {
@@ -38,7 +40,7 @@ std::vector<int> pair_bodies(const sim::Scene& s) {
 }
 
 std::string csv_header(const sim::Scene& s) {
-  std::string h = "t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth,frame,px,py,pz";
+  std::string h = "t,fx,fy,fz,f_mag," + step_csv_columns() + ",frame,px,py,pz";
   for (int b : pair_bodies(s)) {
     const std::string& n = s.bodies[b].name;
     h += "," + n + "_fx," + n + "_fy," + n + "_fz";
@@ -47,7 +49,7 @@ std::string csv_header(const sim::Scene& s) {
 }
 
 sim::Vec3 net_response(const sim::World& w, int body) {
-  const sim::MatX3& R = w.bodies()[body]->contact.response;
+  const sim::MatX3& R = w.contact(body).response;
   return R.rows() > 0 ? sim::Vec3(R.colwise().sum().transpose()) : sim::Vec3::Zero();
 }
 
@@ -55,9 +57,11 @@ std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, co
   const sim::Vec3& F = r.probe_force;
   const sim::Vec3 p = w.has_probe() ? w.probe_position() : sim::Vec3::Zero();
   char line[512];
-  std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%.9g,%d,%.9g,%.9g,%.9g", r.t, F.x(), F.y(), F.z(),
-                F.norm(), r.n_colliding, r.n_border, r.n_stage4, r.max_depth, frame, p.x(), p.y(), p.z());
+  std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g", r.t, F.x(), F.y(), F.z(), F.norm());
   std::string row = line;
+  append_step_csv(row, r);
+  std::snprintf(line, sizeof line, ",%d,%.9g,%.9g,%.9g", frame, p.x(), p.y(), p.z());
+  row += line;
   for (int b : bodies) {
     const sim::Vec3 net = net_response(w, b);
     std::snprintf(line, sizeof line, ",%.9g,%.9g,%.9g", net.x(), net.y(), net.z());

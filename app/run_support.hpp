@@ -33,10 +33,10 @@ struct Track {
   std::vector<sim::Vec3> f;       // per step: feedback force (N)
   std::vector<sim::Vec3> pair_f;  // per step: net contact force on the first pair body (N), see pair_bodies
   sim::StageTimes ms;
-  double max_depth = 0, last_depth = 0, conservation = 0;
+  double max_depth = 0, last_depth = 0;
   long long nan_count = 0;
-  long long tunnelling = 0, fallbacks = 0, capped = 0;  // steps the probe tunnelled; depth fallbacks; capped bodies
-  render::ForceHistory history;                         // |F| per step over the HUD window
+  sim::StepSummary summary;      // the steps' reports, field by field (run.json's "step_report")
+  render::ForceHistory history;  // |F| per step over the HUD window
   sim::StepReport last;
   std::ostringstream steps_csv;     // haptic mode: the per-step rows (forces_steps.csv)
   long long next_tick = 1;          // haptic mode: index of the next tick (t = k / rate)
@@ -83,8 +83,8 @@ class Progress {
 std::string hex64(uint64_t h);
 nlohmann::json times_json(const sim::StageTimes& s, double render_ms, double encode_ms, double total_ms);
 std::string frame_name(int f);  // frame_00042.png
-// forces.csv: one row per step. The probe's feedback force, the set sizes, the deepest point, the
-// frame the step is drawn in, the probe's position (0 without one) and, for each body in a
+// forces.csv: one row per step. The probe's feedback force, the step report's fields
+// (app/writers/step_report.hpp), the frame the step is drawn in, the probe's position (0 without one) and, for each body in a
 // body–body pair (pair_bodies), the net contact response force on it.
 std::vector<int> pair_bodies(const sim::Scene& s);
 std::string csv_header(const sim::Scene& s);

@@ -3,6 +3,7 @@
 #include "report.hpp"
 #include "run_support.hpp"
 #include "version.hpp"
+#include "writers/step_report.hpp"
 #include "writers/vtk_series.hpp"
 
 #include <unistd.h>
@@ -292,10 +293,7 @@ class Run {
       if (!F.allFinite()) ++tr->nan_count;
       tr->max_depth = std::max(tr->max_depth, r.max_depth);
       tr->last_depth = r.max_depth;
-      tr->conservation = std::max(tr->conservation, r.conservation_error);
-      tr->tunnelling += r.probe_tunnelling;
-      tr->fallbacks += r.depth_fallbacks;
-      tr->capped += r.momentum_capped;
+      tr->summary.add(r);
       tr->t.push_back(r.t);
       tr->f.push_back(F);
       tr->fmag.push_back(F.norm());
@@ -449,11 +447,12 @@ class Run {
              {"wall_ms", times_json(tr->ms, render_ms / tracks.size(), encode_ms / tracks.size(), tr->ms.total())},
              {"max_residual_penetration_m", tr->last_depth},
              {"max_penetration_m", tr->max_depth},
-             {"force_conservation_error", tr->conservation},
+             {"force_conservation_error", tr->summary.conservation_error},
              {"nan_count", tr->nan_count},
-             {"probe_tunnelling_steps", tr->tunnelling},
-             {"depth_fallbacks", tr->fallbacks},
-             {"momentum_capped", tr->capped},
+             {"probe_tunnelling_steps", static_cast<long long>(tr->summary.probe_tunnelling)},
+             {"depth_fallbacks", static_cast<long long>(tr->summary.depth_fallbacks)},
+             {"momentum_capped", static_cast<long long>(tr->summary.momentum_capped)},
+             {"step_report", step_summary_json(tr->summary)},
              {"state_hash", hex64(tr->world.state_hash())},
              {"diverged", tr->failed.empty() ? json(nullptr) : json(tr->failed)},
              {"force_continuity",
@@ -492,15 +491,17 @@ class Run {
       double resid = 0, cons = 0;
       long long nans = 0;
       for (auto& tr : tracks)
-        resid = std::max(resid, tr->last_depth), cons = std::max(cons, tr->conservation), nans += tr->nan_count;
+        resid = std::max(resid, tr->last_depth), cons = std::max(cons, tr->summary.conservation_error), nans += tr->nan_count;
       j["max_residual_penetration_m"] = resid;
       j["force_conservation_error"] = cons;
       j["nan_count"] = nans;
-      j["probe_tunnelling_steps"] = first.tunnelling;
-      j["depth_fallbacks"] = first.fallbacks;
-      j["momentum_capped"] = first.capped;
-      if (first.tunnelling > 0 && !opt.quiet)
-        std::cerr << "softcontact: warning: the probe moved more than its radius in " << first.tunnelling
+      const long long tunnelling = static_cast<long long>(first.summary.probe_tunnelling);
+      j["probe_tunnelling_steps"] = tunnelling;
+      j["depth_fallbacks"] = static_cast<long long>(first.summary.depth_fallbacks);
+      j["momentum_capped"] = static_cast<long long>(first.summary.momentum_capped);
+      j["step_report"] = step_summary_json(first.summary);
+      if (tunnelling > 0 && !opt.quiet)
+        std::cerr << "softcontact: warning: the probe moved more than its radius in " << tunnelling
                   << " steps (contacts can be missed; use a smaller dt or a slower path)\n";
       j["state_hash"] = hex64(first.world.state_hash());
       j["interrupted"] = stopped;

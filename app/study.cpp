@@ -81,7 +81,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, bool f
     }
     total += r.ms.total();
     Vec3 F = r.probe_force;
-    if (!s.probe) F = w.bodies()[0]->contact.response.colwise().sum().transpose();
+    if (!s.probe) F = w.contact(0).response.colwise().sum().transpose();
     d.t.push_back(r.t);
     d.F.push_back(F);
     d.max_depth = std::max(d.max_depth, r.max_depth);
@@ -89,7 +89,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, bool f
     cg += r.solver_iterations;
     times.push_back(r.ms);
     for (size_t b = 0; b < w.bodies().size(); ++b)
-      for (int vtx : w.bodies()[b]->contact.colliding) d.ever[b][vtx] = 1;
+      for (int vtx : w.contact(b).colliding) d.ever[b][vtx] = 1;
     for (; next < sample_step.size() && sample_step[next] <= k + 1; ++next)
       if (sample_step[next] == k + 1) {
         std::vector<sim::MatX3> xs;

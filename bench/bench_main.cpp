@@ -47,14 +47,14 @@ void BM_ModelStep(benchmark::State& st, Method m, double share_ramp) {
   for (int i = 0; i < 60; ++i) w.step();  // in contact
   StageTimes sum;
   long n = 0, iterations = 0, set_changes = 0;
-  std::vector<int> last = w.bodies()[0]->contact.colliding, diff;
+  std::vector<int> last = w.contact(0).colliding, diff;
   for (auto _ : st) {
     const StepReport r = w.step();
     sum += r.ms;
     iterations += r.solver_iterations;
     ++n;
     // Points that joined or left the colliding set this step (both lists ascending).
-    const std::vector<int>& now = w.bodies()[0]->contact.colliding;
+    const std::vector<int>& now = w.contact(0).colliding;
     diff.clear();
     std::set_symmetric_difference(last.begin(), last.end(), now.begin(), now.end(), std::back_inserter(diff));
     set_changes += static_cast<long>(diff.size());

@@ -15,17 +15,20 @@ std::optional<sim::Method> method_arg(const std::optional<std::string>& m) {
 
 py::dict times_dict(const sim::StageTimes& s) {
   py::dict d;
-  d["detect"] = s.detect, d["depth"] = s.depth, d["penalty"] = s.penalty, d["stage3"] = s.stage3;
-  d["stage4"] = s.stage4, d["integrate"] = s.integrate, d["total"] = s.total();
+#define SOFTCONTACT_PY_TIME(name) d[#name] = s.name;
+  SOFTCONTACT_STAGE_TIMES(SOFTCONTACT_PY_TIME)
+#undef SOFTCONTACT_PY_TIME
+  d["total"] = s.total();
   return d;
 }
 
+// Every field of the report's list (sim/step_report.hpp), as forces.csv and run.json carry them.
 py::dict report_dict(const sim::StepReport& rep) {
   py::dict d;
   d["t"] = rep.t, d["step"] = rep.step, d["probe_force"] = vec3_array(rep.probe_force);
-  d["n_colliding"] = rep.n_colliding, d["n_border"] = rep.n_border, d["n_stage4"] = rep.n_stage4;
-  d["max_depth"] = rep.max_depth, d["conservation_error"] = rep.conservation_error;
-  d["probe_tunnelling"] = rep.probe_tunnelling, d["solver_iterations"] = rep.solver_iterations;
+#define SOFTCONTACT_PY_FIELD(type, name, summary, doc) d[#name] = rep.name;
+  SOFTCONTACT_STEP_FIELDS(SOFTCONTACT_PY_FIELD)
+#undef SOFTCONTACT_PY_FIELD
   d["ms"] = times_dict(rep.ms);
   return d;
 }
@@ -147,12 +150,13 @@ py::array_t<double> PyWorld::response_forces(py::handle body) const {
   const int i = body_index(body);
   auto lk = lock();
   const sim::Body& b = *world_.bodies()[i];
-  if (b.contact.response.rows() != b.num_vertices()) {  // before the first contact: none
+  const sim::MatX3& response = world_.contact(i).response;
+  if (response.rows() != b.num_vertices()) {  // before the first contact: none
     py::array_t<double> z({static_cast<py::ssize_t>(b.num_vertices()), py::ssize_t(3)});
     std::fill(z.mutable_data(), z.mutable_data() + z.size(), 0.0);
     return z;
   }
-  return copy_rows(b.contact.response);
+  return copy_rows(response);
 }
 
 py::array_t<double> PyWorld::feedback_force() const {

@@ -65,7 +65,7 @@ class PyWorld {
   py::array_t<T> contact_copy(py::handle body, std::vector<T> sim::BodyContact::*list) const {
     const int i = body_index(body);
     auto lk = lock();
-    return copy_vector(world_.bodies()[i]->contact.*list);
+    return copy_vector(world_.contact(i).*list);
   }
   void require_probe(const char* what) const;
   void apply_drive();  // under the world's mutex, before a step

@@ -7,9 +7,10 @@ add_library(sim STATIC
   mesh/geometry.cpp mesh/embedding.cpp mesh/surface.cpp mesh/surface_mesher.cpp mesh/io/stl.cpp mesh/io/obj.cpp
   mesh/io/ply.cpp
   contact/spatial_hash.cpp contact/penetration.cpp contact/penalty.cpp contact/redistribute.cpp contact/probe.cpp
+  contact/step_detect.cpp contact/step_response.cpp
   models/model_factory.cpp models/corotational_fem.cpp models/block_matrix.cpp models/block_pcg.cpp
   models/fem_kernel.cpp models/rotation.cpp models/xpbd.cpp
-  json_reader.cpp world.cpp world_integrate.cpp snapshot.cpp scene.cpp)
+  json_reader.cpp body.cpp step_report.cpp world.cpp world_integrate.cpp snapshot.cpp scene.cpp)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE softcontact_warnings)

@@ -484,7 +484,7 @@ World build_world(const Scene& s, std::optional<Method> method) {
   World w(wc);
   for (const auto& b : s.bodies) w.add_body(b);
   if (s.probe) w.set_probe(*s.probe);
-  for (const auto& [a, b] : tested_pairs(s)) w.add_pair(a, b);
+  for (const auto& [a, b] : s.pairs) w.add_pair(a, b);  // the World adds the self pairs (effects.self_collision)
   return w;
 }
 

@@ -6,15 +6,17 @@ FrameSnapshot make_snapshot(const World& w, const StepReport& r) {
   FrameSnapshot s;
   s.t = w.time();
   s.step = w.steps();
-  for (auto& b : w.bodies()) {
+  for (size_t i = 0; i < w.bodies().size(); ++i) {
+    const auto& b = w.bodies()[i];
+    const BodyContact& c = w.contact(i);
     BodySnapshot bs;
     bs.name = b->cfg.name;
     bs.x = b->state.x;
     bs.faces = b->faces;
-    bs.colliding = b->contact.colliding;
-    bs.border = b->contact.border;
-    bs.stage4 = b->contact.stage4;
-    bs.force = b->contact.response;
+    bs.colliding = c.colliding;
+    bs.border = c.border;
+    bs.stage4 = c.stage4;
+    bs.force = c.response;
     s.bodies.push_back(std::move(bs));
   }
   s.has_probe = w.has_probe();

@@ -23,33 +23,34 @@ Vec3 attachment_target(const Body& T, const Attachment& a) {
 void World::integrate_bodies(StepReport& rep) {
   const auto t0 = Clock::now();
   const int nb = static_cast<int>(bodies_.size());
-  integrated_.assign(nb, Integrated{});
-  errors_.assign(nb, nullptr);
+  IntegrationState& is = integration_;
+  is.results.assign(nb, BodyStepResult{});
+  is.errors.assign(nb, nullptr);
   for (const auto& level : levels_) {
     const bool side_by_side = body_pool_ && level.size() > 1;
     auto run = [&](int k0, int k1) {
       for (int k = k0; k < k1; ++k) {
         const int i = level[k];
-        Body& B = *bodies_[i];
-        MatX3& response = B.contact.response;
+        BodyContactState& c = contact_.bodies[i];
+        MatX3& response = c.out.response;
         try {
-          if (touched_[i]) response = own_force_[i] + reaction_[i];
+          if (c.touched) response = c.own_force + c.reaction;
           else if (response.size() && response.cwiseAbs().maxCoeff() > 0) response.setZero();
-          integrated_[i] = integrate(B, !side_by_side);
-          if (touched_[i]) {
-            own_force_[i].setZero();
-            reaction_[i].setZero();
+          is.results[i] = integrate(i, !side_by_side);
+          if (c.touched) {
+            c.own_force.setZero();
+            c.reaction.setZero();
           }
-        } catch (...) { errors_[i] = std::current_exception(); }
+        } catch (...) { is.errors[i] = std::current_exception(); }
       }
     };
     if (side_by_side) body_pool_->run(static_cast<int>(level.size()), run, 1);
     else run(0, static_cast<int>(level.size()));
     for (int i : level)
-      if (errors_[i]) std::rethrow_exception(errors_[i]);
+      if (is.errors[i]) std::rethrow_exception(is.errors[i]);
   }
   gather_attachment_loads();
-  for (const Integrated& r : integrated_) {
+  for (const BodyStepResult& r : is.results) {
     if (!r.stepped) continue;
     ++rep.bodies_integrated;
     rep.solver_iterations += r.iterations;
@@ -68,35 +69,39 @@ void World::gather_attachment_loads() {
   const int nb = static_cast<int>(bodies_.size());
   for (int ti = 0; ti < nb; ++ti) {
     Body& T = *bodies_[ti];
-    if (T.scratch.attach_load.size() == 0) continue;
+    if (T.attach.load.size() == 0) continue;
     auto attached = [&](int bi) { return bodies_[bi]->cfg.attach_two_way && bodies_[bi]->cfg.attach_to == ti; };
     bool any = false;
-    for (int bi = ti + 1; bi < nb; ++bi) any |= attached(bi) && integrated_[bi].stepped;
+    for (int bi = ti + 1; bi < nb; ++bi) any |= attached(bi) && integration_.results[bi].stepped;
     if (!any) continue;
-    load_scratch_.setZero(T.num_vertices(), 3);
+    MatX3& load = integration_.next_load;
+    load.setZero(T.num_vertices(), 3);
     for (int bi = ti + 1; bi < nb; ++bi) {
       if (!attached(bi)) continue;
       const Body& B = *bodies_[bi];
       for (const Attachment& a : B.cfg.attachments)
         for (int k = 0; k < 4; ++k)
-          load_scratch_.row(T.cfg.mesh.T(a.tet, k)) += a.bary[k] * B.scratch.attach_reaction.row(a.vertex);
+          load.row(T.cfg.mesh.T(a.tet, k)) += a.bary[k] * B.attach.reaction.row(a.vertex);
     }
-    T.scratch.attach_load.swap(load_scratch_);
+    T.attach.load.swap(load);
   }
 }
 
-World::Integrated World::integrate(Body& B, bool own_threads) {
-  Integrated out;
+BodyStepResult World::integrate(int bi, bool own_threads) {
+  Body& B = *bodies_[bi];
+  const BodyContact& contact = contact_.bodies[bi].out;
+  ProbeCandidates& candidates = contact_.bodies[bi].probe_candidates;
+  BodyStepResult out;
   if (B.derived.all_fixed) return out;
   const double dt = cfg_.dt;
-  const bool has_force = !B.contact.colliding.empty() || B.contact.response.cwiseAbs().maxCoeff() > 0;
+  const bool has_force = !contact.colliding.empty() || contact.response.cwiseAbs().maxCoeff() > 0;
   // A steady attachment load is like gravity: it keeps no body awake. One that has changed since
   // the body's last step by more than could move a vertex at the sleep velocity in a step wakes it.
-  const bool loaded = B.scratch.attach_load.size() && B.scratch.attach_load.cwiseAbs().maxCoeff() > 0;
+  const bool loaded = B.attach.load.size() && B.attach.load.cwiseAbs().maxCoeff() > 0;
   bool load_wakes = false;
-  if (B.scratch.asleep && B.scratch.attach_load.size())
+  if (B.sleep.asleep && B.attach.load.size())
     for (int i = 0; i < B.num_vertices() && !load_wakes; ++i)
-      load_wakes = (B.scratch.attach_load.row(i) - B.scratch.load_applied.row(i)).norm() >
+      load_wakes = (B.attach.load.row(i) - B.attach.applied.row(i)).norm() >
                    B.rest.mass[i] * cfg_.sleep_velocity / dt;
   MatX3 v_fixed;
   bool moving_attach = false;
@@ -109,17 +114,17 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
       moving_attach |= v.squaredNorm() > 0;
     }
   }
-  if (B.scratch.asleep && !has_force && !moving_attach && !load_wakes) return out;
-  B.scratch.asleep = false;
+  if (B.sleep.asleep && !has_force && !moving_attach && !load_wakes) return out;
+  B.sleep.asleep = false;
   StepInputs in;
   in.dt = dt;
-  in.f_ext = has_force ? &B.contact.response : nullptr;
+  in.f_ext = has_force ? &contact.response : nullptr;
   if (loaded) {
-    if (has_force) B.scratch.ext_scratch = B.contact.response + B.scratch.attach_load;
-    else B.scratch.ext_scratch = B.scratch.attach_load;
-    in.f_ext = &B.scratch.ext_scratch;
+    if (has_force) B.attach.external = contact.response + B.attach.load;
+    else B.attach.external = B.attach.load;
+    in.f_ext = &B.attach.external;
   }
-  in.fixed_load = B.cfg.attach_two_way ? &B.scratch.attach_reaction : nullptr;
+  in.fixed_load = B.cfg.attach_two_way ? &B.attach.reaction : nullptr;
   in.fixed = &B.cfg.fixed;
   in.v_fixed = v_fixed.size() ? &v_fixed : nullptr;
   in.gravity = cfg_.effects.g;
@@ -128,7 +133,7 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
   const StepStats ss = B.model->step(B.state, in);
   if (B.cfg.attach_two_way && has_force)  // and the external forces on the attached vertices
     for (const Attachment& a : B.cfg.attachments)
-      B.scratch.attach_reaction.row(a.vertex) += B.contact.response.row(a.vertex);
+      B.attach.reaction.row(a.vertex) += contact.response.row(a.vertex);
   out = {true, ss.iterations, ss.residual, ss.ms};
   {
     // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
@@ -138,7 +143,7 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
       throw NumericalError(
           "body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
           " s: it grew to more than 10x its rest size (the response is too stiff for this time step" +
-          (B.cfg.attach_two_way || B.scratch.attach_load.size()
+          (B.cfg.attach_two_way || B.attach.load.size()
                ? "; or its two-way attachment: the target feels the attached body a step late, "
                  "which a stiff attached body on light target vertices needs a smaller dt for — or attach one way)"
                : ")"));
@@ -156,16 +161,16 @@ World::Integrated World::integrate(Body& B, bool own_threads) {
     }
     moved += std::sqrt(snap2);
   }
-  if (B.scratch.probe_cand.valid) B.scratch.probe_cand.moved += moved;
+  if (candidates.valid) candidates.moved += moved;
   if (!has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity) {
-    if (++B.scratch.slow_steps >= cfg_.sleep_steps) {
-      B.scratch.asleep = true;
-      if (B.scratch.attach_load.size())
-        B.scratch.load_applied = B.scratch.attach_load;  // what this, its last step, had
+    if (++B.sleep.slow_steps >= cfg_.sleep_steps) {
+      B.sleep.asleep = true;
+      if (B.attach.load.size())
+        B.attach.applied = B.attach.load;  // what this, its last step, had
       B.state.v.setZero();
     }
   } else {
-    B.scratch.slow_steps = 0;
+    B.sleep.slow_steps = 0;
   }
   return out;
 }

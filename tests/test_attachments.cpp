@@ -74,11 +74,11 @@ TEST(World, TwoWayAttachmentCarriesTheAttachedBodysWeight) {
         top = i;
     top_z[two_way] = blk.state.x(top, 2);
     if (!two_way) {
-      EXPECT_EQ(blk.scratch.attach_load.size(), 0);
+      EXPECT_EQ(blk.attach.load.size(), 0);
       EXPECT_NEAR(blk.derived.total_mass, own_mass, 1e-12 * own_mass);
       continue;
     }
-    const Vec3 load = blk.scratch.attach_load.colwise().sum().transpose();
+    const Vec3 load = blk.attach.load.colwise().sum().transpose();
     const Vec3 weight = bb.free_mass * cfg.effects.g;
     std::printf("two-way: load on the block %.9g N, weight of the ball's free part %.9g N\n", load.z(), weight.z());
     EXPECT_LT((load - weight).norm(), 1e-6 * weight.norm());
@@ -164,12 +164,12 @@ TEST(World, TwoWayAttachmentConservesMomentumWithTheLoadInTransit) {
     w.step();
     const Body& blk = *w.bodies()[bb.block];
     const Body& bump = *w.bodies()[bb.bump];
-    impulse += h * bump.contact.response.colwise().sum().transpose();
+    impulse += h * w.contact(bb.bump).response.colwise().sum().transpose();
     Vec3 P = Vec3::Zero();
     for (int i = 0; i < blk.num_vertices(); ++i) P += own[i] * row3(blk.state.v, i);
     for (int i = 0; i < bump.num_vertices(); ++i) P += bump.rest.mass[i] * row3(bump.state.v, i);
     pmax = std::max(pmax, P.norm());
-    worst = std::max(worst, (P + h * Vec3(blk.scratch.attach_load.colwise().sum().transpose()) - impulse).norm());
+    worst = std::max(worst, (P + h * Vec3(blk.attach.load.colwise().sum().transpose()) - impulse).norm());
   }
   std::printf(
       "momentum with the load in transit, less the probe's impulse: worst %.3g (largest momentum %.3g kg m/s)\n", worst,

@@ -69,21 +69,23 @@ TEST(Cli, RunEachShippedSceneForAFewFrames) {
     ASSERT_EQ(rows.size(), size_t(3 * s.steps_per_frame + 1)) << s.file;
     // fig4 (a body–body pair) adds the net contact force on each of its two bodies.
     const bool pair = std::string(s.file) == "fig4_two_tumours.json";
-    EXPECT_EQ(rows[0], std::string("t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth,frame,px,py,pz") +
+    EXPECT_EQ(rows[0], std::string("t,fx,fy,fz,f_mag,n_colliding,n_border,n_stage4,max_depth,conservation_error,"
+                                   "torque_error,momentum_capped,n_self,depth_fallbacks,probe_tunnelling,"
+                                   "bodies_integrated,solver_iterations,max_residual,frame,px,py,pz") +
                            (pair ? ",tumour_a_fx,tumour_a_fy,tumour_a_fz,tumour_b_fx,tumour_b_fy,tumour_b_fz" : ""));
-    EXPECT_EQ(std::count(rows[1].begin(), rows[1].end(), ','), pair ? 18 : 12);
+    EXPECT_EQ(std::count(rows[1].begin(), rows[1].end(), ','), pair ? 27 : 21);
     // The frame column: the first frame's steps, then the last frame's.
-    EXPECT_EQ(split_csv(rows[1])[9], "0");
-    EXPECT_EQ(split_csv(rows.back())[9], "2");
+    EXPECT_EQ(split_csv(rows[1])[18], "0");
+    EXPECT_EQ(split_csv(rows.back())[18], "2");
     if (pair) {  // the two bodies' net contact forces are equal and opposite (stages 3–4 conserve it)
       for (size_t k = 1; k < rows.size(); k += 17) {
         const auto v = split_csv(rows[k]);
         for (int c = 0; c < 3; ++c) {
-          const double a = std::stod(v[13 + c]), b = std::stod(v[16 + c]);
+          const double a = std::stod(v[22 + c]), b = std::stod(v[25 + c]);
           EXPECT_NEAR(a, -b, 1e-9 * (1 + std::abs(a))) << rows[k];
         }
       }
-      EXPECT_GT(std::abs(std::stod(split_csv(rows[1])[13])), 0.1) << "fig4 starts in deep contact: " << rows[1];
+      EXPECT_GT(std::abs(std::stod(split_csv(rows[1])[22])), 0.1) << "fig4 starts in deep contact: " << rows[1];
     }
   }
   // fig4 starts in deep contact: its first step has colliding points (column n_colliding).

@@ -34,8 +34,9 @@ Watch run(World& w, int n) {
   for (int k = 0; k < n; ++k) {
     const StepReport r = w.step();
     EXPECT_TRUE(r.probe_force.allFinite());
-    for (auto& b : w.bodies()) {
-      EXPECT_TRUE(b->state.x.allFinite() && b->state.v.allFinite() && b->contact.response.allFinite()) << b->cfg.name;
+    for (size_t i = 0; i < w.bodies().size(); ++i) {
+      const auto& b = w.bodies()[i];
+      EXPECT_TRUE(b->state.x.allFinite() && b->state.v.allFinite() && w.contact(i).response.allFinite()) << b->cfg.name;
       const Aabb bb = bounds(b->state.x);
       s.max_growth = std::max(s.max_growth, (bb.hi - bb.lo).norm() / b->derived.rest_diag);
       s.max_speed = std::max(s.max_speed, b->state.v.rowwise().norm().maxCoeff());
@@ -89,9 +90,9 @@ TEST(HardCases, TotalContainmentPushesOutWithoutNaN) {
   w.add_pair(big, small);
   const StepReport first = w.step();
   const Body& S = w.body(small);
-  EXPECT_EQ(static_cast<int>(S.contact.colliding.size()), S.num_vertices());  // wholly inside
-  EXPECT_TRUE(S.contact.border.empty());
-  EXPECT_TRUE(S.contact.stage4.empty());
+  EXPECT_EQ(static_cast<int>(w.contact(small).colliding.size()), S.num_vertices());  // wholly inside
+  EXPECT_TRUE(w.contact(small).border.empty());
+  EXPECT_TRUE(w.contact(small).stage4.empty());
   EXPECT_GT(first.depth_fallbacks, 0);
   const double r0 = centroid(S).norm();
   const Watch s = run(w, 600);

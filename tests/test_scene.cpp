@@ -215,7 +215,7 @@ TEST(Scene, TwoWayAttachmentIsReadAndSteps) {
   EXPECT_TRUE(s.bodies[1].attach_two_way);
   World w = build_world(s);
   for (int k = 0; k < 10; ++k) w.step();
-  EXPECT_EQ(w.bodies()[0]->scratch.attach_load.rows(), w.bodies()[0]->num_vertices());
+  EXPECT_EQ(w.bodies()[0]->attach.load.rows(), w.bodies()[0]->num_vertices());
   EXPECT_TRUE(w.bodies()[0]->state.x.allFinite());
 }
 

@@ -34,11 +34,11 @@ TEST(Snapshot, CopiesTheStepsStateAndSetsAndKeepsThemThroughLaterSteps) {
     EXPECT_EQ(bs.name, B.cfg.name);
     EXPECT_TRUE(bs.x == B.state.x);
     EXPECT_TRUE(bs.x.allFinite());
-    EXPECT_TRUE(bs.force == B.contact.response);
+    EXPECT_TRUE(bs.force == w.contact(b).response);
     EXPECT_EQ(bs.faces.get(), B.faces.get());  // shared, immutable
-    EXPECT_EQ(bs.colliding, B.contact.colliding);
-    EXPECT_EQ(bs.border, B.contact.border);
-    EXPECT_EQ(bs.stage4, B.contact.stage4);
+    EXPECT_EQ(bs.colliding, w.contact(b).colliding);
+    EXPECT_EQ(bs.border, w.contact(b).border);
+    EXPECT_EQ(bs.stage4, w.contact(b).stage4);
     const std::set<int> red(bs.colliding.begin(), bs.colliding.end());
     for (int v : bs.stage4) EXPECT_EQ(red.count(v), 0u) << bs.name << ": vertex " << v << " is red and blue";
     for (int v : bs.border) EXPECT_EQ(red.count(v), 1u) << bs.name << ": border vertex " << v << " is not colliding";

@@ -108,9 +108,9 @@ TEST(World, ForcesOverAllBodiesAndTheProbeSumToZero) {
     StepReport r = w.step();
     Vec3 sum = r.probe_force;
     double mag = r.probe_force.norm();
-    for (auto& body : w.bodies()) {
-      sum += body->contact.response.colwise().sum().transpose();
-      mag += body->contact.response.rowwise().norm().sum();
+    for (size_t i = 0; i < w.bodies().size(); ++i) {
+      sum += w.contact(i).response.colwise().sum().transpose();
+      mag += w.contact(i).response.rowwise().norm().sum();
     }
     if (r.probe_force.norm() > 0) probed = true;
     EXPECT_LE(sum.norm(), 1e-12 * std::max(mag, 1e-300)) << "step " << s;
@@ -129,8 +129,7 @@ TEST(World, ProbePushesAndFeelsTheReaction) {
   // The residual penetration stays well below the 4 mm of indentation (the bare-mass approach
   // term keeps the press free of chatter — sim/METHOD.md).
   EXPECT_LT(r.max_depth, 0.0015);
-  const Body& B = w.body(t);
-  EXPECT_FALSE(B.contact.stage4.empty());
+  EXPECT_FALSE(w.contact(t).stage4.empty());
 }
 
 // The step's integrate time split by the model's phases: summed over the integrated bodies, and,
@@ -210,7 +209,7 @@ TEST(World, Fig5ShareRampCalmsTheCollidingSetAndTheForce) {
     Out o;
     for (int s = 0; s < sc.steps(); ++s) {
       f.push_back(w.step().probe_force);
-      const std::vector<int>& now = w.bodies()[0]->contact.colliding;
+      const std::vector<int>& now = w.contact(0).colliding;
       diff.clear();
       std::set_symmetric_difference(last.begin(), last.end(), now.begin(), now.end(), std::back_inserter(diff));
       o.changes += static_cast<long>(diff.size());
@@ -315,7 +314,7 @@ TEST(World, SelfCollisionPushesTwoPartsOfOneBodyApartAndConservesForce) {
       StepReport r = w.step();
       contacts += r.n_self;
       if (s >= 20) late += r.n_self;
-      const MatX3& F = w.bodies()[0]->contact.response;
+      const MatX3& F = w.contact(0).response;
       ASSERT_TRUE(w.bodies()[0]->state.x.allFinite());
       EXPECT_LE(F.colwise().sum().norm(), 1e-12 * std::max(F.rowwise().norm().sum(), 1e-300));
       EXPECT_LT(r.conservation_error, 1e-12);
@@ -401,7 +400,7 @@ TEST(World, ProbeCandidatesGiveTheSameContactsAsAFullPass) {
     ASSERT_EQ(a.n_colliding, b.n_colliding) << "step " << k;
     ASSERT_EQ(a.probe_force, b.probe_force) << "step " << k;
     in_contact += a.n_colliding > 0;
-    const auto& pc = w.bodies()[0]->scratch.probe_cand;
+    const auto& pc = w.probe_candidates(0);
     narrowed += pc.valid && static_cast<int>(pc.verts.size()) < nv / 4;
   }
   EXPECT_GT(in_contact, 300);
@@ -414,7 +413,7 @@ TEST(World, ProbeCandidatesGiveTheSameContactsAsAFullPass) {
   for (int i = 0; i < nv; ++i)
     if ((row3(w.bodies()[0]->state.x, i) - c).norm() > (row3(w.bodies()[0]->state.x, far) - c).norm()) far = i;
   for (World* x : {&w, &full}) x->body(0).state.x.row(far) = (c + Vec3(0, 0, 0.5 * s.probe->radius)).transpose();
-  EXPECT_FALSE(w.bodies()[0]->scratch.probe_cand.valid);
+  EXPECT_FALSE(w.probe_candidates(0).valid);
   const HapticSample hw = w.probe_feedback(w.time()), hf = full.probe_feedback(full.time());
   EXPECT_EQ(hw.n_contacts, hf.n_contacts);
   EXPECT_EQ(hw.force, hf.force);

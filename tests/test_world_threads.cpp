@@ -33,7 +33,7 @@ TEST(World, SideBySideBodiesGiveBitwiseTheSameStateAsOneThread) {
         Body& kidney = w.body(0);
         for (int i = 0; i < kidney.num_vertices(); ++i)
           kidney.state.v(i, 2) = 0.02 * std::sin(300.0 * kidney.state.x(i, 0));
-        kidney.scratch.asleep = false;
+        kidney.sleep.asleep = false;
       }
       int stepped = 0;
       for (int k = 0; k < steps; ++k) stepped += w.step().bodies_integrated;

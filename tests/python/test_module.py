@@ -95,6 +95,27 @@ def test_render_gives_the_cli_frame(tmp_path):
     assert sc.render(world, 200, 100, hud=False).shape == (100, 200, 4)
 
 
+def test_every_report_field_reaches_csv_run_json_and_the_dict(tmp_path):
+    # forces.csv's columns between f_mag and frame, run.json's step_report and the step dict are
+    # the same list of fields; the last step's values agree between the CSV row and the dict.
+    cli("run", FIG4, "--no-images", "--quiet", "--frames", 2, "--out", tmp_path / "cli")
+    rows = (tmp_path / "cli" / "forces.csv").read_text().splitlines()
+    head = rows[0].split(",")
+    csv_fields = head[head.index("f_mag") + 1 : head.index("frame")]
+    summary = run_json(tmp_path / "cli")["step_report"]
+    world = sc.World(sc.load_scene(FIG4))
+    scene_steps = run_json(tmp_path / "cli")["steps"]
+    report = world.step(scene_steps)
+    dict_fields = [k for k in report if k not in ("t", "step", "probe_force", "ms")]
+    assert len(csv_fields) >= 13 and csv_fields == dict_fields and sorted(summary) == sorted(csv_fields)
+    last = dict(zip(head, rows[-1].split(",")))
+    for k in csv_fields:
+        assert float(last[k]) == pytest.approx(float(report[k]), rel=1e-8, abs=0), k
+    for k in ("torque_error", "momentum_capped", "max_residual", "depth_fallbacks", "n_self", "bodies_integrated"):
+        assert k in dict_fields
+    assert summary["n_colliding"] == report["n_colliding"]  # "Last": the final step's
+
+
 def test_run_does_what_the_cli_run_does(tmp_path):
     cli("run", FIG6, "--no-images", "--quiet", "--frames", 3, "--out", tmp_path / "cli")
     sc.run(FIG6, out=str(tmp_path / "py"), frames=3, images=False)
@@ -210,9 +231,10 @@ def test_step_releases_the_gil():
     world = sc.World(sc.load_scene(FIG4))
     span = {}
 
-    def stepper():
+    def stepper():  # long enough to see the main thread run, however fast the machine steps
         span["enter"] = time.perf_counter()
-        world.step(400)
+        while time.perf_counter() - span["enter"] < 0.3:
+            world.step(100)
         span["exit"] = time.perf_counter()
 
     th = threading.Thread(target=stepper)
