@@ -12,7 +12,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(SOFTCONTACT_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
 option(SOFTCONTACT_BUILD_RENDER "Build the off-screen renderer (needs OSMesa or EGL)" ON)
-option(SOFTCONTACT_FUZZ "Build only sim/ and the libFuzzer targets (clang; see the fuzz preset)" OFF)
+option(SOFTCONTACT_FUZZ "Also build the libFuzzer targets (clang with -fsanitize=fuzzer-no-link; the asan preset)" OFF)
 option(SOFTCONTACT_PYTHON "Build the Python module into build/python (needs pybind11-dev, python3-dev)" ON)
 
 set(SOFTCONTACT_TOP_LEVEL OFF)
@@ -31,7 +31,7 @@ find_package(Threads REQUIRED)
 
 # The Python module links the same static libraries as the CLI, so they are position independent;
 # -fno-semantic-interposition keeps calls between them direct (inlinable) as in an executable.
-if(SOFTCONTACT_PYTHON AND NOT SOFTCONTACT_FUZZ)
+if(SOFTCONTACT_PYTHON)
   if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's Python, whose python3-* packages the module and its tests use")
   endif()
@@ -49,7 +49,6 @@ endif()
 add_subdirectory(sim)
 if(SOFTCONTACT_FUZZ)
   add_subdirectory(tests/fuzz)
-  return()
 endif()
 if(SOFTCONTACT_BUILD_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)

@@ -23,14 +23,16 @@ test: build
 bench: build
 	@bash bench/run.sh $(BUILD)
 
-# The whole suite under AddressSanitizer + UBSan, except the 100 000-step run (slow under ASan) and
-# the Bullet peer smoke (Bullet itself is not instrumented);
-# Mesa's own process-lifetime allocations are suppressed (.ci/lsan.supp), ours are not.
+# One clang tree (build-asan) for the sanitizers and the fuzzers: the whole suite under
+# AddressSanitizer + UBSan, except the 100 000-step run (slow under ASan) and the Bullet peer smoke
+# (Bullet itself is not instrumented); Mesa's own process-lifetime allocations are suppressed
+# (.ci/lsan.supp), ours are not. The same tree builds the libFuzzer targets.
 asan: deps
+	@bash .ci/install-deps fuzz
 	cmake --preset asan >/dev/null && cmake --build build-asan -j $(JOBS) && cd build-asan && \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/.ci/lsan.supp:print_suppressions=0 ctest --output-on-failure -j $(JOBS) -LE "long|peer"
 
-# libFuzzer targets (clang), FUZZ_SECONDS each (default 60); a finding fails.
+# libFuzzer targets (in the asan tree), FUZZ_SECONDS each (default 60), two at a time; a finding fails.
 FUZZ_SECONDS ?= 60
 fuzz: deps
 	@bash .ci/install-deps fuzz
@@ -41,4 +43,4 @@ goldens: build
 	SOFTCONTACT_UPDATE_GOLDENS=1 $(BUILD)/bin/render_tests --gtest_filter='Goldens.OsMesa*'
 
 clean:
-	rm -rf $(BUILD) build-asan build-fuzz
+	rm -rf $(BUILD) build-asan

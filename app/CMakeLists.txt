@@ -2,7 +2,7 @@
 # (the Hertz indentation, the study's error and Pareto metrics, force continuity).
 add_library(analysis STATIC analysis/indentation.cpp analysis/metrics.cpp)
 target_include_directories(analysis PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(analysis PUBLIC sim PRIVATE softcontact_warnings)
+target_link_libraries(analysis PUBLIC sim_io PRIVATE softcontact_warnings)
 
 # The version header, regenerated every build (cheap) so the commit in --version and run.json is current.
 set(VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/softcontact_version.hpp)
@@ -13,9 +13,9 @@ add_custom_target(softcontact_version
 
 # The commands as a library: the CLI (main.cpp) and the Python module's run() are two faces of it.
 add_library(cli STATIC version.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp
-  study_result.cpp hertz.cpp claims.cpp report.cpp mesh_cmd.cpp writers/vtk_series.cpp
-  writers/step_report.cpp)
-target_link_libraries(cli PUBLIC sim analysis PRIVATE softcontact_warnings)
+  study_result.cpp study_report.cpp run_output.cpp hertz.cpp claims.cpp report.cpp mesh_cmd.cpp writers/vtk_series.cpp
+  writers/step_report.cpp scene_load.cpp)
+target_link_libraries(cli PUBLIC sim_io analysis PRIVATE softcontact_warnings)
 add_dependencies(cli softcontact_version)
 target_include_directories(cli PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(cli PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

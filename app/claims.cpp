@@ -1,4 +1,5 @@
 #include "claims.hpp"
+#include "app/scene_load.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -14,7 +15,7 @@
 #include "report.hpp"
 #include "run_support.hpp"
 #include "runner.hpp"
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 #include "sim/models/deformable.hpp"
 
 namespace app {
@@ -192,7 +193,7 @@ double baseline_stiffness_limit(const sim::Scene& s) {
 int run_claims(const ClaimsOptions& opt) {
   std::vector<std::string> base_sets = opt.sets;
   if (opt.duration > 0) base_sets.push_back("/simulation/duration=" + num(opt.duration));
-  const sim::Scene base = sim::load_scene(opt.scene, base_sets);
+  const sim::Scene base = app::load_scene(opt.scene, base_sets);
   if (!base.probe && pair_bodies(base).empty())
     throw sim::InputError(opt.scene + ": expected a probe or a body–body pair (claims measures a contact force)");
   const double k_lim = baseline_stiffness_limit(base);

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 namespace app {
 

@@ -10,9 +10,9 @@
 #include <sstream>
 #include <vector>
 
-#include "sim/base/read_file.hpp"
+#include "sim/io/read_file.hpp"
 #include "sim/base/types.hpp"
-#include "sim/json_reader.hpp"
+#include "sim/io/json_reader.hpp"
 #include "study_knobs.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/image_diff.hpp"

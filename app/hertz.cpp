@@ -1,4 +1,5 @@
 #include "hertz.hpp"
+#include "app/scene_load.hpp"
 
 #include <filesystem>
 #include <iostream>
@@ -7,7 +8,7 @@
 #include "app/analysis/indentation.hpp"
 #include "report.hpp"
 #include "runner.hpp"
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 
 namespace app {
 namespace fs = std::filesystem;
@@ -18,7 +19,7 @@ int run_hertz(const HertzOptions& opt) {
   for (double h : hs) {
     auto s = opt.sets;
     s.push_back("/bodies/0/mesh/h=" + num(h));
-    scenes.push_back(sim::load_scene(opt.scene, s));
+    scenes.push_back(app::load_scene(opt.scene, s));
     if (scenes.back().bodies.size() != 1 || !scenes.back().probe)
       throw sim::InputError(opt.scene + ": expected one body and a probe for `hertz`");
   }

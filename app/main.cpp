@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "claims.hpp"
+#include "app/scene_load.hpp"
 #include "mesh_cmd.hpp"
 #ifdef SOFTCONTACT_HAVE_TETGEN
 #include "sim/copyleft/tetgen.hpp"
@@ -14,9 +15,9 @@
 #include "diff.hpp"
 #include "hertz.hpp"
 #include "runner.hpp"
-#include "sim/mesh/mesh_io.hpp"
+#include "sim/io/mesh_io.hpp"
 #include "sim/mesh/mesher.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "study.hpp"
 #include "version.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
@@ -45,7 +46,7 @@ json stats_json(const sim::MeshStats& s) {
 }
 
 int cmd_info_scene(const std::string& file, const std::vector<std::string>& sets) {
-  const sim::Scene s = sim::load_scene(file, sets);
+  const sim::Scene s = app::load_scene(file, sets);
   json j;
   j["scene"] = file;
   j["name"] = s.name;
@@ -405,7 +406,7 @@ int main(int argc, char** argv) {
       if (no_hud) sets.push_back("/render/hud=false");
       if (threads > 0) sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
       if (!method.empty()) sets.push_back("/simulation/method=\"" + method + "\"");
-      const sim::Scene scene = sim::load_scene(file, sets);
+      const sim::Scene scene = app::load_scene(file, sets);
       ro.command_line = command_line(argc, argv);
       ro.overrides = sets;
       ro.images = !no_images;

@@ -3,8 +3,8 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "sim/base/atomic_file.hpp"
-#include "sim/mesh/mesh_io.hpp"
+#include "sim/io/atomic_file.hpp"
+#include "sim/io/mesh_io.hpp"
 
 namespace app {
 

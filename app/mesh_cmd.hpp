@@ -4,7 +4,7 @@
 #pragma once
 #include <string>
 
-#include "sim/mesh/surface_mesher.hpp"
+#include "sim/io/surface_mesher.hpp"
 
 namespace app {
 

@@ -8,7 +8,7 @@
 
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 #include "render/png_writer.hpp"
 #endif
 

@@ -2,7 +2,7 @@
 
 #include "app/writers/step_report.hpp"
 
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 
 namespace app {
 namespace fs = std::filesystem;

@@ -14,7 +14,7 @@
 
 #include "app/analysis/metrics.hpp"
 #include "render/force_history.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 namespace app {
 

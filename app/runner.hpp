@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "app/analysis/metrics.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 namespace app {
 

@@ -1,4 +1,5 @@
 #include "study_plan.hpp"
+#include "app/scene_load.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +8,7 @@
 
 #include "app/run_support.hpp"
 #include "report.hpp"
-#include "sim/base/read_file.hpp"
+#include "sim/io/read_file.hpp"
 #include "study_knobs.hpp"
 
 namespace app {
@@ -41,12 +42,15 @@ StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes) {
   // One read: the bytes parsed are the bytes hashed.
   const std::string bytes = sim::read_text_file(opt.scene, size_t(64) << 20);
   const sim::Scene base = sim::parse_scene_text(bytes, opt.scene, p.base_sets);
+  print_warnings(base);
   p.scene_hash = hex64(sim::fnv1a(bytes.data(), bytes.size()));
   if (opt.error != "force" && opt.error != "displacement")
     throw sim::InputError("--error: expected force or displacement, found '" + opt.error + "'");
   p.error = opt.error;
   std::vector<Knob> all = make_knobs(base), knobs;
-  for (const auto& [name, vals] : opt.values) {
+  for (const auto& value : opt.values) {
+    const std::string& name = value.first;  // not a structured binding: clang 14 cannot capture one
+    const auto& vals = value.second;
     auto it = std::find_if(all.begin(), all.end(), [&](const Knob& k) { return k.name == name; });
     if (it == all.end()) throw sim::InputError("--values " + name + ": not a knob of this scene");
     if (vals.empty()) throw sim::InputError("--values " + name + ": expected at least one value");

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "study.hpp"
 
 namespace app {

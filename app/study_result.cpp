@@ -5,7 +5,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
-#include "sim/base/read_file.hpp"
+#include "sim/io/read_file.hpp"
 
 namespace app {
 using nlohmann::json;

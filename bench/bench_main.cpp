@@ -8,7 +8,7 @@
 #include <iterator>
 
 #include "sim/mesh/mesher.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
 #include "render/png_writer.hpp"

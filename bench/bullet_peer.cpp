@@ -24,9 +24,9 @@
 #include <vector>
 
 #include "app/analysis/metrics.hpp"
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 #include "sim/models/model_factory.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 using namespace sim;
 using namespace analysis;

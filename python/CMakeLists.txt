@@ -5,7 +5,7 @@ pybind11_add_module(softcontact_python MODULE module.cpp world.cpp scene.cpp)
 set_target_properties(softcontact_python PROPERTIES OUTPUT_NAME softcontact
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_include_directories(softcontact_python PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(softcontact_python PRIVATE cli render sim softcontact_warnings)
+target_link_libraries(softcontact_python PRIVATE cli render sim_io softcontact_warnings)
 # The type stubs beside the module, so editors and mypy find them in build/python too.
 add_custom_command(TARGET softcontact_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/softcontact.pyi ${CMAKE_BINARY_DIR}/python/softcontact.pyi

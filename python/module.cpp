@@ -82,6 +82,9 @@ PyScene load(py::handle source, py::handle overrides, py::handle base_dir) {
     py::gil_scoped_release nogil;  // meshing a procedural body can take seconds
     s.scene = softcontact_py::reload(s);
   }
+  // The loader's warnings (e.g. a body a kilometre across) as Python warnings, not on stderr.
+  for (const std::string& w : s.scene->warnings)
+    if (PyErr_WarnEx(PyExc_UserWarning, w.c_str(), 1) != 0) throw py::error_already_set();
   return s;
 }
 

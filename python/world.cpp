@@ -1,3 +1,4 @@
+#include "sim/io/path_csv.hpp"
 #include "python/world.hpp"
 
 #include "python/arrays.hpp"

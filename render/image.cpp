@@ -7,8 +7,8 @@
 #include <memory>
 #include <stdexcept>
 
-#include "sim/base/atomic_file.hpp"
-#include "sim/base/read_file.hpp"
+#include "sim/io/atomic_file.hpp"
+#include "sim/io/read_file.hpp"
 
 namespace render {
 namespace {

@@ -8,7 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "sim/base/process.hpp"
+#include "sim/io/process.hpp"
 
 #include <cerrno>
 #include <cstdio>

@@ -1,19 +1,25 @@
-# The simulation library: no OpenGL. Folders follow the pipeline: base/ (types, threads, files),
-# mesh/ (tet meshes, readers, mesher, geometry), contact/ (stages 1-4), models/ (the deformable
-# models and their solvers); world, scene and snapshot on top.
+# The engine (floors 1-4 of the layout: base/, mesh/, contact/, models/, the body, the step report,
+# the world and its frame snapshot): no OpenGL, no JSON, no files, no child processes.
 add_library(sim STATIC
-  base/atomic_file.cpp base/read_file.cpp base/parallel.cpp base/simd_available.cpp base/process.cpp
-  mesh/mesh.cpp mesh/mesh_io.cpp mesh/io/tetgen.cpp mesh/io/gmsh.cpp mesh/io/vtk.cpp mesh/mesher.cpp mesh/stuffing.cpp
-  mesh/geometry.cpp mesh/embedding.cpp mesh/surface.cpp mesh/surface_mesher.cpp mesh/io/stl.cpp mesh/io/obj.cpp
-  mesh/io/ply.cpp
+  base/parallel.cpp base/simd_available.cpp
+  mesh/mesh.cpp mesh/mesher.cpp mesh/stuffing.cpp mesh/geometry.cpp mesh/embedding.cpp
   contact/spatial_hash.cpp contact/penetration.cpp contact/penalty.cpp contact/redistribute.cpp contact/probe.cpp
   contact/step_detect.cpp contact/step_response.cpp
   models/model_factory.cpp models/corotational_fem.cpp models/block_matrix.cpp models/block_pcg.cpp
   models/fem_kernel.cpp models/rotation.cpp models/xpbd.cpp
-  json_reader.cpp body.cpp step_report.cpp world.cpp world_integrate.cpp snapshot.cpp scene.cpp)
+  body.cpp step_report.cpp world.cpp world_integrate.cpp snapshot.cpp)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE softcontact_warnings)
+target_link_libraries(sim PUBLIC Eigen3::Eigen Threads::Threads PRIVATE softcontact_warnings)
+
+# The I/O library on top of it (io/): files read and written atomically, the JSON reader and the
+# scene format, one reader a mesh or surface format, the surface check and the mesher cache, and
+# child processes (the copyleft mesher, the video encoder).
+add_library(sim_io STATIC
+  io/atomic_file.cpp io/read_file.cpp io/process.cpp io/json_reader.cpp io/path_csv.cpp
+  io/scene.cpp io/scene_bodies.cpp io/mesh_io.cpp io/mesh/tetgen.cpp io/mesh/gmsh.cpp io/mesh/vtk.cpp
+  io/mesh/stl.cpp io/mesh/obj.cpp io/mesh/ply.cpp io/surface.cpp io/surface_mesher.cpp)
+target_link_libraries(sim_io PUBLIC sim nlohmann_json::nlohmann_json PRIVATE softcontact_warnings)
+
 # The per-tet kernel's and the solve's four-lane AVX2 paths must round as their scalar paths do:
 # no a·b + c contracted into an FMA, whatever the flags a user adds. -Wno-psabi: GCC notes that
 # passing 32-byte vectors by value changed ABI in GCC 4.6 — irrelevant for these internal,
@@ -30,6 +36,6 @@ set_source_files_properties(models/corotational_fem.cpp models/block_matrix.cpp 
 option(SOFTCONTACT_TETGEN "build the TetGen (AGPL-3) surface-mesher component" ON)
 if(SOFTCONTACT_TETGEN)
   add_library(sim_copyleft_tetgen STATIC copyleft/tetgen.cpp)
-  target_link_libraries(sim_copyleft_tetgen PUBLIC sim PRIVATE softcontact_warnings)
+  target_link_libraries(sim_copyleft_tetgen PUBLIC sim_io PRIVATE softcontact_warnings)
   target_compile_definitions(sim_copyleft_tetgen PUBLIC SOFTCONTACT_HAVE_TETGEN=1)
 endif()

@@ -2,7 +2,7 @@ add_executable(sim_tests test_main.cpp test_hard_cases.cpp test_mesh.cpp test_me
   test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp
   test_scene.cpp test_analysis.cpp test_rotation.cpp test_parallel.cpp test_atomic_file.cpp test_snapshot.cpp
   test_fem_kernel.cpp test_block_matrix.cpp test_block_pcg.cpp test_json_reader.cpp test_attachments.cpp test_world_threads.cpp test_surface.cpp)
-target_link_libraries(sim_tests PRIVATE sim analysis GTest::gtest softcontact_warnings)
+target_link_libraries(sim_tests PRIVATE sim_io analysis GTest::gtest softcontact_warnings)
 if(TARGET sim_copyleft_tetgen)
   target_link_libraries(sim_tests PRIVATE sim_copyleft_tetgen)
 endif()
@@ -13,7 +13,7 @@ gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)
 
 if(TARGET render)
   add_executable(render_tests test_main.cpp test_render.cpp test_render_thread.cpp)
-  target_link_libraries(render_tests PRIVATE render sim GTest::gtest softcontact_warnings)
+  target_link_libraries(render_tests PRIVATE render sim_io GTest::gtest softcontact_warnings)
   target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(render_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SOFTCONTACT_BINARY_DIR="${PROJECT_BINARY_DIR}" SOFTCONTACT_CLI="$<TARGET_FILE:softcontact>" SOFTCONTACT_NO_FP_TRAPS=1)
@@ -23,7 +23,7 @@ endif()
 
 # The CLI end to end: run each shipped scene for a few frames, bad input, diff.
 add_executable(cli_tests test_main.cpp test_cli.cpp test_cli_diff.cpp test_cli_provenance.cpp test_cli_resume.cpp)
-target_link_libraries(cli_tests PRIVATE sim GTest::gtest softcontact_warnings)
+target_link_libraries(cli_tests PRIVATE sim_io GTest::gtest softcontact_warnings)
 target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cli_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SOFTCONTACT_CLI="$<TARGET_FILE:softcontact>" $<$<TARGET_EXISTS:render>:SOFTCONTACT_HAVE_RENDER=1>)
@@ -33,7 +33,7 @@ gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
 # The 100 000-step run: its own binary and ctest entry (LongRun.*), run by `make test` and CI,
 # not by the sanitizer run (`make asan` excludes it: hours under ASan).
 add_executable(long_tests test_main.cpp test_long_run.cpp)
-target_link_libraries(long_tests PRIVATE sim analysis GTest::gtest softcontact_warnings)
+target_link_libraries(long_tests PRIVATE sim_io analysis GTest::gtest softcontact_warnings)
 target_include_directories(long_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(long_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(long_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 5400 LABELS long)

@@ -2,7 +2,7 @@
 // Shared by the render tests: a frame worth drawing.
 #include <string>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "sim/snapshot.hpp"
 
 namespace testutil {

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;

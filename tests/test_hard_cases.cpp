@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/mesh/mesher.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 using namespace sim;
 

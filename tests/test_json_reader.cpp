@@ -4,8 +4,8 @@
 
 #include <fstream>
 
-#include "sim/json_reader.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/json_reader.hpp"
+#include "sim/io/scene.hpp"
 #include "test_util.hpp"
 
 using namespace sim;

@@ -6,7 +6,7 @@
 
 #include <cstdio>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 using namespace sim;
 

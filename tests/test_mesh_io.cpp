@@ -2,7 +2,7 @@
 
 #include <sstream>
 
-#include "sim/mesh/mesh_io.hpp"
+#include "sim/io/mesh_io.hpp"
 #include "sim/mesh/mesher.hpp"
 #include "test_util.hpp"
 

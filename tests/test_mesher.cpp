@@ -3,7 +3,7 @@
 #include <map>
 
 #include "sim/mesh/mesher.hpp"
-#include "sim/mesh/surface.hpp"
+#include "sim/io/surface.hpp"
 
 using namespace sim;
 

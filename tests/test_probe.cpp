@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "sim/io/path_csv.hpp"
 #include "sim/contact/probe.hpp"
 #include "test_util.hpp"
 

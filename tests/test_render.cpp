@@ -20,7 +20,7 @@
 #include "render/renderer.hpp"
 #include "render_test_util.hpp"
 #include "sim/base/types.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "sim/snapshot.hpp"
 
 using namespace render;

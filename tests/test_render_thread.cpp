@@ -12,7 +12,7 @@
 #include "render/render_thread.hpp"
 #include "render/renderer.hpp"
 #include "render_test_util.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "sim/snapshot.hpp"
 
 using namespace render;

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <set>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 using namespace sim;
 using nlohmann::json;

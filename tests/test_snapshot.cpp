@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <set>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "sim/snapshot.hpp"
 
 using namespace sim;

@@ -9,10 +9,10 @@
 #include <map>
 #include <sstream>
 
-#include "sim/base/process.hpp"
-#include "sim/mesh/mesh_io.hpp"
-#include "sim/mesh/surface.hpp"
-#include "sim/mesh/surface_mesher.hpp"
+#include "sim/io/process.hpp"
+#include "sim/io/mesh_io.hpp"
+#include "sim/io/surface.hpp"
+#include "sim/io/surface_mesher.hpp"
 #include "test_util.hpp"
 #ifdef SOFTCONTACT_HAVE_TETGEN
 #include "sim/copyleft/tetgen.hpp"

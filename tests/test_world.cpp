@@ -6,7 +6,7 @@
 
 #include "app/analysis/metrics.hpp"
 #include "sim/mesh/mesher.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "sim/world.hpp"
 #include "world_test_util.hpp"
 

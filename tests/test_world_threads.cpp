@@ -2,7 +2,7 @@
 // bitwise the state of one thread.
 #include <gtest/gtest.h>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 #include "sim/world.hpp"
 
 using namespace sim;

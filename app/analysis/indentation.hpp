@@ -7,7 +7,7 @@
 #pragma once
 #include <vector>
 
-#include "sim/scene.hpp"
+#include "sim/io/scene.hpp"
 
 namespace analysis {
 

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <sstream>
 
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 
 namespace app {
 

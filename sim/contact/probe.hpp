@@ -36,8 +36,6 @@ class ProbePath {
   bool loop_ = false;
 };
 
-// CSV "t,x,y,z" (header optional) as a recorded instrument trajectory; errors name the line.
-std::vector<Keyframe> read_path_csv(const std::string& path);
 
 struct Probe {
   double radius = 0.01;   // m

@@ -7,10 +7,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "sim/base/atomic_file.hpp"
-#include "sim/base/process.hpp"
-#include "sim/base/read_file.hpp"
-#include "sim/mesh/mesh_io.hpp"
+#include "sim/io/atomic_file.hpp"
+#include "sim/io/process.hpp"
+#include "sim/io/read_file.hpp"
+#include "sim/io/mesh_io.hpp"
 
 namespace sim::copyleft {
 

@@ -6,11 +6,11 @@
 #pragma once
 #include <string>
 
-#include "sim/mesh/surface_mesher.hpp"
+#include "sim/io/surface_mesher.hpp"
 
 namespace sim::copyleft {
 
-// Registers mesh_with_tetgen as the scene loader's surface mesher (sim/mesh/surface_mesher.hpp).
+// Registers mesh_with_tetgen as the scene loader's surface mesher (sim/io/surface_mesher.hpp).
 void register_tetgen();
 
 // Tetrahedralizes s (closed, oriented: check_and_repair_surface) with max edge ≈ opt.max_edge

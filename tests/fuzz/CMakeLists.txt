@@ -2,6 +2,6 @@
 foreach(target scene gmsh vtk tetgen surface)
   add_executable(fuzz_${target} fuzz_targets.cpp)
   target_compile_definitions(fuzz_${target} PRIVATE FUZZ_TARGET=${target})
-  target_link_libraries(fuzz_${target} PRIVATE sim)
+  target_link_libraries(fuzz_${target} PRIVATE sim_io)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()

@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <string>
 
-#include "sim/mesh/mesh_io.hpp"
-#include "sim/mesh/surface.hpp"
-#include "sim/scene.hpp"
+#include "sim/io/mesh_io.hpp"
+#include "sim/io/surface.hpp"
+#include "sim/io/scene.hpp"
 
 #ifndef FUZZ_TARGET
 #error "define FUZZ_TARGET as scene, gmsh, vtk, tetgen or surface"

@@ -1,4 +1,4 @@
-#include "sim/base/read_file.hpp"
+#include "sim/io/read_file.hpp"
 
 #include <cctype>
 #include <filesystem>

@@ -5,7 +5,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "sim/mesh/surface.hpp"
+#include "sim/io/surface.hpp"
 
 namespace sim {
 

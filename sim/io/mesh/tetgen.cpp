@@ -2,10 +2,10 @@
 #include <filesystem>
 #include <sstream>
 
-#include "sim/base/atomic_file.hpp"
-#include "sim/base/read_file.hpp"
-#include "sim/mesh/io/tokens.hpp"
-#include "sim/mesh/mesh_io.hpp"
+#include "sim/io/atomic_file.hpp"
+#include "sim/io/read_file.hpp"
+#include "sim/io/mesh/tokens.hpp"
+#include "sim/io/mesh_io.hpp"
 
 namespace sim {
 

@@ -1,4 +1,4 @@
-#include "sim/json_reader.hpp"
+#include "sim/io/json_reader.hpp"
 
 #include <algorithm>
 #include <cstdlib>

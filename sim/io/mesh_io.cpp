@@ -1,8 +1,8 @@
-#include "sim/mesh/mesh_io.hpp"
+#include "sim/io/mesh_io.hpp"
 
 #include <filesystem>
 
-#include "sim/base/read_file.hpp"
+#include "sim/io/read_file.hpp"
 
 namespace sim {
 

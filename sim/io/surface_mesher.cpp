@@ -1,4 +1,4 @@
-#include "sim/mesh/surface_mesher.hpp"
+#include "sim/io/surface_mesher.hpp"
 
 #include <atomic>
 #include <cstdio>
@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <sstream>
 
-#include "sim/base/read_file.hpp"
+#include "sim/io/read_file.hpp"
 #include "sim/base/types.hpp"
-#include "sim/mesh/mesh_io.hpp"
+#include "sim/io/mesh_io.hpp"
 
 namespace sim {
 

@@ -4,7 +4,7 @@
 #pragma once
 #include <string>
 
-#include "sim/mesh/surface.hpp"
+#include "sim/io/surface.hpp"
 
 namespace sim {
 

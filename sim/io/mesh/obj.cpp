@@ -3,9 +3,9 @@
 // their first corner. Texture coordinates, normals, groups, materials and lines are skipped.
 #include <charconv>
 
-#include "sim/mesh/io/tokens.hpp"
-#include "sim/mesh/surface.hpp"
-#include "sim/mesh/surface_build.hpp"
+#include "sim/io/mesh/tokens.hpp"
+#include "sim/io/surface.hpp"
+#include "sim/io/surface_build.hpp"
 
 namespace sim {
 

@@ -5,9 +5,9 @@
 #include <cstring>
 #include <unordered_map>
 
-#include "sim/mesh/io/tokens.hpp"
-#include "sim/mesh/surface.hpp"
-#include "sim/mesh/surface_build.hpp"
+#include "sim/io/mesh/tokens.hpp"
+#include "sim/io/surface.hpp"
+#include "sim/io/surface_build.hpp"
 
 namespace sim {
 

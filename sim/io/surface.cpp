@@ -1,4 +1,4 @@
-#include "sim/mesh/surface.hpp"
+#include "sim/io/surface.hpp"
 
 #include <algorithm>
 #include <array>
@@ -8,7 +8,7 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "sim/base/read_file.hpp"
+#include "sim/io/read_file.hpp"
 
 namespace sim {
 

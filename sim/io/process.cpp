@@ -1,4 +1,4 @@
-#include "sim/base/process.hpp"
+#include "sim/io/process.hpp"
 
 #include <fcntl.h>
 #include <spawn.h>

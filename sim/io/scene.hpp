@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "sim/json_reader.hpp"
+#include "sim/io/json_reader.hpp"
 #include "sim/view.hpp"
 #include "sim/world.hpp"
 
@@ -37,6 +37,9 @@ struct Scene {
   std::optional<Probe> probe;
   double duration = 1.0;  // s
   RenderSpec render;
+  // Things worth a look that are not errors ("file: /pointer: …", e.g. a body a kilometre across:
+  // a missing "units"); the library prints nothing, its caller shows them.
+  std::vector<std::string> warnings;
   int steps() const { return std::max(1, static_cast<int>(std::llround(duration / world.dt))); }
   // render.frames, or enough frames to cover the duration: ⌈steps() / steps_per_frame()⌉, the
   // last one after what remains of the duration (a run steps to its end).

@@ -1,4 +1,4 @@
-#include "sim/base/atomic_file.hpp"
+#include "sim/io/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
