@@ -19,6 +19,11 @@ add_library(sim_io STATIC
   io/scene.cpp io/scene_bodies.cpp io/mesh_io.cpp io/mesh/tetgen.cpp io/mesh/gmsh.cpp io/mesh/vtk.cpp
   io/mesh/stl.cpp io/mesh/obj.cpp io/mesh/ply.cpp io/surface.cpp io/surface_mesher.cpp)
 target_link_libraries(sim_io PUBLIC sim nlohmann_json::nlohmann_json PRIVATE softcontact_warnings)
+# The fuzzers' coverage feedback instruments the readers only: in the engine it would slow the
+# sanitizer pass of the suite several times over and guide no fuzzer.
+if(SOFTCONTACT_FUZZ)
+  target_compile_options(sim_io PRIVATE -fsanitize=fuzzer-no-link)
+endif()
 
 # The per-tet kernel's and the solve's four-lane AVX2 paths must round as their scalar paths do:
 # no a·b + c contracted into an FMA, whatever the flags a user adds. -Wno-psabi: GCC notes that
