@@ -14,6 +14,7 @@
 #endif
 #include "diff.hpp"
 #include "hertz.hpp"
+#include "info_cmd.hpp"
 #include "runner.hpp"
 #include "sim/io/mesh_io.hpp"
 #include "sim/mesh/mesher.hpp"
@@ -30,92 +31,6 @@
 
 namespace {
 using nlohmann::json;
-
-json stats_json(const sim::MeshStats& s) {
-  auto v3 = [](const sim::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); };
-  return {{"vertices", s.vertices},
-          {"tets", s.tets},
-          {"boundary_faces", s.boundary_faces},
-          {"volume", s.volume},
-          {"bbox_min", v3(s.bbox_min)},
-          {"bbox_max", v3(s.bbox_max)},
-          {"min_dihedral_deg", s.min_dihedral_deg},
-          {"max_dihedral_deg", s.max_dihedral_deg},
-          {"mean_edge_length", s.mean_edge_length},
-          {"reoriented_tets", s.reoriented_tets}};
-}
-
-int cmd_info_scene(const std::string& file, const std::vector<std::string>& sets) {
-  const sim::Scene s = app::load_scene(file, sets);
-  json j;
-  j["scene"] = file;
-  j["name"] = s.name;
-  j["description"] = s.description;
-  j["bodies"] = json::array();
-  for (size_t i = 0; i < s.bodies.size(); ++i) {
-    const auto& b = s.bodies[i];
-    int fixed = 0;
-    for (auto f : b.fixed) fixed += f != 0;
-    auto st = sim::mesh_stats(b.mesh);
-    json jb = stats_json(st);
-    jb["name"] = b.name;
-    jb["model"] = b.model;
-    jb["fixed_vertices"] = fixed;
-    jb["attached_vertices"] = b.attachments.size();
-    if (b.attach_to >= 0) {
-      jb["attached_to"] = s.bodies[b.attach_to].name;
-      jb["attach_two_way"] = b.attach_two_way;
-    }
-    jb["node"] = s.body_node[i] >= 0 ? s.nodes[s.body_node[i]].name : "";
-    j["bodies"].push_back(jb);
-  }
-  j["pairs"] = json::array();
-  for (auto [a, b] : sim::tested_pairs(s))
-    j["pairs"].push_back({s.bodies[a].name, b == sim::kProbe ? std::string("probe") : s.bodies[b].name});
-  j["effects"] = s.normalized["simulation"]["effects"];
-  j["method"] = s.normalized["simulation"]["method"];
-  j["dt"] = s.world.dt;
-  j["duration"] = s.duration;
-  j["steps"] = s.steps();
-  j["frames"] = s.frames();
-  j["probe"] = s.probe ? s.normalized["probe"] : json(nullptr);
-  std::cout << j.dump(2) << "\n";
-  return 0;
-}
-
-int cmd_info(const std::string& file, const std::vector<std::string>& sets) {
-  if (std::filesystem::path(file).extension() == ".json") return cmd_info_scene(file, sets);
-  auto lm = sim::read_mesh(file);
-  auto st = sim::mesh_stats(lm.mesh);
-  st.reoriented_tets = lm.report.reoriented_tets;
-  auto j = stats_json(st);
-  j["file"] = file;
-  j["removed_unreferenced_vertices"] = lm.report.removed_unreferenced_vertices;
-  std::cout << j.dump(2) << "\n";
-  return 0;
-}
-
-int cmd_mesh_stats(const std::string& shape, double h, const std::string& mesher, const std::string& out) {
-  sim::ShapeSpec s;
-  s.shape = shape;
-  s.mesher = mesher.empty() ? sim::default_mesher(shape) : mesher;
-  s.size = shape == "kidney" ? sim::Vec3(1, 1, 1) : sim::Vec3(0.01, 0.01, 0.01);
-  s.h = h;
-  auto m = sim::mesh_shape(s);
-  auto rep = sim::validate_mesh(m, shape);
-  auto st = sim::mesh_stats(m);
-  st.reoriented_tets = rep.reoriented_tets;
-  auto j = stats_json(st);
-  j["shape"] = shape;
-  j["h"] = h;
-  j["mesher"] = s.mesher;
-  if (!out.empty()) {
-    sim::write_tetgen(out, m);
-    j["written"] = out;
-  }
-  std::cout << j.dump(2) << "\n";
-  return 0;
-}
 
 // argv as a shell would take it back: words quoted where they need it.
 std::string command_line(int argc, char** argv) {
@@ -143,29 +58,50 @@ std::vector<sim::Method> parse_methods(const std::string& list) {
   return m;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-#ifdef SOFTCONTACT_HAVE_TETGEN
-  sim::copyleft::register_tetgen();  // surfaces → tets through the optional TetGen component
-#endif
+// The command line: every subcommand's options, bound to the members they fill, and the dispatch.
+struct Cli {
   CLI::App app{"softcontact: collision response between deformable tissues (Wang et al.), rendered off-screen"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", app::version_line());
   std::string file;
   std::vector<std::string> sets;
-
-  auto* info = app.add_subcommand("info", "Print a mesh file's or a scene's statistics as JSON");
-  info->add_option("FILE", file, "mesh (.node/.ele, .msh, .vtk) or scene (.json)")->required();
-  info->add_option("--set", sets, "override a scene value: /json/pointer=VALUE (repeatable)");
-
   std::string shape = "kidney", mesh_out, mesher;
   double h = 0.005;
   app::MeshFromOptions mfo;
-  auto* mesh = app.add_subcommand(
+  app::RunOptions ro;
+  int frames = 0, width = 0, height = 0, threads = 0;
+  bool no_hud = false, no_images = false;
+  std::string methods = "paper,linear,exponential,intersected", method;
+  app::DiffCliOptions dop;
+  bool count_aa = false;
+  app::StudyOptions so;
+  std::string knobs_list;
+  std::vector<std::string> value_lists;
+  app::HertzOptions ho;
+  app::ClaimsOptions co;
+  std::string demo_out = "out/demo";
+  CLI::App *info = nullptr, *mesh = nullptr, *run = nullptr, *compare = nullptr, *diff = nullptr, *study = nullptr,
+           *hertz = nullptr, *claims = nullptr, *demo = nullptr;
+  CLI::Option *mesh_from = nullptr, *study_out = nullptr, *study_error = nullptr;
+
+  Cli() {
+    app.require_subcommand(1);
+    app.set_version_flag("--version", app::version_line());
+    ho.scene = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json";
+    add_info_and_mesh();
+    add_run_and_compare();
+    add_diff();
+    add_study();
+    add_hertz_claims_demo();
+  }
+
+  void add_info_and_mesh() {
+  info = app.add_subcommand("info", "Print a mesh file's or a scene's statistics as JSON");
+  info->add_option("FILE", file, "mesh (.node/.ele, .msh, .vtk) or scene (.json)")->required();
+  info->add_option("--set", sets, "override a scene value: /json/pointer=VALUE (repeatable)");
+
+  mesh = app.add_subcommand(
       "mesh", "Mesh a procedural shape or tetrahedralize a surface file (--from), print its statistics, write it");
   mesh->add_option("--shape", shape, "sphere | ellipsoid | kidney | box")->capture_default_str();
-  auto* mesh_from = mesh->add_option("--from", mfo.from, "surface file: .stl (ASCII or binary), .obj, .ply");
+  mesh_from = mesh->add_option("--from", mfo.from, "surface file: .stl (ASCII or binary), .obj, .ply");
   mesh->add_option("--max-edge", mfo.mesh.max_edge,
                    "with --from: target longest edge (m, after --units); 0: TetGen's sizing")
       ->check(CLI::NonNegativeNumber);
@@ -181,10 +117,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lattice", "stuffing"}));
   mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele");
 
-  app::RunOptions ro;
-  int frames = 0, width = 0, height = 0, threads = 0;
-  bool no_hud = false, no_images = false;
-  std::string methods = "paper,linear,exponential,intersected", method;
+  }
+
+  void add_run_and_compare() {
   auto add_run_opts = [&](CLI::App* c) {
     c->add_option("SCENE", file, "scene file (.json)")->required();
     c->add_option("--out", ro.out, "output folder")->capture_default_str();
@@ -211,20 +146,21 @@ int main(int argc, char** argv) {
     c->add_flag("--resume", ro.resume,
                 "continue the interrupted run in --out from its last complete frame (same command line)");
   };
-  auto* run = app.add_subcommand("run", "Simulate a scene and render DIR/frame_NNNNN.png, forces.csv, run.json");
+  run = app.add_subcommand("run", "Simulate a scene and render DIR/frame_NNNNN.png, forces.csv, run.json");
   add_run_opts(run);
   run->add_option("--method", method, "override the scene's response method");
   run->add_option("--haptic-rate", ro.haptic_rate,
                   "decoupled haptic loop: the probe's feedback force at this rate (Hz) in forces.csv, against the "
                   "latest deformation; the deformation keeps the scene's dt (per-step rows in forces_steps.csv)")
       ->check(CLI::Range(1.0, 1e6));
-  auto* compare = app.add_subcommand("compare", "Simulate a scene with several methods, side by side");
+  compare = app.add_subcommand("compare", "Simulate a scene with several methods, side by side");
   add_run_opts(compare);
   compare->add_option("--methods", methods, "comma-separated methods")->capture_default_str();
 
-  app::DiffCliOptions dop;
-  bool count_aa = false;
-  auto* diff = app.add_subcommand("diff",
+  }
+
+  void add_diff() {
+  diff = app.add_subcommand("diff",
                                   "Compare two PNGs, two run folders (every frame and forces.csv), two forces.csv or "
                                   "two run.json: exit 0 match, 1 differ, 2 bad input");
   diff->add_option("A", dop.a, "first PNG, run folder, forces.csv or run.json")->required();
@@ -247,14 +183,14 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
 
-  app::StudyOptions so;
-  std::string knobs_list;
-  std::vector<std::string> value_lists;
-  auto* study = app.add_subcommand("study",
+  }
+
+  void add_study() {
+  study = app.add_subcommand("study",
                                    "Sweep accuracy knobs one at a time against a finest-settings reference: "
                                    "DIR/study.csv, study.md, accuracy_vs_time.png");
   study->add_option("SCENE", so.scene, "scene file (.json); not with --job or --collect");
-  auto* study_out = study->add_option("--out", so.out, "output folder (with --collect: DIR)")->capture_default_str();
+  study_out = study->add_option("--out", so.out, "output folder (with --collect: DIR)")->capture_default_str();
   study->add_option("--plan", so.plan,
                     "write the study's jobs into DIR (jobs.txt, one command line each; plan.json) instead of "
                     "running them; with --job: the plan to run a job of");
@@ -274,7 +210,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
   study->add_flag("--no-images", no_images, "no accuracy_vs_time.png");
-  auto* study_error = study
+  study_error = study
                           ->add_option("--error", so.error,
                                        "error of the Pareto front and the plot: force | displacement (better for "
                                        "body-body scenes, whose net contact force is chaotic)")
@@ -286,9 +222,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 64));
   study->add_flag("-q,--quiet", so.quiet, "no progress output");
 
-  app::HertzOptions ho;
-  ho.scene = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/hertz_indentation.json";
-  auto* hertz = app.add_subcommand("hertz",
+  }
+
+  void add_hertz_claims_demo() {
+  hertz = app.add_subcommand("hertz",
                                    "Rigid sphere into an elastic block, per mesh spacing, against Hertz: "
                                    "DIR/hertz.csv, hertz_curves.csv, hertz.md, hertz.png");
   hertz->add_option("SCENE", ho.scene, "indentation scene (one body, a probe)")->capture_default_str();
@@ -303,8 +240,7 @@ int main(int argc, char** argv) {
   hertz->add_flag("--no-images", no_images, "no hertz.png");
   hertz->add_flag("-q,--quiet", ho.quiet, "no progress output");
 
-  app::ClaimsOptions co;
-  auto* claims = app.add_subcommand(
+  claims = app.add_subcommand(
       "claims",
       "Each method over its own parameter: smoothness against residual penetration, the baselines' stable k: "
       "DIR/claims.csv, stable_k.csv, claims.md, trade_off.png/.svg");
@@ -318,102 +254,121 @@ int main(int argc, char** argv) {
   claims->add_flag("--no-images", no_images, "no trade_off.png");
   claims->add_flag("-q,--quiet", co.quiet, "no progress output");
 
-  std::string demo_out = "out/demo";
-  auto* demo = app.add_subcommand("demo", "Render the kidney-probe scene (scenes/fig6_kidney_probe.json)");
+  demo = app.add_subcommand("demo", "Render the kidney-probe scene (scenes/fig6_kidney_probe.json)");
   demo->add_option("--out", demo_out, "output folder")->capture_default_str();
   demo->add_option("--frames", frames, "number of frames")->check(CLI::Range(1, 10000000));
   demo->add_option("--backend", ro.backend, "osmesa | egl")
       ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    std::cerr << "softcontact: " << e.what() << " (see softcontact --help)\n";
-    return 2;
   }
-  try {
-    if (*info) return cmd_info(file, sets);
+
+  // The study's options checked against the mode (--plan, --job, --collect or in process).
+  int do_study() {
+    std::stringstream ks(knobs_list);
+    for (std::string k; std::getline(ks, k, ',');)
+      if (!k.empty()) so.knobs.push_back(k);
+    for (const auto& v : value_lists) {
+      const auto eq = v.find('=');
+      if (eq == std::string::npos || eq == 0) throw sim::InputError("--values " + v + ": expected KNOB=V1,V2,…");
+      std::stringstream vs(v.substr(eq + 1));
+      auto& dst = so.values[v.substr(0, eq)];
+      for (std::string x; std::getline(vs, x, ',');)
+        if (!x.empty()) dst.push_back(x);
+    }
+    so.images = !no_images;
+    so.out_given = study_out->count() > 0;
+    so.error_given = study_error->count() > 0;
+    if (!so.collect.empty() || so.job > 0) {
+      if (!so.scene.empty())
+        throw sim::InputError("study: SCENE is not taken with --job or --collect (the plan names it)");
+      for (const char* o : {"--set", "--knobs", "--values", "--duration", "--threads"})
+        if (study->get_option(o)->count() > 0)
+          throw sim::InputError(std::string("study: ") + o +
+                                " is not taken with --job or --collect (the plan fixes it)");
+      if (so.job > 0 && so.plan.empty()) throw sim::InputError("study --job: expected --plan DIR");
+      if (!so.collect.empty() && (so.job > 0 || !so.plan.empty()))
+        throw sim::InputError("study --collect: expected neither --plan nor --job");
+    } else if (so.scene.empty()) {
+      throw sim::InputError("study: expected a SCENE (or --plan DIR --job K, or --collect DIR)");
+    }
+    if (threads > 0) so.sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
+    return app::run_study(so);
+  }
+
+  // run, compare and demo: the command line's settings as overrides of the scene, then the run.
+  int do_run(int argc, char** argv) {
+    // Before the scene loads (meshing can take seconds): a signal from then on stops cleanly.
+    app::install_interrupt_handler();
+    if (*demo) {
+      file = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json";
+      ro.out = demo_out;
+    }
+    // Before the scene loads: a missing ffmpeg or a bad path is one line, before any work.
+    if (!ro.video.empty()) {
+#ifdef SOFTCONTACT_HAVE_RENDER
+      (void)render::VideoEncoder::check(ro.video);
+#else
+      throw sim::InputError("--video: this build has no renderer");
+#endif
+    }
+    if (frames > 0) sets.push_back("/render/frames=" + std::to_string(frames));
+    if (width > 0) sets.push_back("/render/width=" + std::to_string(width));
+    if (height > 0) sets.push_back("/render/height=" + std::to_string(height));
+    if (no_hud) sets.push_back("/render/hud=false");
+    if (threads > 0) sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
+    if (!method.empty()) sets.push_back("/simulation/method=\"" + method + "\"");
+    const sim::Scene scene = app::load_scene(file, sets);
+    ro.command_line = command_line(argc, argv);
+    ro.overrides = sets;
+    ro.images = !no_images;
+    ro.compare = compare->parsed();
+    ro.methods = ro.compare ? parse_methods(methods) : std::vector<sim::Method>{scene.world.response.method};
+    return app::run_scene(scene, ro);
+  }
+
+  int dispatch(int argc, char** argv) {
+    if (*info) return app::run_info(file, sets);
     if (*mesh && mesh_from->count() > 0) {
       mfo.out = mesh_out;
       return app::run_mesh_from(mfo);
     }
-    if (*mesh) return cmd_mesh_stats(shape, h, mesher, mesh_out);
-    if (*claims) {
-      co.images = !no_images;
-      app::install_interrupt_handler();
-      return app::run_claims(co);
-    }
+    if (*mesh) return app::run_mesh_shape(shape, h, mesher, mesh_out);
     if (*diff) {
       dop.detect_antialiasing = !count_aa;
       return app::run_diff(dop);
     }
-    if (*study || *hertz) {
-      app::install_interrupt_handler();
-      if (*hertz) {
-        ho.images = !no_images;
-        return app::run_hertz(ho);
-      }
-      std::stringstream ks(knobs_list);
-      for (std::string k; std::getline(ks, k, ',');)
-        if (!k.empty()) so.knobs.push_back(k);
-      for (const auto& v : value_lists) {
-        const auto eq = v.find('=');
-        if (eq == std::string::npos || eq == 0) throw sim::InputError("--values " + v + ": expected KNOB=V1,V2,…");
-        std::stringstream vs(v.substr(eq + 1));
-        auto& dst = so.values[v.substr(0, eq)];
-        for (std::string x; std::getline(vs, x, ',');)
-          if (!x.empty()) dst.push_back(x);
-      }
-      so.images = !no_images;
-      so.out_given = study_out->count() > 0;
-      so.error_given = study_error->count() > 0;
-      if (!so.collect.empty() || so.job > 0) {
-        if (!so.scene.empty())
-          throw sim::InputError("study: SCENE is not taken with --job or --collect (the plan names it)");
-        for (const char* o : {"--set", "--knobs", "--values", "--duration", "--threads"})
-          if (study->get_option(o)->count() > 0)
-            throw sim::InputError(std::string("study: ") + o +
-                                  " is not taken with --job or --collect (the plan fixes it)");
-        if (so.job > 0 && so.plan.empty()) throw sim::InputError("study --job: expected --plan DIR");
-        if (!so.collect.empty() && (so.job > 0 || !so.plan.empty()))
-          throw sim::InputError("study --collect: expected neither --plan nor --job");
-      } else if (so.scene.empty()) {
-        throw sim::InputError("study: expected a SCENE (or --plan DIR --job K, or --collect DIR)");
-      }
-      if (threads > 0) so.sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
-      return app::run_study(so);
+    app::install_interrupt_handler();  // the commands below stop cleanly on a signal
+    if (*claims) {
+      co.images = !no_images;
+      return app::run_claims(co);
     }
-    if (*run || *compare || *demo) {
-      // Before the scene loads (meshing can take seconds): a signal from then on stops cleanly.
-      app::install_interrupt_handler();
-      if (*demo) {
-        file = std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig6_kidney_probe.json";
-        ro.out = demo_out;
-      }
-      // Before the scene loads: a missing ffmpeg or a bad path is one line, before any work.
-      if (!ro.video.empty()) {
-#ifdef SOFTCONTACT_HAVE_RENDER
-        (void)render::VideoEncoder::check(ro.video);
-#else
-        throw sim::InputError("--video: this build has no renderer");
+    if (*hertz) {
+      ho.images = !no_images;
+      return app::run_hertz(ho);
+    }
+    if (*study) return do_study();
+    if (*run || *compare || *demo) return do_run(argc, argv);
+    return 0;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+#ifdef SOFTCONTACT_HAVE_TETGEN
+  sim::copyleft::register_tetgen();  // surfaces → tets through the optional TetGen component
 #endif
-      }
-      if (frames > 0) sets.push_back("/render/frames=" + std::to_string(frames));
-      if (width > 0) sets.push_back("/render/width=" + std::to_string(width));
-      if (height > 0) sets.push_back("/render/height=" + std::to_string(height));
-      if (no_hud) sets.push_back("/render/hud=false");
-      if (threads > 0) sets.push_back("/simulation/solver/threads=" + std::to_string(threads));
-      if (!method.empty()) sets.push_back("/simulation/method=\"" + method + "\"");
-      const sim::Scene scene = app::load_scene(file, sets);
-      ro.command_line = command_line(argc, argv);
-      ro.overrides = sets;
-      ro.images = !no_images;
-      ro.compare = compare->parsed();
-      ro.methods = ro.compare ? parse_methods(methods) : std::vector<sim::Method>{scene.world.response.method};
-      return app::run_scene(scene, ro);
-    }
+  Cli cli;
+  try {
+    cli.app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return cli.app.exit(e);  // --help, --version
+    std::cerr << "softcontact: " << e.what() << " (see softcontact --help)\n";
+    return 2;
+  }
+  try {
+    return cli.dispatch(argc, argv);
   } catch (const sim::InputError& e) {
     std::cerr << "softcontact: " << e.what() << "\n";
     return 2;
@@ -421,5 +376,4 @@ int main(int argc, char** argv) {
     std::cerr << "softcontact: error: " << e.what() << "\n";
     return 1;
   }
-  return 0;
 }
