@@ -18,7 +18,7 @@ add_custom_command(OUTPUT ${EMBEDDED}
   DEPENDS ${SHADER_PATHS} ${PROJECT_SOURCE_DIR}/cmake/embed_shaders.cmake
   COMMENT "Embedding shaders" VERBATIM)
 
-add_library(render STATIC gl.cpp context.cpp image.cpp image_diff.cpp png_writer.cpp video_encoder.cpp render_thread.cpp renderer.cpp camera.cpp shaders.cpp hud.cpp fonts.cpp plot.cpp plot_svg.cpp ${EMBEDDED})
+add_library(render STATIC gl.cpp context.cpp image.cpp image_diff.cpp png_writer.cpp video_encoder.cpp render_thread.cpp renderer.cpp scene_overlays.cpp camera.cpp shaders.cpp hud.cpp fonts.cpp plot.cpp plot_svg.cpp ${EMBEDDED})
 target_include_directories(render PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${IMGUI_INCLUDE})
 # OSMesa first: its GL entry points must win over any glvnd libGL (we link no libGL at all).
 if(OSMESA_FOUND)

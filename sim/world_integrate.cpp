@@ -15,6 +15,59 @@ Vec3 attachment_target(const Body& T, const Attachment& a) {
   for (int k = 0; k < 4; ++k) target += a.bary[k] * row3(T.state.x, T.cfg.mesh.T(a.tet, k));
   return target;
 }
+
+// The attached vertices' velocities that keep them on their targets over the step (v_fixed,
+// #V×3, 0 elsewhere); true when one of them moves.
+bool attached_velocities(const Body& B, const Body& T, double dt, MatX3& v_fixed) {
+  bool moving = false;
+  v_fixed = MatX3::Zero(B.num_vertices(), 3);
+  for (auto& a : B.cfg.attachments) {
+    Eigen::RowVector3d v = (attachment_target(T, a) - row3(B.state.x, a.vertex)).transpose() / dt;
+    v_fixed.row(a.vertex) = v;
+    moving |= v.squaredNorm() > 0;
+  }
+  return moving;
+}
+
+// Attached vertices land exactly on their targets (no drift from h·v round-off); returns the
+// largest correction (m), for the probe candidates' displacement bound.
+double snap_attached(Body& B, const Body& T) {
+  double snap2 = 0;
+  for (auto& a : B.cfg.attachments) {
+    const Vec3 target = attachment_target(T, a);
+    snap2 = std::max(snap2, (target - row3(B.state.x, a.vertex)).squaredNorm());
+    B.state.x.row(a.vertex) = target.transpose();
+  }
+  return std::sqrt(snap2);
+}
+
+// Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty too
+// stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.
+void check_divergence(const Body& B, double t) {
+  const Aabb bb = bounds(B.state.x);
+  if (!((bb.hi - bb.lo).norm() <= 10.0 * B.derived.rest_diag))
+    throw NumericalError(
+        "body '" + B.cfg.name + "' diverged at t = " + std::to_string(t) +
+        " s: it grew to more than 10x its rest size (the response is too stiff for this time step" +
+        (B.cfg.attach_two_way || B.attach.load.size()
+             ? "; or its two-way attachment: the target feels the attached body a step late, "
+               "which a stiff attached body on light target vertices needs a smaller dt for — or attach one way)"
+             : ")"));
+}
+
+// A body slow (and untouched) for sleep_steps in a row falls asleep at rest, keeping the
+// attachment load of its last step.
+void update_sleep(Body& B, bool slow, int sleep_steps) {
+  if (!slow) {
+    B.sleep.slow_steps = 0;
+    return;
+  }
+  if (++B.sleep.slow_steps >= sleep_steps) {
+    B.sleep.asleep = true;
+    if (B.attach.load.size()) B.attach.applied = B.attach.load;  // what this, its last step, had
+    B.state.v.setZero();
+  }
+}
 }  // namespace
 
 // Integrate, level by level (attachment targets first). Each body's step reads only its own
@@ -104,16 +157,8 @@ BodyStepResult World::integrate(int bi, bool own_threads) {
       load_wakes = (B.attach.load.row(i) - B.attach.applied.row(i)).norm() >
                    B.rest.mass[i] * cfg_.sleep_velocity / dt;
   MatX3 v_fixed;
-  bool moving_attach = false;
-  if (!B.cfg.attachments.empty()) {
-    const Body& T = *bodies_[B.cfg.attach_to];
-    v_fixed = MatX3::Zero(B.num_vertices(), 3);
-    for (auto& a : B.cfg.attachments) {
-      Eigen::RowVector3d v = (attachment_target(T, a) - row3(B.state.x, a.vertex)).transpose() / dt;
-      v_fixed.row(a.vertex) = v;
-      moving_attach |= v.squaredNorm() > 0;
-    }
-  }
+  const bool moving_attach =
+      !B.cfg.attachments.empty() && attached_velocities(B, *bodies_[B.cfg.attach_to], dt, v_fixed);
   if (B.sleep.asleep && !has_force && !moving_attach && !load_wakes) return out;
   B.sleep.asleep = false;
   StepInputs in;
@@ -135,43 +180,13 @@ BodyStepResult World::integrate(int bi, bool own_threads) {
     for (const Attachment& a : B.cfg.attachments)
       B.attach.reaction.row(a.vertex) += contact.response.row(a.vertex);
   out = {true, ss.iterations, ss.residual, ss.ms};
-  {
-    // Divergence guard: a body that grows 10× its rest size has blown up (an explicit penalty
-    // too stiff for Δt); stop with a clear error instead of feeding huge boxes to detection.
-    const Aabb bb = bounds(B.state.x);
-    if (!((bb.hi - bb.lo).norm() <= 10.0 * B.derived.rest_diag))
-      throw NumericalError(
-          "body '" + B.cfg.name + "' diverged at t = " + std::to_string(t_ + dt) +
-          " s: it grew to more than 10x its rest size (the response is too stiff for this time step" +
-          (B.cfg.attach_two_way || B.attach.load.size()
-               ? "; or its two-way attachment: the target feels the attached body a step late, "
-                 "which a stiff attached body on light target vertices needs a smaller dt for — or attach one way)"
-               : ")"));
-  }
+  check_divergence(B, t_ + dt);
   // The step's largest vertex displacement, for the probe candidates: the model's, plus the
   // round-off-sized correction that snaps attached vertices onto their targets.
-  double moved = ss.max_displacement, snap2 = 0;
-  if (!B.cfg.attachments.empty()) {
-    // Attached vertices land exactly on their targets (no drift from h·v round-off).
-    const Body& T = *bodies_[B.cfg.attach_to];
-    for (auto& a : B.cfg.attachments) {
-      const Vec3 target = attachment_target(T, a);
-      snap2 = std::max(snap2, (target - row3(B.state.x, a.vertex)).squaredNorm());
-      B.state.x.row(a.vertex) = target.transpose();
-    }
-    moved += std::sqrt(snap2);
-  }
+  double moved = ss.max_displacement;
+  if (!B.cfg.attachments.empty()) moved += snap_attached(B, *bodies_[B.cfg.attach_to]);
   if (candidates.valid) candidates.moved += moved;
-  if (!has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity) {
-    if (++B.sleep.slow_steps >= cfg_.sleep_steps) {
-      B.sleep.asleep = true;
-      if (B.attach.load.size())
-        B.attach.applied = B.attach.load;  // what this, its last step, had
-      B.state.v.setZero();
-    }
-  } else {
-    B.sleep.slow_steps = 0;
-  }
+  update_sleep(B, !has_force && !moving_attach && ss.max_speed < cfg_.sleep_velocity, cfg_.sleep_steps);
   return out;
 }
 
