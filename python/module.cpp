@@ -161,21 +161,8 @@ void run(py::handle source, const std::string& out, std::optional<int> frames, s
                              " failed or was interrupted (its message is above; run.json says which)");
 }
 
-}  // namespace
 
-PYBIND11_MODULE(softcontact, m) {
-#ifdef SOFTCONTACT_HAVE_TETGEN
-  sim::copyleft::register_tetgen();  // scenes that mesh a surface file, as the CLI
-#endif
-  m.doc() =
-      "softcontact: collision response between deformable tissues (stages 1-4 of the paper), "
-      "scene files, off-screen rendering.\n\n"
-      "Every array returned is a NumPy copy the caller owns. World.step releases the GIL.";
-  m.attr("__version__") = app::version();
-  py::register_exception<sim::InputError>(m, "SceneError", PyExc_ValueError);
-  py::register_exception<sim::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
-  py::register_exception<app::OutputError>(m, "OutputError", PyExc_OSError);
-
+void bind_scene(py::module_& m) {
   py::class_<PyScene>(m, "Scene", "A validated scene (load it with softcontact.load_scene).")
       .def_property_readonly("name", [](const PyScene& s) { return s.scene->name; })
       .def_property_readonly("description", [](const PyScene& s) { return s.scene->description; })
@@ -224,7 +211,9 @@ PYBIND11_MODULE(softcontact, m) {
         "applied as the CLI's --set.\nbase_dir: where a dict's relative mesh and path files are (default: the "
         "working directory).\nRaises SceneError (a ValueError) with the CLI's one-line message: file, JSON pointer, "
         "what was expected.");
+}
 
+void bind_probe_path(py::module_& m) {
   py::class_<sim::ProbePath>(m, "ProbePath", "A probe path: keyframes, interpolation, looping (the scene's own class).")
       .def(
           "position", [](const sim::ProbePath& p, double t) { return softcontact_py::vec3_array(p.position(t)); },
@@ -248,7 +237,9 @@ PYBIND11_MODULE(softcontact, m) {
           [](const sim::ProbePath& p) { return p.interp() == sim::Interp::Linear ? "linear" : "catmull_rom"; },
           "'linear' or 'catmull_rom'.")
       .def_property_readonly("loop", &sim::ProbePath::loop, "Whether the path repeats.");
+}
 
+void bind_world(py::module_& m) {
   py::class_<PyWorld>(m, "World",
                       "World(scene, method=None): the scene's bodies, probe and pairs, ready to step.\n\n"
                       "method: 'paper', 'intersected', 'linear' or 'exponential' (default: the scene's).\n"
@@ -298,7 +289,9 @@ PYBIND11_MODULE(softcontact, m) {
         return "<softcontact.World '" + w.scene().scene->name + "' (" + w.method() + "): t = " + std::to_string(w.t()) +
                " s>";
       });
+}
 
+void bind_render_and_run(py::module_& m) {
   m.def("render", &render_world, "world"_a, "width"_a = py::none(), "height"_a = py::none(), "hud"_a = py::none(),
         "backend"_a = "osmesa",
         "render(world, width=None, height=None, hud=None, backend='osmesa') -> (H, W, 4) uint8\n\n"
@@ -313,6 +306,27 @@ PYBIND11_MODULE(softcontact, m) {
         "video: FILE.mp4|.webm|.gif encoded by ffmpeg; vtk: a folder for the ParaView series; sheet: a .png "
         "contact sheet of sheet_frames (0-based; empty: four spread over the run). "
         "Raises SceneError for a bad scene, RuntimeError if the run fails.");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(softcontact, m) {
+#ifdef SOFTCONTACT_HAVE_TETGEN
+  sim::copyleft::register_tetgen();  // scenes that mesh a surface file, as the CLI
+#endif
+  m.doc() =
+      "softcontact: collision response between deformable tissues (stages 1-4 of the paper), "
+      "scene files, off-screen rendering.\n\n"
+      "Every array returned is a NumPy copy the caller owns. World.step releases the GIL.";
+  m.attr("__version__") = app::version();
+  py::register_exception<sim::InputError>(m, "SceneError", PyExc_ValueError);
+  py::register_exception<sim::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
+  py::register_exception<app::OutputError>(m, "OutputError", PyExc_OSError);
+
+  bind_scene(m);
+  bind_probe_path(m);
+  bind_world(m);
+  bind_render_and_run(m);
 
   // The renderer's thread and GL context go before the interpreter does.
   py::module_::import("atexit").attr("register")(py::cpp_function([] {

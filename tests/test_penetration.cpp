@@ -44,7 +44,7 @@ TEST(CloseFeatureDepth, BlockPressedIntoSlabGetsTrueDepth) {
   SpatialHash th;
   std::vector<DepthResult> d;
   SurfaceView sv{&c.B.V, &c.rb.faces, &c.NB};
-  close_feature_depths(c.A.V, c.ra.adj, c.ra.mean_edge, c.hits, sv, bounds(c.A.V).intersect(bounds(c.B.V)), th, d);
+  close_feature_depths({c.A.V, c.ra.adj, c.ra.mean_edge, c.hits, sv, bounds(c.A.V).intersect(bounds(c.B.V))}, th, d);
   double worst = 0;
   for (size_t k = 0; k < c.hits.size(); ++k) {
     const double truth = -c.A.V(c.hits[k].vertex, 2);
@@ -73,7 +73,7 @@ TEST(CloseFeatureDepth, TotalContainmentFallsBackToClosestSurface) {
   SpatialHash th;
   std::vector<DepthResult> d;
   SurfaceView sv{&B.V, &rb.faces, &NB};
-  close_feature_depths(A.V, ra.adj, ra.mean_edge, hits, sv, bounds(A.V), th, d);
+  close_feature_depths({A.V, ra.adj, ra.mean_edge, hits, sv, bounds(A.V)}, th, d);
   for (size_t k = 0; k < hits.size(); ++k) {
     EXPECT_TRUE(d[k].fallback);
     EXPECT_TRUE(std::isfinite(d[k].depth));

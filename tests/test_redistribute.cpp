@@ -40,7 +40,7 @@ TEST(Stage3, PathGraphHandComputed) {
   RedistScratch s;
   std::vector<int> roots, border, reached;
   std::vector<int> col = {0, 1, 2};
-  stage3(X, adj, col, {0.1, 0.3, 0.2}, 0.5, 1.0, F, s, roots);
+  stage3({X, adj, col, {0.1, 0.3, 0.2}, 0.5, 1.0}, F, s, roots);
   ASSERT_EQ(roots, std::vector<int>{1});
   // The root keeps λ·F = (1,0,0) and passes (1,0,0) split equally (ω = 1 for both).
   EXPECT_TRUE(F.row(1).isApprox(Eigen::RowVector3d(1, 0, 0)));
@@ -49,7 +49,7 @@ TEST(Stage3, PathGraphHandComputed) {
   EXPECT_EQ(F.row(3).norm(), 0.0);  // stage 3 stays within the colliding points
   border_points(adj, col, s, border);
   EXPECT_EQ(border, std::vector<int>{2});
-  stage4(X, adj, col, border, 0.5, 10, 1.0, F, s, reached);
+  stage4({X, adj, col, border, 0.5, 10, 1.0}, F, s, reached);
   EXPECT_EQ(reached, std::vector<int>{3});
   EXPECT_TRUE(F.row(3).isApprox(Eigen::RowVector3d(0.25, 2, 0)));
   EXPECT_TRUE(F.row(2).isApprox(Eigen::RowVector3d(0.25, 2, 0)));
@@ -65,7 +65,7 @@ TEST(Stage3, InverseSquareWeights) {
   F.row(0) << 0, 0, 10;
   RedistScratch s;
   std::vector<int> roots;
-  stage3(X, adj, {0, 1, 2}, {0.5, 0.1, 0.1}, 0.2, 1.0, F, s, roots);
+  stage3({X, adj, {0, 1, 2}, {0.5, 0.1, 0.1}, 0.2, 1.0}, F, s, roots);
   EXPECT_NEAR(F(0, 2), 2.0, 1e-12);
   EXPECT_NEAR(F(1, 2), 8.0 * 0.8, 1e-12);
   EXPECT_NEAR(F(2, 2), 8.0 * 0.2, 1e-12);
@@ -81,7 +81,7 @@ TEST(Stage3, OneRootPerRegionAndCoincidentPointsStayFinite) {
   F.row(4) << 0, 2, 0;
   RedistScratch s;
   std::vector<int> roots;
-  stage3(X, adj, {0, 1, 3, 4}, {0.2, 0.1, 0.1, 0.3}, 0.5, 1.0, F, s, roots);
+  stage3({X, adj, {0, 1, 3, 4}, {0.2, 0.1, 0.1, 0.3}, 0.5, 1.0}, F, s, roots);
   EXPECT_EQ(roots, (std::vector<int>{0, 4}));
   EXPECT_TRUE(F.allFinite());
   EXPECT_TRUE(total(F).isApprox(Vec3(1, 3, 1), 1e-14));
@@ -100,7 +100,7 @@ TEST(Stage4, BudgetBoundsTheBluePointsAndConserves) {
   const Vec3 before = total(F);
   RedistScratch s;
   std::vector<int> roots, border, reached;
-  stage3(m.V, rd.adj, col, depth, 0.6, rd.mean_edge, F, s, roots);
+  stage3({m.V, rd.adj, col, depth, 0.6, rd.mean_edge}, F, s, roots);
   EXPECT_EQ(roots.size(), 1u);
   border_points(rd.adj, col, s, border);
   EXPECT_EQ(border.size(), col.size());  // every top point touches the layer below
@@ -108,7 +108,7 @@ TEST(Stage4, BudgetBoundsTheBluePointsAndConserves) {
     MatX3 G = F;
     long long budget = stage4_budget(mu, static_cast<int>(m.V.rows()), static_cast<int>(col.size()));
     EXPECT_EQ(budget, std::max(0LL, static_cast<long long>(std::floor(mu * m.V.rows() - col.size()))));
-    stage4(m.V, rd.adj, col, border, 0.6, budget, rd.mean_edge, G, s, reached);
+    stage4({m.V, rd.adj, col, border, 0.6, budget, rd.mean_edge}, G, s, reached);
     EXPECT_LE(static_cast<long long>(reached.size()), budget);
     if (budget > 0) {
       EXPECT_EQ(static_cast<long long>(reached.size()), std::min<long long>(budget, m.V.rows() - col.size()));
@@ -130,15 +130,15 @@ TEST(Stage34, LambdaOneLeavesForcesUntouchedAndRunsAreDeterministic) {
   RedistScratch s;
   std::vector<int> roots, border, reached;
   MatX3 F = F0;
-  stage3(m.V, rd.adj, col, depth, 1.0, rd.mean_edge, F, s, roots);
+  stage3({m.V, rd.adj, col, depth, 1.0, rd.mean_edge}, F, s, roots);
   border_points(rd.adj, col, s, border);
-  stage4(m.V, rd.adj, col, border, 1.0, 100, rd.mean_edge, F, s, reached);
+  stage4({m.V, rd.adj, col, border, 1.0, 100, rd.mean_edge}, F, s, reached);
   EXPECT_TRUE((F.array() == F0.array()).all());
   EXPECT_TRUE(reached.empty());
   MatX3 G1 = F0, G2 = F0;
   for (MatX3* G : {&G1, &G2}) {
-    stage3(m.V, rd.adj, col, depth, 0.3, rd.mean_edge, *G, s, roots);
-    stage4(m.V, rd.adj, col, border, 0.3, 20, rd.mean_edge, *G, s, reached);
+    stage3({m.V, rd.adj, col, depth, 0.3, rd.mean_edge}, *G, s, roots);
+    stage4({m.V, rd.adj, col, border, 0.3, 20, rd.mean_edge}, *G, s, reached);
   }
   EXPECT_TRUE((G1.array() == G2.array()).all());
   EXPECT_LT((total(G1) - total(F0)).norm(), 1e-12 * total(F0).norm());
@@ -158,8 +158,8 @@ TEST(Stage3, ShareRampLeavesPointsDeeperThanItBitwiseAsPrinted) {
   RedistScratch s;
   std::vector<int> roots;
   MatX3 printed = F0, ramped = F0;
-  stage3(m.V, rd.adj, col, depth, 0.4, rd.mean_edge, printed, s, roots);
-  stage3(m.V, rd.adj, col, depth, 0.4, rd.mean_edge, ramped, s, roots, 0.05);  // every depth ≥ the ramp
+  stage3({m.V, rd.adj, col, depth, 0.4, rd.mean_edge}, printed, s, roots);
+  stage3({m.V, rd.adj, col, depth, 0.4, rd.mean_edge, 0.05}, ramped, s, roots);  // every depth ≥ the ramp
   EXPECT_TRUE((printed.array() == ramped.array()).all());
   EXPECT_FALSE((printed.array() == F0.array()).all());  // stage 3 did redistribute
 }
@@ -178,8 +178,8 @@ TEST(Stage3, ShareRampMakesAGrazingPointsJoiningContinuous) {
   std::vector<int> roots;
   auto run = [&](bool joined, double eps, double ramp_depth) {
     MatX3 F = F0;
-    if (joined) stage3(X, adj, {0, 1, 2}, {0.5, 0.3, eps}, 0.5, 1.0, F, s, roots, ramp_depth);
-    else stage3(X, adj, {0, 1}, {0.5, 0.3}, 0.5, 1.0, F, s, roots, ramp_depth);
+    if (joined) stage3({X, adj, {0, 1, 2}, {0.5, 0.3, eps}, 0.5, 1.0, ramp_depth}, F, s, roots);
+    else stage3({X, adj, {0, 1}, {0.5, 0.3}, 0.5, 1.0, ramp_depth}, F, s, roots);
     return F;
   };
   const MatX3 out = run(false, 0, ramp);
@@ -201,8 +201,8 @@ TEST(Stage3, ShareRampMakesAGrazingPointsJoiningContinuous) {
     MatX3 alone = F0, joined = F0;
     alone.row(1).setZero();
     joined.row(1).setZero();
-    stage3(X, adj, {0}, {0.5}, 0.5, 1.0, alone, s, roots, ramp);
-    stage3(X, adj, {0, 2}, {0.5, eps}, 0.5, 1.0, joined, s, roots, ramp);
+    stage3({X, adj, {0}, {0.5}, 0.5, 1.0, ramp}, alone, s, roots);
+    stage3({X, adj, {0, 2}, {0.5, eps}, 0.5, 1.0, ramp}, joined, s, roots);
     EXPECT_EQ(alone(0, 2), 10.0);
     EXPECT_NEAR(joined(2, 2), 5.0 * eps / ramp, 1e-12) << "ε = " << eps;
     EXPECT_NEAR(joined(0, 2), 10.0 - 5.0 * eps / ramp, 1e-12) << "ε = " << eps;
@@ -228,7 +228,7 @@ TEST(Stage3, ShareRampConservesTheTotalWithPointsAtZeroDepth) {
   const Vec3 before = total(F);
   RedistScratch s;
   std::vector<int> roots;
-  stage3(m.V, rd.adj, col, depth, 0.5, rd.mean_edge, F, s, roots, 0.03);
+  stage3({m.V, rd.adj, col, depth, 0.5, rd.mean_edge, 0.03}, F, s, roots);
   EXPECT_TRUE(F.allFinite());
   EXPECT_LT((total(F) - before).norm(), 1e-12 * before.norm());
 }
@@ -247,7 +247,7 @@ TEST(Stage3, EachPointReceivesOnceFromItsBreadthFirstParent) {
   const double lambda = 0.25;
   RedistScratch s;
   std::vector<int> roots;
-  stage3(X, adj, {0, 1, 2, 3}, {0.4, 0.1, 0.2, 0.3}, lambda, 1.0, F, s, roots);
+  stage3({X, adj, {0, 1, 2, 3}, {0.4, 0.1, 0.2, 0.3}, lambda, 1.0}, F, s, roots);
   ASSERT_EQ(roots, std::vector<int>{0});
   EXPECT_EQ(F.row(0), Eigen::RowVector3d(0, 0, 0));           // the root had nothing to pass
   EXPECT_EQ(F.row(1), Eigen::RowVector3d(lambda, 0, 0));      // 1 passes (1 − λ) of its force …
@@ -270,7 +270,7 @@ TEST(Stage4, TheBudgetCountsReceiversNotPops) {
   std::vector<int> border, reached;
   border_points(adj, {0}, s, border);
   ASSERT_EQ(border, std::vector<int>{0});
-  stage4(X, adj, {0}, border, 0.5, 3, 1.0, F, s, reached);
+  stage4({X, adj, {0}, border, 0.5, 3, 1.0}, F, s, reached);
   EXPECT_EQ(reached, (std::vector<int>{1, 2, 3}));
   for (int j = 4; j <= 10; ++j) EXPECT_EQ(F.row(j).norm(), 0.0) << j;
   EXPECT_EQ(stage4_budget(0.3, 11, 1), 2);  // ⌊μN − N_c⌋
@@ -287,7 +287,7 @@ TEST(Stage4, SharesWeighByInverseSquareDistance) {
   RedistScratch s;
   std::vector<int> border, reached;
   border_points(adj, {0}, s, border);
-  stage4(X, adj, {0}, border, 0.5, 10, 1.0, F, s, reached);
+  stage4({X, adj, {0}, border, 0.5, 10, 1.0}, F, s, reached);
   EXPECT_EQ(reached, (std::vector<int>{1, 2}));
   EXPECT_NEAR(F(1, 2), -4.0, 1e-12);
   EXPECT_NEAR(F(2, 2), -1.0, 1e-12);
@@ -308,7 +308,7 @@ TEST(Stage3, BreadthFirstRingsPassInTheirOrder) {
   const double l = 0.3;
   RedistScratch s;
   std::vector<int> roots;
-  stage3(X, adj, {0, 1, 2, 3}, {0.9, 0.5, 0.1, 0.5}, l, 1.0, F, s, roots);
+  stage3({X, adj, {0, 1, 2, 3}, {0.9, 0.5, 0.1, 0.5}, l, 1.0}, F, s, roots);
   ASSERT_EQ(roots, std::vector<int>{0});
   EXPECT_NEAR(F(0, 2), -l, 1e-15);
   EXPECT_NEAR(F(1, 2), -l * (1 - l) / 2, 1e-15);

@@ -15,7 +15,7 @@ void expect_same(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double cell
   SpatialHash h;
   std::vector<int> scratch;
   std::vector<PointInTet> fast, slow;
-  detect_points_in_tets(XA, XB, TB, region, cell, eps, h, scratch, fast);
+  detect_points_in_tets({XA, XB, TB, region, cell, eps}, h, scratch, fast);
   detect_points_in_tets_brute(XA, XB, TB, eps, slow);
   ASSERT_EQ(fast.size(), slow.size());
   for (size_t k = 0; k < fast.size(); ++k) {
@@ -24,7 +24,7 @@ void expect_same(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double cell
     EXPECT_TRUE((fast[k].bary.array() == slow[k].bary.array()).all());
   }
   // Reusing the table (new time stamp, no clearing) gives the same answer.
-  detect_points_in_tets(XA, XB, TB, region, cell, eps, h, scratch, fast);
+  detect_points_in_tets({XA, XB, TB, region, cell, eps}, h, scratch, fast);
   EXPECT_EQ(fast.size(), slow.size());
 }
 }  // namespace
@@ -63,7 +63,7 @@ TEST(SpatialHash, PrimeTableAndNoHitsOutsideRegion) {
   std::vector<int> scratch;
   std::vector<PointInTet> out;
   Aabb far{Vec3(2, 2, 2), Vec3(3, 3, 3)};
-  detect_points_in_tets(XA, B.V, B.T, far, 0.5, 1e-12, h, scratch, out);
+  detect_points_in_tets({XA, B.V, B.T, far, 0.5, 1e-12}, h, scratch, out);
   EXPECT_TRUE(out.empty());
 }
 
@@ -85,7 +85,7 @@ void expect_self_same(const MatX3& X, const MatX4i& T, const Adjacency& adj, dou
   SpatialHash h;
   std::vector<int> scratch;
   std::vector<PointInTet> fast, slow;
-  detect_points_in_tets(X, X, T, bounds(X), cell, eps, h, scratch, fast, &adj);
+  detect_points_in_tets({X, X, T, bounds(X), cell, eps, &adj}, h, scratch, fast);
   detect_points_in_tets_brute(X, X, T, eps, slow, &adj);
   ASSERT_EQ(fast.size(), slow.size());
   for (size_t k = 0; k < fast.size(); ++k) {

@@ -70,9 +70,14 @@ DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double el
   return r;
 }
 
-void close_feature_depths(const MatX3& XA, const Adjacency& adj, double ell, const std::vector<PointInTet>& hits,
-                          const SurfaceView& B, const Aabb& region, SpatialHash& th, std::vector<DepthResult>& out,
-                          bool self) {
+void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& th, std::vector<DepthResult>& out) {
+  const MatX3& XA = q.XA;
+  const Adjacency& adj = q.adjA;
+  const double ell = q.ell;
+  const std::vector<PointInTet>& hits = q.hits;
+  const SurfaceView& B = q.B;
+  const Aabb& region = q.region;
+  const bool self = q.self;
   const int nh = static_cast<int>(hits.size());
   out.assign(nh, DepthResult{});
   if (!nh) return;

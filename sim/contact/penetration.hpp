@@ -42,9 +42,16 @@ struct SurfaceView {
 // XA, adjA: A's positions and edge adjacency; ell: A's mean edge length.
 // out[k] corresponds to hits[k]. self: A is B (self-collision); triangles touching a point's
 // 1-ring are not crossings for it (its own surface patch).
-void close_feature_depths(const MatX3& XA, const Adjacency& adjA, double ell, const std::vector<PointInTet>& hits,
-                          const SurfaceView& B, const Aabb& region, SpatialHash& tri_hash,
-                          std::vector<DepthResult>& out, bool self = false);
+struct CloseFeatureQuery {
+  const MatX3& XA;
+  const Adjacency& adjA;
+  double ell;
+  const std::vector<PointInTet>& hits;
+  const SurfaceView& B;
+  Aabb region;
+  bool self = false;
+};
+void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& tri_hash, std::vector<DepthResult>& out);
 
 // Distance to B's nearest boundary triangle; direction toward it (the face normal when the
 // distance is below 1e-9·ℓ). Self-collision: with self_adj given, p is B's own vertex

@@ -51,8 +51,12 @@ void border_points(const Adjacency& adj, const std::vector<int>& colliding, Redi
       }
 }
 
-void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<double>& depth,
-            double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots, double ramp_depth) {
+void stage3(const Stage3Inputs& in, MatX3& F, RedistScratch& s, std::vector<int>& roots) {
+  const MatX3& X = in.X;
+  const Adjacency& adj = in.adj;
+  const std::vector<int>& colliding = in.colliding;
+  const std::vector<double>& depth = in.depth;
+  const double lambda = in.lambda, ell = in.ell, ramp_depth = in.ramp_depth;
   roots.clear();
   const int n = adj.num_vertices();
   s.colliding.reset(n);
@@ -123,8 +127,13 @@ void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& collid
   }
 }
 
-void stage4(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<int>& border,
-            double lambda, long long budget, double ell, MatX3& F, RedistScratch& s, std::vector<int>& reached) {
+void stage4(const Stage4Inputs& in, MatX3& F, RedistScratch& s, std::vector<int>& reached) {
+  const MatX3& X = in.X;
+  const Adjacency& adj = in.adj;
+  const std::vector<int>& colliding = in.colliding;
+  const std::vector<int>& border = in.border;
+  const double lambda = in.lambda, ell = in.ell;
+  const long long budget = in.budget;
   reached.clear();
   if (budget <= 0 || border.empty() || lambda >= 1.0) return;
   const int n = adj.num_vertices();

@@ -41,14 +41,30 @@ void border_points(const Adjacency& adj, const std::vector<int>& colliding, Redi
 // a kid at depth d weighs ω·s with s = min(1, d / ramp_depth), and a point passes on
 // (1−λ)·max s of its force, so a point joining or leaving the colliding set at depth 0 changes
 // no force (sim/METHOD.md, Listing 1, 7.); 0 = off, eq. (3)–(4) as printed.
-void stage3(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<double>& depth,
-            double lambda, double ell, MatX3& F, RedistScratch& s, std::vector<int>& roots, double ramp_depth = 0);
+struct Stage3Inputs {
+  const MatX3& X;                     // #V×3 positions
+  const Adjacency& adj;               // edge adjacency
+  const std::vector<int>& colliding;  // ascending
+  const std::vector<double>& depth;   // per colliding point, m
+  double lambda;                      // attenuation λ, [0, 1]
+  double ell;                         // the body's mean edge, m
+  double ramp_depth = 0;              // m; 0 = off
+};
+void stage3(const Stage3Inputs& in, MatX3& F, RedistScratch& s, std::vector<int>& roots);
 
 // Stage 4. Breadth-first from the border points into non-colliding points; at most `budget`
 // non-colliding points receive force (budget = max(0, ⌊μN − N_c⌋)). reached: the receivers in
 // the order reached.
-void stage4(const MatX3& X, const Adjacency& adj, const std::vector<int>& colliding, const std::vector<int>& border,
-            double lambda, long long budget, double ell, MatX3& F, RedistScratch& s, std::vector<int>& reached);
+struct Stage4Inputs {
+  const MatX3& X;
+  const Adjacency& adj;
+  const std::vector<int>& colliding;  // ascending
+  const std::vector<int>& border;     // ascending
+  double lambda;
+  long long budget;
+  double ell;  // m
+};
+void stage4(const Stage4Inputs& in, MatX3& F, RedistScratch& s, std::vector<int>& reached);
 
 // The moment correction (ResponseParams::torque_correction). Adds ΔF_i = b × (x_i − c) over the
 // points of `a` and `b_pts` (c their centroid): Σ ΔF = 0, and b minimises Σ|ΔF|² subject to

@@ -51,9 +51,14 @@ bool touches_ring(const int* idx, int n, int v, const Adjacency& adj) {
   return false;
 }
 
-void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, const Aabb& region, double cell,
-                           double vol_eps, SpatialHash& hash, std::vector<int>& hit_tet, std::vector<PointInTet>& out,
-                           const Adjacency* self_adj) {
+void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::vector<int>& hit_tet,
+                           std::vector<PointInTet>& out) {
+  const MatX3& XA = q.XA;
+  const MatX3& XB = q.XB;
+  const MatX4i& TB = q.TB;
+  const Aabb& region = q.region;
+  const double cell = q.cell_size, vol_eps = q.vol_eps;
+  const Adjacency* self_adj = q.self_adj;
   out.clear();
   if (region.empty()) return;
   const int na = static_cast<int>(XA.rows());

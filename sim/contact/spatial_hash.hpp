@@ -57,9 +57,17 @@ struct PointInTet {
 // ascending vertex order. `scratch` is per-A-size scratch storage reused across calls.
 // self_adj: null for two bodies; for self-collision (XA = XB) A's edge adjacency, and tets
 // sharing a vertex with the point's 1-ring {v} ∪ N(v) are skipped (see sim/METHOD.md).
-void detect_points_in_tets(const MatX3& XA, const MatX3& XB, const MatX4i& TB, const Aabb& region, double cell_size,
-                           double vol_eps, SpatialHash& hash, std::vector<int>& scratch, std::vector<PointInTet>& out,
-                           const Adjacency* self_adj = nullptr);
+struct PointsInTetsQuery {
+  const MatX3& XA;   // A's positions
+  const MatX3& XB;   // B's positions
+  const MatX4i& TB;  // B's tets
+  Aabb region;       // the overlap of the two boxes
+  double cell_size;  // m
+  double vol_eps;    // m³: a tet below this volume holds no point
+  const Adjacency* self_adj = nullptr;
+};
+void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::vector<int>& scratch,
+                           std::vector<PointInTet>& out);
 // Same answer by brute force (every vertex against every tet): the tests' reference.
 void detect_points_in_tets_brute(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double vol_eps,
                                  std::vector<PointInTet>& out, const Adjacency* self_adj = nullptr);

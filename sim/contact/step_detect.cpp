@@ -80,8 +80,9 @@ void detect_bodies(const ContactInputs& in, ContactState& cs, int a, int b, Step
     q.probe.clear();
     const double cell = self ? P.rest.mean_edge : 0.5 * (P.rest.mean_edge + Q.rest.mean_edge);
     const double ellq = Q.rest.mean_edge;
-    detect_points_in_tets(P.state.x, Q.state.x, Q.cfg.mesh.T, region, cell, 1e-12 * ellq * ellq * ellq, cs.point_hash,
-                          cs.hash_scratch, q.hits, self ? &P.rest.adj : nullptr);
+    detect_points_in_tets(
+        {P.state.x, Q.state.x, Q.cfg.mesh.T, region, cell, 1e-12 * ellq * ellq * ellq, self ? &P.rest.adj : nullptr},
+        cs.point_hash, cs.hash_scratch, q.hits);
     if (self) rep.n_self += static_cast<int>(q.hits.size());
     rep.ms.detect += ms_between(t0);
   }
@@ -119,8 +120,8 @@ void compute_depths(const ContactInputs& in, ContactState& cs, StepReport& rep) 
     }
     SurfaceView sv{&Q.state.x, &Q.rest.faces, &other.normals};
     if (rp.depth == DepthMethod::CloseFeatures) {
-      close_feature_depths(P.state.x, P.rest.adj, P.rest.mean_edge, q.hits, sv, q.region, cs.triangle_hash, cs.depths,
-                           q.self);
+      close_feature_depths({P.state.x, P.rest.adj, P.rest.mean_edge, q.hits, sv, q.region, q.self}, cs.triangle_hash,
+                           cs.depths);
     } else {
       cs.depths.resize(q.hits.size());
       for (size_t k = 0; k < q.hits.size(); ++k)

@@ -189,8 +189,9 @@ void redistribute_colliding(const ContactInputs& in, ContactState& cs, StepRepor
     }
     const auto t0 = Clock::now();
     if (rp.stage3())
-      stage3(A.state.x, A.rest.adj, c.colliding, c.depth, rp.attenuation, A.rest.mean_edge, F, cs.redistribution,
-             cs.roots, rp.share_ramp * A.rest.mean_edge);
+      stage3({A.state.x, A.rest.adj, c.colliding, c.depth, rp.attenuation, A.rest.mean_edge,
+              rp.share_ramp * A.rest.mean_edge},
+             F, cs.redistribution, cs.roots);
     border_points(A.rest.adj, c.colliding, cs.redistribution, c.border);
     rep.ms.stage3 += ms_between(t0);
   }
@@ -207,9 +208,9 @@ void redistribute_border(const ContactInputs& in, ContactState& cs, StepReport& 
     MatX3& F = s.own_force;
     const auto t0 = Clock::now();
     if (rp.stage4())
-      stage4(A.state.x, A.rest.adj, c.colliding, c.border, rp.attenuation,
-             stage4_budget(rp.mu, A.num_vertices(), static_cast<int>(c.colliding.size())), A.rest.mean_edge, F,
-             cs.redistribution, c.stage4);
+      stage4({A.state.x, A.rest.adj, c.colliding, c.border, rp.attenuation,
+              stage4_budget(rp.mu, A.num_vertices(), static_cast<int>(c.colliding.size())), A.rest.mean_edge},
+             F, cs.redistribution, c.stage4);
     if (rp.torque_correction && (rp.stage3() || rp.stage4()))
       restore_moment(A.state.x, c.colliding, c.stage4, s.torque_before, F);
     Vec3 after = Vec3::Zero(), torque = Vec3::Zero();
@@ -240,7 +241,8 @@ HapticSample probe_feedback(const ContactInputs& in, const ContactState& step, H
     const Body& A = *in.bodies[a];
     const ProbeCandidates& pc = step.bodies[a].probe_candidates;
     const bool cached = in.cfg.probe_candidates && pc.covers(in.probe_pos, in.probe->radius);
-    probe_contacts(A.state.x, in.probe_pos, in.probe->radius, -in.v_probe, hs.sphere_hits, cached ? &pc.verts : nullptr);
+    probe_contacts(A.state.x, in.probe_pos, in.probe->radius, -in.v_probe, hs.sphere_hits,
+                   cached ? &pc.verts : nullptr);
     hs.contacts.clear();
     for (auto& h : hs.sphere_hits) hs.contacts.push_back({h.vertex, kProbe, -1, Vec4::Zero(), h.d});
     if (hs.contacts.empty()) continue;
