@@ -25,6 +25,16 @@
 
 using namespace render;
 using nlohmann::json;
+// GCC defines __SANITIZE_ADDRESS__ under -fsanitize=address; clang answers __has_feature.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SOFTCONTACT_HAS_ASAN 1
+#endif
+#endif
+#ifndef SOFTCONTACT_HAS_ASAN
+#define SOFTCONTACT_HAS_ASAN 0
+#endif
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -246,7 +256,7 @@ Image render_golden(const Golden& g, const std::string& backend) {
   // Under ASan: Mesa's EGL driver is dlopened and unloaded before exit, so LeakSanitizer cannot
   // attribute (or suppress) its process-lifetime allocations; leak checking of the renderer's own
   // code runs on the OSMesa path, which shares it.
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || SOFTCONTACT_HAS_ASAN
   const std::string env = backend == "egl" ? "ASAN_OPTIONS=detect_leaks=0 " : "";
 #else
   const std::string env;

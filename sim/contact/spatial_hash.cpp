@@ -51,18 +51,10 @@ bool touches_ring(const int* idx, int n, int v, const Adjacency& adj) {
   return false;
 }
 
-void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::vector<int>& hit_tet,
-                           std::vector<PointInTet>& out) {
-  const MatX3& XA = q.XA;
-  const MatX3& XB = q.XB;
-  const MatX4i& TB = q.TB;
-  const Aabb& region = q.region;
-  const double cell = q.cell_size, vol_eps = q.vol_eps;
-  const Adjacency* self_adj = q.self_adj;
-  out.clear();
-  if (region.empty()) return;
+namespace {
+// Pass 1: hash the vertices of XA inside the region; how many.
+int hash_points(const MatX3& XA, const Aabb& region, double cell, SpatialHash& hash) {
   const int na = static_cast<int>(XA.rows());
-  // Pass 1: hash the A vertices inside the region.
   hash.begin(cell, static_cast<size_t>(na));
   int inserted = 0;
   for (int i = 0; i < na; ++i) {
@@ -71,7 +63,21 @@ void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::v
     hash.insert(hash.cell_of(p), i);
     ++inserted;
   }
-  if (!inserted) return;
+  return inserted;
+}
+}  // namespace
+
+void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::vector<int>& hit_tet,
+                           std::vector<PointInTet>& out) {
+  const MatX3 &XA = q.XA, &XB = q.XB;
+  const MatX4i& TB = q.TB;
+  const Aabb& region = q.region;
+  const double vol_eps = q.vol_eps;
+  const Adjacency* self_adj = q.self_adj;
+  out.clear();
+  if (region.empty()) return;
+  const int na = static_cast<int>(XA.rows());
+  if (!hash_points(XA, region, q.cell_size, hash)) return;
   hit_tet.assign(na, -1);
   std::vector<std::pair<int, Vec4>> found;
   // Pass 2: every B tet whose box meets the region looks up the cells of its box.
