@@ -53,7 +53,7 @@ sim::Vec3 net_response(const sim::World& w, int body) {
   return R.rows() > 0 ? sim::Vec3(R.colwise().sum().transpose()) : sim::Vec3::Zero();
 }
 
-std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<int>& bodies) {
+std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<sim::Vec3>& nets) {
   const sim::Vec3& F = r.probe_force;
   const sim::Vec3 p = w.has_probe() ? w.probe_position() : sim::Vec3::Zero();
   char line[512];
@@ -62,8 +62,7 @@ std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, co
   append_step_csv(row, r);
   std::snprintf(line, sizeof line, ",%d,%.9g,%.9g,%.9g", frame, p.x(), p.y(), p.z());
   row += line;
-  for (int b : bodies) {
-    const sim::Vec3 net = net_response(w, b);
+  for (const sim::Vec3& net : nets) {
     std::snprintf(line, sizeof line, ",%.9g,%.9g,%.9g", net.x(), net.y(), net.z());
     row += line;
   }

@@ -36,6 +36,7 @@ struct Track {
   double max_depth = 0, last_depth = 0;
   long long nan_count = 0;
   sim::StepSummary summary;      // the steps' reports, field by field (run.json's "step_report")
+  std::vector<sim::Vec3> nets;   // this step's net contact force on each pair body (N)
   render::ForceHistory history;  // |F| per step over the HUD window
   sim::StepReport last;
   std::ostringstream steps_csv;     // haptic mode: the per-step rows (forces_steps.csv)
@@ -89,7 +90,8 @@ std::string frame_name(int f);  // frame_00042.png
 std::vector<int> pair_bodies(const sim::Scene& s);
 std::string csv_header(const sim::Scene& s);
 sim::Vec3 net_response(const sim::World& w, int body);  // Σ of the body's contact response forces (N)
-std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<int>& bodies);
+// nets: the net contact response on each pair body (pair_bodies), computed once a step.
+std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<sim::Vec3>& nets);
 // force_continuity.csv of a comparison: one row a method.
 void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const std::vector<analysis::Continuity>& cont,
                       const std::filesystem::path& out);

@@ -154,8 +154,10 @@ void Run::step_all() {
     tr->t.push_back(r.t);
     tr->f.push_back(F);
     tr->fmag.push_back(F.norm());
-    (haptic ? tr->steps_csv : tr->csv) << csv_row(r, frame_now, tr->world, csv_bodies);
-    if (!csv_bodies.empty()) tr->pair_f.push_back(net_response(tr->world, csv_bodies[0]));
+    tr->nets.clear();
+    for (int b : csv_bodies) tr->nets.push_back(net_response(tr->world, b));
+    (haptic ? tr->steps_csv : tr->csv) << csv_row(r, frame_now, tr->world, tr->nets);
+    if (!csv_bodies.empty()) tr->pair_f.push_back(tr->nets[0]);
     tr->history.push(tr->fmag.back());
   }
 }

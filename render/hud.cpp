@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <vector>
 
+#include "imgui_draw.hpp"
+
 namespace render {
 
 namespace {
@@ -58,9 +60,7 @@ void force_plot(const HudInfo& h, float w, float ht) {
   const float dx = v.size() > 1 ? span / float(v.size() - 1) : 0;
   for (size_t i = 0; i < v.size(); ++i)
     pts[i] = ImVec2(hi.x - span + dx * float(i), hi.y - (hi.y - lo.y) * std::clamp(v[i] / mx, 0.0f, 1.0f));
-  for (size_t a = 0; a + 1 < pts.size(); a += 4000)  // 16-bit indices: long histories in chunks
-    dl->AddPolyline(pts.data() + a, static_cast<int>(std::min<size_t>(4001, pts.size() - a)),
-                    IM_COL32(255, 214, 60, 255), ImDrawFlags_None, 1.5f);
+  add_long_polyline(dl, pts.data(), pts.size(), IM_COL32(255, 214, 60, 255), 1.5f);
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "imgui_draw.hpp"
+
 #include "fonts.hpp"
 
 namespace render {
@@ -47,12 +49,7 @@ class ImGuiCanvas : public PlotCanvas {
   explicit ImGuiCanvas(ImDrawList* dl) : dl_(dl) {}
   void line(P a, P b, const Rgb& c, float w) override { dl_->AddLine({a.x, a.y}, {b.x, b.y}, imcol(c), w); }
   void polyline(const std::vector<P>& pts, const Rgb& c, float w) override {
-    // ImGui polylines index with 16-bit indices: long series in chunks.
-    for (size_t a = 0; a + 1 < pts.size(); a += 4000) {
-      const size_t n = std::min<size_t>(4001, pts.size() - a);
-      dl_->AddPolyline(reinterpret_cast<const ImVec2*>(pts.data() + a), static_cast<int>(n), imcol(c), ImDrawFlags_None,
-                       w);
-    }
+    add_long_polyline(dl_, reinterpret_cast<const ImVec2*>(pts.data()), pts.size(), imcol(c), w);
   }
   void rect(P lo, P hi, const Rgb& c) override { dl_->AddRect({lo.x, lo.y}, {hi.x, hi.y}, imcol(c)); }
   void fill(P lo, P hi, const Rgb& c) override { dl_->AddRectFilled({lo.x, lo.y}, {hi.x, hi.y}, imcol(c)); }

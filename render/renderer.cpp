@@ -118,10 +118,7 @@ struct Renderer::Impl {
     gl::BufferData(GL_ARRAY_BUFFER, v.size() * sizeof(float), v.data(), GL_STATIC_DRAW);
     gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, sphere_ebo);
     gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, id.size() * sizeof(uint32_t), id.data(), GL_STATIC_DRAW);
-    gl::EnableVertexAttribArray(0);
-    gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(0));
-    gl::EnableVertexAttribArray(1);
-    gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+    float_attribs(3, 3);
     sphere_count = static_cast<GLsizei>(id.size());
     gl::BindVertexArray(0);
   }
@@ -224,10 +221,7 @@ struct Renderer::Impl {
         gl::BufferData(GL_ARRAY_BUFFER, scratch.size() * sizeof(float), scratch.data(), GL_STREAM_DRAW);
         gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
         gl::BufferData(GL_ELEMENT_ARRAY_BUFFER, idx.size() * sizeof(uint32_t), idx.data(), GL_STREAM_DRAW);
-        gl::EnableVertexAttribArray(0);
-        gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(0));
-        gl::EnableVertexAttribArray(1);
-        gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+        float_attribs(3, 3);
         set_rgb(mesh_prog, "u_color", body_color(pn, o, bi, b.name));
         gl::Uniform1f(gl::GetUniformLocation(mesh_prog, "u_alpha"), float(opacity(bi)));
         gl::Enable(GL_POLYGON_OFFSET_FILL);

@@ -54,10 +54,7 @@ void draw_lines(GLuint line_prog, GLuint vao, GLuint vbo, const sim::FrameSnapsh
     gl::BindVertexArray(vao);
     gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
     gl::BufferData(GL_ARRAY_BUFFER, lines.size() * sizeof(float), lines.data(), GL_STREAM_DRAW);
-    gl::EnableVertexAttribArray(0);
-    gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 28, reinterpret_cast<void*>(0));
-    gl::EnableVertexAttribArray(1);
-    gl::VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, 28, reinterpret_cast<void*>(12));
+    float_attribs(3, 4);
     gl::DrawArrays(GL_LINES, 0, static_cast<GLsizei>(lines.size() / 7));
     gl::Disable(GL_BLEND);
     gl::check("line pass");
@@ -81,9 +78,7 @@ void draw_points(GLuint point_prog, GLuint vao, GLuint vbo, const sim::FrameSnap
       for (int d = 0; d < 3; ++d) scratch[k * 3 + d] = float(b.x(set[k], d));
     gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
     gl::BufferData(GL_ARRAY_BUFFER, scratch.size() * sizeof(float), scratch.data(), GL_STREAM_DRAW);
-    gl::EnableVertexAttribArray(0);
-    gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, reinterpret_cast<void*>(0));
-    gl::DisableVertexAttribArray(1);
+    float_attribs(3, 0);
     set_rgb(point_prog, "u_color", c);
     gl::DrawArrays(GL_POINTS, 0, static_cast<GLsizei>(set.size()));
   };

@@ -17,6 +17,20 @@ inline void set_rgb(GLuint p, const char* name, const Rgb& c) {
   gl::Uniform3f(gl::GetUniformLocation(p, name), c[0], c[1], c[2]);
 }
 
+// Float vertex attributes of the bound array buffer: attribute 0 with n0 floats at offset 0,
+// attribute 1 with n1 floats after them (n1 = 0: attribute 1 off).
+inline void float_attribs(int n0, int n1) {
+  const GLsizei stride = static_cast<GLsizei>((n0 + n1) * sizeof(float));
+  gl::EnableVertexAttribArray(0);
+  gl::VertexAttribPointer(0, n0, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(0));
+  if (n1 == 0) {
+    gl::DisableVertexAttribArray(1);
+    return;
+  }
+  gl::EnableVertexAttribArray(1);
+  gl::VertexAttribPointer(1, n1, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(n0 * sizeof(float)));
+}
+
 Mat4 view_matrix(const Camera& cam);
 // The perspective with near and far planes from the scene's extent around the camera.
 Mat4 projection_matrix(const Camera& cam, const sim::FrameSnapshot& f, int vw, int vh);

@@ -532,3 +532,27 @@ TEST(World, TorqueCorrectionKeepsTheMomentAndTheSum) {
     }
   }
 }
+
+// effects.self_collision is the World's own: a World built in C++ tests each body that is not
+// wholly fixed against itself, after the declared pairs, and a folded body's points are found.
+TEST(World, SelfCollisionEffectAddsEachMovableBodysSelfPair) {
+  WorldConfig cfg;
+  cfg.effects.self_collision = true;
+  World w(cfg);
+  const int a = w.add_body(sphere_body("a", 0.01, 0.004, Vec3::Zero()));
+  BodyConfig fixed = sphere_body("fixed", 0.01, 0.004, Vec3(0.05, 0, 0));
+  fixed.fixed.assign(fixed.mesh.V.rows(), 1);
+  const int f = w.add_body(fixed);
+  w.add_pair(a, f);
+  const std::vector<std::pair<int, int>> want = {{a, f}, {a, a}};
+  EXPECT_EQ(w.tested_pairs(), want);
+  // Fold a's top onto its bottom: a self pair finds points of a inside a's own tets.
+  Body& A = w.body(a);
+  for (int v = 0; v < A.num_vertices(); ++v)
+    if (A.state.x(v, 2) > 0.002) A.state.x(v, 2) = -A.state.x(v, 2) + 0.001;
+  EXPECT_GT(w.step().n_self, 0);
+  WorldConfig off;
+  World w2(off);
+  w2.add_body(sphere_body("a", 0.01, 0.004, Vec3::Zero()));
+  EXPECT_TRUE(w2.tested_pairs().empty());
+}
