@@ -28,9 +28,14 @@ namespace {
 
 // A knob whose values are numbers in [lo, hi], written to one scene pointer; `expected` names
 // them in the error line. `finest` empty: the reference keeps the scene's value.
+struct Bounds {
+  double lo, hi;
+  std::string expected;  // the values in words, for the error line
+};
 Knob bounded_knob(const std::string& name, const std::string& what, std::vector<std::string> values,
-                  std::string baseline, std::string finest, const std::string& pointer, double lo, double hi,
-                  const std::string& expected) {
+                  std::string baseline, std::string finest, const std::string& pointer, const Bounds& b) {
+  const double lo = b.lo, hi = b.hi;
+  const std::string& expected = b.expected;
   return {name,
           what,
           std::move(values),
@@ -65,14 +70,16 @@ Knob choice_knob(const std::string& name, const std::string& what, std::vector<s
 // keeps the scene's value.
 Knob unit_knob(const std::string& name, const std::string& what, std::vector<std::string> values, double baseline,
                const std::string& pointer) {
-  return bounded_knob(name, what, std::move(values), num(baseline), "", pointer, 0, 1, "numbers in [0, 1]");
+  return bounded_knob(name, what, std::move(values), num(baseline), "", pointer, {0, 1, "numbers in [0, 1]"});
 }
 
 }  // namespace
 
-std::vector<Knob> make_knobs(const sim::Scene& base) {
+namespace {
+
+// Resolution (every procedural mesh's h) and the time step, as factors of the scene's.
+void add_discretisation_knobs(const sim::Scene& base, std::vector<Knob>& k) {
   const json& doc = base.normalized;
-  std::vector<Knob> k;
   std::vector<std::pair<int, double>> hs;
   for (size_t i = 0; i < doc["bodies"].size(); ++i) {
     const json& m = doc["bodies"][i]["mesh"];
@@ -94,6 +101,10 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
   k.push_back({"dt", "time step × value", {"4", "2", "1", "0.5"}, "1", "", [dt](const std::string& v) {
                  return std::vector<std::string>{"/simulation/dt=" + num(dt * parse_number("dt", v))};
                }});
+}
+
+// The corotational solve's CG, preconditioner and stiffness reuse; the deformable model.
+void add_solver_knobs(const sim::Scene& base, std::vector<Knob>& k) {
   bool any_fem = false;
   for (const auto& b : base.bodies) any_fem |= b.model == "corotational";
   if (any_fem) {
@@ -119,8 +130,8 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                             "/simulation/solver/preconditioner"));
     k.push_back(bounded_knob("stiffness_reuse", "stiffness rebuilt after a tet turns this far (rad); 0 = every step",
                              {"0", short_num(1e-4), short_num(1e-3), short_num(1e-2), short_num(0.1)},
-                             short_num(so.stiffness_reuse), "0", "/simulation/solver/stiffness_reuse", 0, 0.1,
-                             "an angle in [0, 0.1] rad"));
+                             short_num(so.stiffness_reuse), "0", "/simulation/solver/stiffness_reuse",
+                             {0, 0.1, "an angle in [0, 0.1] rad"}));
   }
   const int nb = static_cast<int>(base.bodies.size());
   std::vector<int> two_way;  // XPBD reports no reactions: its rows attach one way
@@ -141,6 +152,10 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
                    for (int i : two_way) s.push_back("/bodies/" + std::to_string(i) + "/attach/two_way=false");
                  return s;
                }});
+}
+
+// The response: depth approach, λ, μ, the share ramp, cancel_elastic and θ, where the method has them.
+void add_response_knobs(const sim::Scene& base, std::vector<Knob>& k) {
   const auto& rp = base.world.response;
   k.push_back(choice_knob("depth", "penetration depth approach", {"close_features", "closest_surface"},
                           rp.depth == sim::DepthMethod::CloseFeatures ? "close_features" : "closest_surface",
@@ -162,6 +177,15 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
     k.push_back(unit_knob("stiffness_share", "θ, stiffness share of the effective mass (eq. 1)", {"0.5", "0.75", "1"},
                           rp.stiffness_share, "/simulation/response/stiffness_share"));
   }
+}
+
+}  // namespace
+
+std::vector<Knob> make_knobs(const sim::Scene& base) {
+  std::vector<Knob> k;
+  add_discretisation_knobs(base, k);
+  add_solver_knobs(base, k);
+  add_response_knobs(base, k);
   // The finest resolution and time step are the smallest factors swept or by default; λ, μ, the ramp and θ keep the scene's.
   for (auto& kn : k) {
     if (kn.finest.empty()) kn.finest = kn.name == "resolution" || kn.name == "dt" ? "" : kn.baseline;

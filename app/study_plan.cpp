@@ -30,24 +30,11 @@ std::string file_hash(const std::string& path) {
   return hex64(sim::fnv1a(bytes.data(), bytes.size()));
 }
 
-StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes) {
-  StudyPlan p;
-  std::error_code ec;
-  const fs::path abs = fs::absolute(opt.scene, ec);
-  p.scene = ec ? opt.scene : abs.lexically_normal().string();
-  p.scene_as_given = opt.scene;
-  p.base_sets = opt.sets;
-  if (opt.duration > 0) p.base_sets.push_back("/simulation/duration=" + num(opt.duration));
-  // Loaded here by the name the user gave (errors name it so); the jobs load the absolute path.
-  // One read: the bytes parsed are the bytes hashed.
-  const std::string bytes = sim::read_text_file(opt.scene, size_t(64) << 20);
-  const sim::Scene base = sim::parse_scene_text(bytes, opt.scene, p.base_sets);
-  print_warnings(base);
-  p.scene_hash = hex64(sim::fnv1a(bytes.data(), bytes.size()));
-  if (opt.error != "force" && opt.error != "displacement")
-    throw sim::InputError("--error: expected force or displacement, found '" + opt.error + "'");
-  p.error = opt.error;
-  std::vector<Knob> all = make_knobs(base), knobs;
+namespace {
+// The knobs the plan sweeps: --values replacing a knob's values, --knobs choosing some (all
+// by default); `all` keeps every knob of the scene (the reference takes the finest of each).
+std::vector<Knob> chosen_knobs(const StudyOptions& opt, std::vector<Knob>& all) {
+  std::vector<Knob> knobs;
   for (const auto& value : opt.values) {
     const std::string& name = value.first;  // not a structured binding: clang 14 cannot capture one
     const auto& vals = value.second;
@@ -69,6 +56,29 @@ StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes) {
       knobs.push_back(*it);
     }
   }
+  return knobs;
+}
+}  // namespace
+
+StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes) {
+  StudyPlan p;
+  std::error_code ec;
+  const fs::path abs = fs::absolute(opt.scene, ec);
+  p.scene = ec ? opt.scene : abs.lexically_normal().string();
+  p.scene_as_given = opt.scene;
+  p.base_sets = opt.sets;
+  if (opt.duration > 0) p.base_sets.push_back("/simulation/duration=" + num(opt.duration));
+  // Loaded here by the name the user gave (errors name it so); the jobs load the absolute path.
+  // One read: the bytes parsed are the bytes hashed.
+  const std::string bytes = sim::read_text_file(opt.scene, size_t(64) << 20);
+  const sim::Scene base = sim::parse_scene_text(bytes, opt.scene, p.base_sets);
+  print_warnings(base);
+  p.scene_hash = hex64(sim::fnv1a(bytes.data(), bytes.size()));
+  if (opt.error != "force" && opt.error != "displacement")
+    throw sim::InputError("--error: expected force or displacement, found '" + opt.error + "'");
+  p.error = opt.error;
+  std::vector<Knob> all = make_knobs(base);
+  std::vector<Knob> knobs = chosen_knobs(opt, all);
   finish_knobs(all);
   finish_knobs(knobs);
   for (const auto& k : knobs) p.knobs.push_back({k.name, k.what, k.values, k.baseline});

@@ -72,15 +72,26 @@ static_assert(sizeof(PlotCanvas::P) == sizeof(ImVec2));
 
 }  // namespace
 
-void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
-  using P = PlotCanvas::P;
-  // Data range (in log10 units on a logarithmic axis).
-  auto tx = [&](double x) { return pl.log_x ? (x > 0 ? std::log10(x) : NAN) : x; };
-  auto ty = [&](double y) { return pl.log_y ? (y > 0 ? std::log10(y) : NAN) : y; };
-  double x0 = 1e300, x1 = -1e300, y0 = pl.log_y ? 1e300 : 0, y1 = -1e300;
+namespace {
+
+// The plot's data range (in log10 units on a logarithmic axis) and where it lands on the canvas.
+struct PlotFrame {
+  const Plot& pl;
+  double x0 = 1e300, x1 = -1e300, y0 = 0, y1 = -1e300;
+  float L = 0, R = 0, T = 0, B = 0;
+  double tx(double x) const { return pl.log_x ? (x > 0 ? std::log10(x) : NAN) : x; }
+  double ty(double y) const { return pl.log_y ? (y > 0 ? std::log10(y) : NAN) : y; }
+  float X(double x) const { return L + float((x - x0) / (x1 - x0)) * (R - L); }
+  float Y(double y) const { return B - float((y - y0) / (y1 - y0)) * (B - T); }
+};
+
+void data_range(PlotFrame& f) {
+  const Plot& pl = f.pl;
+  double &x0 = f.x0, &x1 = f.x1, &y0 = f.y0, &y1 = f.y1;
+  y0 = pl.log_y ? 1e300 : 0;
   for (const auto& se : pl.series)
     for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
-      const double x = tx(se.x[i]), y = ty(se.y[i]);
+      const double x = f.tx(se.x[i]), y = f.ty(se.y[i]);
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
       x0 = std::min(x0, x), x1 = std::max(x1, x);
       y0 = std::min(y0, y), y1 = std::max(y1, y);
@@ -93,45 +104,56 @@ void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
   }
   if (pl.log_y) y0 -= 0.05 * (y1 - y0);
   y1 += 0.05 * (y1 - y0);
-  const Rgb ink = {0.12f, 0.12f, 0.12f}, grid = {0.88f, 0.88f, 0.88f};
-  const float lh = cv.line_height(), th = cv.line_height(PlotCanvas::Size::title);
+}
+
+std::string tick_text(double v, bool log) {
   char buf[64];
-  auto tick_text = [&](double v, bool log) {
-    v = log ? std::pow(10.0, v) : v;
-    std::snprintf(buf, sizeof buf, "%.3g", std::abs(v) < 1e-12 ? 0.0 : v);
-    return std::string(buf);
-  };
-  const std::vector<double> xt = ticks(x0, x1, pl.log_x), yt = ticks(y0, y1, pl.log_y);
-  float ytw = 0;  // the widest y tick label sets the left margin
+  v = log ? std::pow(10.0, v) : v;
+  std::snprintf(buf, sizeof buf, "%.3g", std::abs(v) < 1e-12 ? 0.0 : v);
+  return std::string(buf);
+}
+
+const Rgb kInk = {0.12f, 0.12f, 0.12f}, kGrid = {0.88f, 0.88f, 0.88f};
+
+// The margins (the widest y tick label sets the left one; the title, then the y label on its own
+// line above the axes: nothing overlaps the data), the grid, ticks, frame and labels.
+void draw_axes(PlotFrame& f, int width, int height, PlotCanvas& cv) {
+  const Plot& pl = f.pl;
+  const float lh = cv.line_height(), th = cv.line_height(PlotCanvas::Size::title);
+  const std::vector<double> xt = ticks(f.x0, f.x1, pl.log_x), yt = ticks(f.y0, f.y1, pl.log_y);
+  float ytw = 0;
   for (double y : yt) ytw = std::max(ytw, cv.text_width(tick_text(y, pl.log_y)));
-  // Title, then the y label on its own line above the axes: nothing overlaps the data.
-  const float L = std::max(60.0f, ytw + 22.0f), R = float(width) - 24, T = 14 + th + 10 + lh + 10;
-  const float B = float(height) - (2 * lh + 26);
-  auto X = [&](double x) { return L + float((x - x0) / (x1 - x0)) * (R - L); };
-  auto Y = [&](double y) { return B - float((y - y0) / (y1 - y0)) * (B - T); };
+  f.L = std::max(60.0f, ytw + 22.0f), f.R = float(width) - 24, f.T = 14 + th + 10 + lh + 10;
+  f.B = float(height) - (2 * lh + 26);
+  const float L = f.L, R = f.R, T = f.T, B = f.B;
   for (double x : xt) {
-    cv.line({X(x), T}, {X(x), B}, grid, 1);
-    cv.line({X(x), B}, {X(x), B + 5}, ink, 1);
+    cv.line({f.X(x), T}, {f.X(x), B}, kGrid, 1);
+    cv.line({f.X(x), B}, {f.X(x), B + 5}, kInk, 1);
     const std::string s = tick_text(x, pl.log_x);
-    cv.text({X(x) - cv.text_width(s) / 2, B + 8}, s, ink);
+    cv.text({f.X(x) - cv.text_width(s) / 2, B + 8}, s, kInk);
   }
   for (double y : yt) {
-    cv.line({L, Y(y)}, {R, Y(y)}, grid, 1);
-    cv.line({L - 5, Y(y)}, {L, Y(y)}, ink, 1);
+    cv.line({L, f.Y(y)}, {R, f.Y(y)}, kGrid, 1);
+    cv.line({L - 5, f.Y(y)}, {L, f.Y(y)}, kInk, 1);
     const std::string s = tick_text(y, pl.log_y);
-    cv.text({L - 8 - cv.text_width(s), Y(y) - lh / 2}, s, ink);
+    cv.text({L - 8 - cv.text_width(s), f.Y(y) - lh / 2}, s, kInk);
   }
-  cv.rect({L, T}, {R, B}, ink);
-  cv.text({L, 14}, pl.title, ink, PlotCanvas::Size::title);
-  cv.text({(L + R) / 2 - cv.text_width(pl.xlabel) / 2, B + 14 + lh}, pl.xlabel, ink);
-  cv.text({std::max(4.0f, L - ytw - 14), T - lh - 8}, pl.ylabel, ink);
-  for (const auto& se : pl.series) {
+  cv.rect({L, T}, {R, B}, kInk);
+  cv.text({L, 14}, pl.title, kInk, PlotCanvas::Size::title);
+  cv.text({(L + R) / 2 - cv.text_width(pl.xlabel) / 2, B + 14 + lh}, pl.xlabel, kInk);
+  cv.text({std::max(4.0f, L - ytw - 14), T - lh - 8}, pl.ylabel, kInk);
+}
+
+void draw_series(const PlotFrame& f, PlotCanvas& cv) {
+  using P = PlotCanvas::P;
+  const float lh = cv.line_height();
+  for (const auto& se : f.pl.series) {
     std::vector<P> pts;
     pts.reserve(se.x.size());
     for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
-      const double x = tx(se.x[i]), y = ty(se.y[i]);
+      const double x = f.tx(se.x[i]), y = f.ty(se.y[i]);
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
-      pts.push_back({X(x), Y(y)});
+      pts.push_back({f.X(x), f.Y(y)});
       if (i < se.labels.size() && !se.labels[i].empty())
         cv.text({pts.back().x + 7, pts.back().y - lh - 2}, se.labels[i], se.color);
     }
@@ -139,7 +161,12 @@ void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
     if (se.markers)
       for (const auto& p : pts) cv.disc(p, 4.5f, se.color);
   }
-  // The legend on white, in the top corner (right or left) that covers fewer data points.
+}
+
+// The legend on white, in the top corner (right or left) that covers fewer data points.
+void draw_legend(const PlotFrame& f, PlotCanvas& cv) {
+  const Plot& pl = f.pl;
+  const float lh = cv.line_height(), L = f.L, R = f.R, T = f.T;
   float label_w = 0;
   for (const auto& se : pl.series) label_w = std::max(label_w, cv.text_width(se.name));
   const float lw = 38.0f + label_w + 10.0f, lhh = float(pl.series.size()) * (lh + 4) + 12.0f;
@@ -148,9 +175,9 @@ void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
     size_t n = 0;
     for (const auto& se : pl.series)
       for (size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
-        const double a = tx(se.x[i]), b = ty(se.y[i]);
+        const double a = f.tx(se.x[i]), b = f.ty(se.y[i]);
         if (!std::isfinite(a) || !std::isfinite(b)) continue;
-        const float px = X(a), py = Y(b);
+        const float px = f.X(a), py = f.Y(b);
         n += px >= x && px <= x + lw && py >= T + 4 && py <= T + 4 + lhh;
       }
     return n;
@@ -159,14 +186,24 @@ void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
   float ly = T + 10;
   if (!pl.series.empty()) {
     cv.fill({lx - 4, T + 4}, {lx + lw, T + 4 + lhh}, {1, 1, 1});
-    cv.rect({lx - 4, T + 4}, {lx + lw, T + 4 + lhh}, grid);
+    cv.rect({lx - 4, T + 4}, {lx + lw, T + 4 + lhh}, kGrid);
   }
   for (const auto& se : pl.series) {
     if (se.line) cv.line({lx, ly + lh / 2}, {lx + 30, ly + lh / 2}, se.color, 3.0f);
     if (se.markers) cv.disc({lx + 15, ly + lh / 2}, 4.5f, se.color);
-    cv.text({lx + 38, ly}, se.name, ink);
+    cv.text({lx + 38, ly}, se.name, kInk);
     ly += lh + 4;
   }
+}
+
+}  // namespace
+
+void draw_plot(const Plot& pl, int width, int height, PlotCanvas& cv) {
+  PlotFrame f{pl};
+  data_range(f);
+  draw_axes(f, width, height, cv);
+  draw_series(f, cv);
+  draw_legend(f, cv);
 }
 
 void build_plot(const Plot& pl, int width, int height) {
