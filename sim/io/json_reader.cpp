@@ -29,104 +29,129 @@ std::string json_pointer_escape(const std::string& k) {
   return r;
 }
 
-json parse_json_text(const std::string& text, const std::string& path, int max_depth) {
-  {
-    // Nesting deeper than any scene needs is refused before parsing (bounded memory and stack).
-    int depth = 0, line = 1;
-    size_t col = 0;
-    bool in_str = false, esc = false;
-    for (char c : text) {
-      ++col;
-      if (c == '\n') {
-        ++line;
-        col = 0;
-      }
-      if (in_str) {
-        if (esc) esc = false;
-        else if (c == '\\') esc = true;
-        else if (c == '"') in_str = false;
-        continue;
-      }
-      if (c == '"') in_str = true;
-      else if (c == '[' || c == '{') {
-        if (++depth > max_depth)
-          throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected at most " +
-                           std::to_string(max_depth) + " levels of nesting");
-      } else if (c == ']' || c == '}') {
-        --depth;
-      }
+namespace {
+
+// Nesting deeper than any scene needs is refused before parsing (bounded memory and stack).
+void check_depth(const std::string& text, const std::string& path, int max_depth) {
+  int depth = 0, line = 1;
+  size_t col = 0;
+  bool in_str = false, esc = false;
+  for (char c : text) {
+    ++col;
+    if (c == '\n') {
+      ++line;
+      col = 0;
+    }
+    if (in_str) {
+      if (esc) esc = false;
+      else if (c == '\\') esc = true;
+      else if (c == '"') in_str = false;
+      continue;
+    }
+    if (c == '"') in_str = true;
+    else if (c == '[' || c == '{') {
+      if (++depth > max_depth)
+        throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected at most " +
+                         std::to_string(max_depth) + " levels of nesting");
+    } else if (c == ']' || c == '}') {
+      --depth;
     }
   }
-  // A key twice in one object is refused (the parser would keep the last silently), naming its
-  // pointer: the path of open objects and arrays is tracked through the parser's events.
-  struct Level {
-    bool object;
-    std::vector<std::string> keys;  // this object's keys so far
-    size_t index = 0;               // this array's next element
-  };
-  std::vector<Level> open;
-  auto pointer = [&](const std::string& key) {  // of `key` in the innermost open object
-    std::string p;
-    for (size_t i = 0; i + 1 < open.size(); ++i)
-      p += "/" + (open[i].object ? json_pointer_escape(open[i].keys.back()) : std::to_string(open[i].index));
-    return p + "/" + json_pointer_escape(key);
-  };
-  auto element_done = [&] {
-    if (!open.empty() && !open.back().object) ++open.back().index;
-  };
-  const json::parser_callback_t track = [&](int, json::parse_event_t ev, json& parsed) {
+}
+
+// A key twice in one object is refused (the parser would keep the last silently), naming its
+// pointer: the path of open objects and arrays is tracked through the parser's events.
+class DuplicateKeys {
+ public:
+  explicit DuplicateKeys(const std::string& path) : path_(path) {}
+  bool operator()(int, json::parse_event_t ev, json& parsed) {
     using E = json::parse_event_t;
     switch (ev) {
       case E::object_start:
-      case E::array_start: open.push_back({ev == E::object_start, {}, 0}); break;
+      case E::array_start: open_.push_back({ev == E::object_start, {}, 0}); break;
       case E::key: {
-        auto& keys = open.back().keys;
+        auto& keys = open_.back().keys;
         const std::string k = parsed.get<std::string>();
         if (std::find(keys.begin(), keys.end(), k) != keys.end())
-          throw InputError(path + ": " + pointer(k) + ": duplicate key (each key once per object)");
+          throw InputError(path_ + ": " + pointer(k) + ": duplicate key (each key once per object)");
         keys.push_back(k);
         break;
       }
       case E::object_end:
       case E::array_end:
-        open.pop_back();
+        open_.pop_back();
         element_done();
         break;
       case E::value: element_done(); break;
     }
     return true;
-  };
-  json doc;
-  try {
-    doc = json::parse(text, track);
-  } catch (const json::parse_error& e) {
-    // Byte offset → line and column.
-    const size_t off = std::min<size_t>(e.byte, text.size());
-    int line = 1;
-    size_t col = 1;
-    for (size_t i = 0; i + 1 < off; ++i) {
-      if (text[i] == '\n') ++line, col = 1;
-      else ++col;
-    }
-    std::string what = e.what();
-    const auto p = what.find("syntax error");
-    throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected valid JSON (" +
-                     (p == std::string::npos ? what : what.substr(p)) + ")");
-  } catch (const json::exception& e) {
-    // A number out of double range ("1e999"): name it and where it first occurs.
-    std::string what = e.what(), lit;
-    const auto q = what.find('\'');
-    if (q != std::string::npos) lit = what.substr(q + 1, what.find('\'', q + 1) - q - 1);
-    std::string where;
-    if (const size_t off = lit.empty() ? std::string::npos : text.find(lit); off != std::string::npos) {
-      const int line =
-          1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'));
-      const size_t nl = text.rfind('\n', off);
-      where = ":" + std::to_string(line) + ":" + std::to_string(off - (nl == std::string::npos ? 0 : nl + 1) + 1);
-    }
-    throw InputError(path + where + ": expected a number within double range" + (lit.empty() ? "" : ", found " + lit));
   }
-  return doc;
+
+ private:
+  struct Level {
+    bool object;
+    std::vector<std::string> keys;  // this object's keys so far
+    size_t index = 0;               // this array's next element
+  };
+  std::string pointer(const std::string& key) const {  // of `key` in the innermost open object
+    std::string p;
+    for (size_t i = 0; i + 1 < open_.size(); ++i)
+      p += "/" + (open_[i].object ? json_pointer_escape(open_[i].keys.back()) : std::to_string(open_[i].index));
+    return p + "/" + json_pointer_escape(key);
+  }
+  void element_done() {
+    if (!open_.empty() && !open_.back().object) ++open_.back().index;
+  }
+  const std::string& path_;
+  std::vector<Level> open_;
+};
+
+// A syntax error at the parser's byte offset, as line and column.
+[[noreturn]] void syntax_error(const json::parse_error& e, const std::string& text, const std::string& path) {
+  // Byte offset → line and column.
+  const size_t off = std::min<size_t>(e.byte, text.size());
+  int line = 1;
+  size_t col = 1;
+  for (size_t i = 0; i + 1 < off; ++i) {
+    if (text[i] == '\n') ++line, col = 1;
+    else ++col;
+  }
+  std::string what = e.what();
+  const auto p = what.find("syntax error");
+  throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected valid JSON (" +
+                   (p == std::string::npos ? what : what.substr(p)) + ")");
+}
+
+// A number out of double range ("1e999"): name it and where it first occurs.
+[[noreturn]] void range_error(const json::exception& e, const std::string& text, const std::string& path) {
+  std::string what = e.what(), lit;
+  const auto q = what.find('\'');
+  if (q != std::string::npos) lit = what.substr(q + 1, what.find('\'', q + 1) - q - 1);
+  std::string where;
+  if (const size_t off = lit.empty() ? std::string::npos : text.find(lit); off != std::string::npos) {
+    const int line =
+        1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'));
+    const size_t nl = text.rfind('\n', off);
+    where = ":" + std::to_string(line) + ":" + std::to_string(off - (nl == std::string::npos ? 0 : nl + 1) + 1);
+  }
+  throw InputError(path + where + ": expected a number within double range" + (lit.empty() ? "" : ", found " + lit));
+}
+
+}  // namespace
+
+json parse_json_text(const std::string& text, const std::string& path, int max_depth) {
+  check_depth(text, path, max_depth);
+  DuplicateKeys keys(path);
+  const json::parser_callback_t track = [&keys](int depth, json::parse_event_t ev, json& parsed) {
+    return keys(depth, ev, parsed);
+  };
+  try {
+    return json::parse(text, track);
+  } catch (const json::parse_error& e) {
+    syntax_error(e, text, path);
+  } catch (const json::exception& e) {
+    range_error(e, text, path);
+  }
 }
 
 void apply_override(json& doc, const std::string& assignment) {

@@ -61,6 +61,91 @@ TetMesh gmsh_v1(Tokens& tk) {
   return build(xyz, tets);
 }
 
+// $Nodes of format 2.x: count, then tag x y z per node.
+void nodes_v2(Tokens& tk, TagMap& tags, std::vector<double>& xyz) {
+  long long n = tk.count("the number of nodes");
+  xyz.reserve(static_cast<size_t>(n) * 3);
+  for (long long i = 0; i < n; ++i) {
+    tags.add(tk.integer("a node tag"), tk);
+    for (int k = 0; k < 3; ++k) xyz.push_back(tk.real("a coordinate"));
+  }
+}
+
+// $Nodes of format 4.1: entity blocks, each its tags then its coordinates.
+void nodes_v4(Tokens& tk, TagMap& tags, std::vector<double>& xyz) {
+  long long blocks = tk.count("the number of entity blocks");
+  long long n = tk.count("the number of nodes");
+  tk.integer("the minimum node tag");
+  tk.integer("the maximum node tag");
+  xyz.reserve(static_cast<size_t>(n) * 3);
+  long long seen = 0;
+  for (long long b = 0; b < blocks; ++b) {
+    long long edim = tk.integer("an entity dimension");
+    if (edim < 0 || edim > 3) tk.fail("an entity dimension in [0, 3]");
+    tk.integer("an entity tag");
+    long long param = tk.integer("the parametric flag (0 or 1)");
+    if (param != 0 && param != 1) tk.fail("the parametric flag 0 or 1");
+    long long nb = tk.count("the number of nodes in the block");
+    if (seen + nb > n) tk.fail("at most " + std::to_string(n) + " nodes over all blocks");
+    seen += nb;
+    for (long long i = 0; i < nb; ++i) tags.add(tk.integer("a node tag"), tk);
+    const long long extra = param ? edim : 0;
+    for (long long i = 0; i < nb; ++i) {
+      for (int k = 0; k < 3; ++k) xyz.push_back(tk.real("a coordinate"));
+      for (long long k = 0; k < extra; ++k) tk.real("a parametric coordinate");
+    }
+  }
+  if (seen != n) tk.fail(std::to_string(n) + " nodes over all blocks, found " + std::to_string(seen));
+}
+
+// $Elements of format 2.x or 4.1: the tetrahedra's nodes, other elements skipped.
+void elements(Tokens& tk, bool v4, const TagMap& tags, std::vector<int>& tets) {
+  // Node counts of the common Gmsh element types (index = type).
+  static constexpr int NN[] = {0, 2, 3, 4, 4, 8, 6, 5, 3, 6, 9, 10, 27, 18, 14, 1, 8, 20, 15, 13};
+  auto nodes_of = [&](long long type) -> long long {
+    if (type < 1 || type >= static_cast<long long>(std::size(NN)))
+      tk.fail("a supported element type in [1, 19], found " + std::to_string(type));
+    return NN[type];
+  };
+  if (!v4) {
+    long long ne = tk.count("the number of elements");
+    for (long long i = 0; i < ne; ++i) {
+      tk.integer("an element tag");
+      long long type = tk.integer("an element type");
+      long long ntags = tk.integer("the number of tags");
+      if (ntags < 0 || ntags > 64) tk.fail("a tag count in [0, 64]");
+      for (long long k = 0; k < ntags; ++k) tk.integer("an element tag value");
+      long long nn = nodes_of(type);
+      for (long long k = 0; k < nn; ++k) {
+        int idx = tags.get(tk.integer("a node tag"), tk);
+        if (type == 4) tets.push_back(idx);
+      }
+    }
+  } else {
+    long long blocks = tk.count("the number of entity blocks");
+    long long ne = tk.count("the number of elements");
+    tk.integer("the minimum element tag");
+    tk.integer("the maximum element tag");
+    long long seen = 0;
+    for (long long b = 0; b < blocks; ++b) {
+      tk.integer("an entity dimension");
+      tk.integer("an entity tag");
+      long long type = tk.integer("an element type");
+      long long nb = tk.count("the number of elements in the block");
+      if (seen + nb > ne) tk.fail("at most " + std::to_string(ne) + " elements over all blocks");
+      seen += nb;
+      long long nn = nodes_of(type);
+      for (long long i = 0; i < nb; ++i) {
+        tk.integer("an element tag");
+        for (long long k = 0; k < nn; ++k) {
+          int idx = tags.get(tk.integer("a node tag"), tk);
+          if (type == 4) tets.push_back(idx);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 
 TetMesh parse_gmsh(const std::string& text, const std::string& name) {
@@ -87,86 +172,13 @@ TetMesh parse_gmsh(const std::string& text, const std::string& name) {
     if (t == "$Nodes") {
       if (have_nodes) tk.fail("one $Nodes section");
       have_nodes = true;
-      if (!v4) {
-        long long n = tk.count("the number of nodes");
-        xyz.reserve(static_cast<size_t>(n) * 3);
-        for (long long i = 0; i < n; ++i) {
-          tags.add(tk.integer("a node tag"), tk);
-          for (int k = 0; k < 3; ++k) xyz.push_back(tk.real("a coordinate"));
-        }
-      } else {
-        long long blocks = tk.count("the number of entity blocks");
-        long long n = tk.count("the number of nodes");
-        tk.integer("the minimum node tag");
-        tk.integer("the maximum node tag");
-        xyz.reserve(static_cast<size_t>(n) * 3);
-        long long seen = 0;
-        for (long long b = 0; b < blocks; ++b) {
-          long long edim = tk.integer("an entity dimension");
-          if (edim < 0 || edim > 3) tk.fail("an entity dimension in [0, 3]");
-          tk.integer("an entity tag");
-          long long param = tk.integer("the parametric flag (0 or 1)");
-          if (param != 0 && param != 1) tk.fail("the parametric flag 0 or 1");
-          long long nb = tk.count("the number of nodes in the block");
-          if (seen + nb > n) tk.fail("at most " + std::to_string(n) + " nodes over all blocks");
-          seen += nb;
-          for (long long i = 0; i < nb; ++i) tags.add(tk.integer("a node tag"), tk);
-          const long long extra = param ? edim : 0;
-          for (long long i = 0; i < nb; ++i) {
-            for (int k = 0; k < 3; ++k) xyz.push_back(tk.real("a coordinate"));
-            for (long long k = 0; k < extra; ++k) tk.real("a parametric coordinate");
-          }
-        }
-        if (seen != n) tk.fail(std::to_string(n) + " nodes over all blocks, found " + std::to_string(seen));
-      }
+      if (!v4) nodes_v2(tk, tags, xyz);
+      else nodes_v4(tk, tags, xyz);
       tk.expect("$EndNodes");
     } else if (t == "$Elements") {
       if (!have_nodes) tk.fail("$Nodes before $Elements");
       have_elems = true;
-      // Node counts of the common Gmsh element types (index = type).
-      static constexpr int NN[] = {0, 2, 3, 4, 4, 8, 6, 5, 3, 6, 9, 10, 27, 18, 14, 1, 8, 20, 15, 13};
-      auto nodes_of = [&](long long type) -> long long {
-        if (type < 1 || type >= static_cast<long long>(std::size(NN)))
-          tk.fail("a supported element type in [1, 19], found " + std::to_string(type));
-        return NN[type];
-      };
-      if (!v4) {
-        long long ne = tk.count("the number of elements");
-        for (long long i = 0; i < ne; ++i) {
-          tk.integer("an element tag");
-          long long type = tk.integer("an element type");
-          long long ntags = tk.integer("the number of tags");
-          if (ntags < 0 || ntags > 64) tk.fail("a tag count in [0, 64]");
-          for (long long k = 0; k < ntags; ++k) tk.integer("an element tag value");
-          long long nn = nodes_of(type);
-          for (long long k = 0; k < nn; ++k) {
-            int idx = tags.get(tk.integer("a node tag"), tk);
-            if (type == 4) tets.push_back(idx);
-          }
-        }
-      } else {
-        long long blocks = tk.count("the number of entity blocks");
-        long long ne = tk.count("the number of elements");
-        tk.integer("the minimum element tag");
-        tk.integer("the maximum element tag");
-        long long seen = 0;
-        for (long long b = 0; b < blocks; ++b) {
-          tk.integer("an entity dimension");
-          tk.integer("an entity tag");
-          long long type = tk.integer("an element type");
-          long long nb = tk.count("the number of elements in the block");
-          if (seen + nb > ne) tk.fail("at most " + std::to_string(ne) + " elements over all blocks");
-          seen += nb;
-          long long nn = nodes_of(type);
-          for (long long i = 0; i < nb; ++i) {
-            tk.integer("an element tag");
-            for (long long k = 0; k < nn; ++k) {
-              int idx = tags.get(tk.integer("a node tag"), tk);
-              if (type == 4) tets.push_back(idx);
-            }
-          }
-        }
-      }
+      elements(tk, v4, tags, tets);
       tk.expect("$EndElements");
     } else if (!t.empty() && t[0] == '$') {
       skip_section(tk, "$End" + std::string(t.substr(1)));

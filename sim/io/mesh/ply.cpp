@@ -135,17 +135,29 @@ class Body {
 
 }  // namespace
 
-SurfaceMesh parse_ply(const std::string& b, const std::string& name) {
+namespace {
+
+// The header: the format and each element with its properties, and where the body starts.
+struct Header {
+  bool binary = false;
+  std::vector<Element> elems;
+  size_t body = 0;  // byte offset of the body
+  int lines = 0;    // the header's lines, end_header's included
+};
+
+Header read_header(const std::string& b, const std::string& name) {
+  Header h;
   const size_t end = b.find("end_header");
   if (b.compare(0, 3, "ply") != 0 || end == std::string::npos)
     throw InputError(name + ":1: expected a PLY header ('ply' … 'end_header')");
   size_t body = b.find('\n', end);
   body = body == std::string::npos ? b.size() : body + 1;
+  h.body = body;
+  bool& binary = h.binary;
+  std::vector<Element>& elems = h.elems;
   std::istringstream hs(b.substr(0, end));
   std::string line;
   int ln = 0;
-  bool binary = false;
-  std::vector<Element> elems;
   auto fail = [&](const std::string& what) {
     throw InputError(name + ":" + std::to_string(ln) + ": expected " + what);
   };
@@ -193,12 +205,19 @@ SurfaceMesh parse_ply(const std::string& b, const std::string& name) {
       fail("a header line (format, element, property, comment), found '" + w.substr(0, 32) + "'");
     }
   }
-  ++ln;  // end_header's line
-  Body in(b, body, binary, name, ln);
+  h.lines = ln + 1;  // end_header's line
+  return h;
+}
+
+}  // namespace
+
+SurfaceMesh parse_ply(const std::string& b, const std::string& name) {
+  const Header h = read_header(b, name);
+  Body in(b, h.body, h.binary, name, h.lines);
   SurfaceBuilder sb;
   std::vector<int> poly;
   bool have_vertices = false;
-  for (const Element& e : elems) {
+  for (const Element& e : h.elems) {
     const bool vert = e.name == "vertex", face = e.name == "face";
     if (vert) {
       have_vertices = true;
