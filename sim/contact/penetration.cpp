@@ -70,93 +70,115 @@ DepthResult closest_surface_depth(const Vec3& p, const SurfaceView& B, double el
   return r;
 }
 
-void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& th, std::vector<DepthResult>& out) {
-  const MatX3& XA = q.XA;
-  const Adjacency& adj = q.adjA;
-  const double ell = q.ell;
-  const std::vector<PointInTet>& hits = q.hits;
-  const SurfaceView& B = q.B;
-  const Aabb& region = q.region;
-  const bool self = q.self;
-  const int nh = static_cast<int>(hits.size());
-  out.assign(nh, DepthResult{});
-  if (!nh) return;
-  const MatX3& XB = *B.X;
-  const MatX3i& FB = *B.F;
-  const MatX3& NB = *B.N;
-  const double eps2 = (1e-6 * ell) * (1e-6 * ell);
-  // Local index of each colliding vertex (binary search over the ascending hit list).
-  auto local = [&](int v) -> int {
-    auto it = std::lower_bound(hits.begin(), hits.end(), v, [](const PointInTet& h, int x) { return h.vertex < x; });
-    return (it != hits.end() && it->vertex == v) ? int(it - hits.begin()) : -1;
-  };
-  // Hash B's boundary triangles that can meet an intersection edge: those within one edge
-  // length of the region.
-  const Aabb reg = region.inflated(2.0 * ell);
-  const double cell = std::max(ell, 1e-12);
-  th.begin(cell, static_cast<size_t>(FB.rows()));
-  for (int f = 0; f < FB.rows(); ++f) {
-    Aabb tb;
-    for (int k = 0; k < 3; ++k) tb.add(row3(XB, FB(f, k)));
-    if (!tb.overlaps(reg)) continue;
-    Eigen::Vector3i lo = th.cell_of(tb.lo), hi = th.cell_of(tb.hi);
+namespace {
+
+// Local index of colliding vertex v in the ascending hit list (binary search); -1 if v is not one.
+int local_index(const std::vector<PointInTet>& hits, int v) {
+  auto it = std::lower_bound(hits.begin(), hits.end(), v, [](const PointInTet& h, int x) { return h.vertex < x; });
+  return (it != hits.end() && it->vertex == v) ? int(it - hits.begin()) : -1;
+}
+
+// Hash B's boundary triangles that can meet an intersection edge: those within one edge length
+// of the region.
+void hash_surface_near(const MatX3& XB, const MatX3i& FB, const Aabb& region, double ell, SpatialHash& th) {
+const Aabb reg = region.inflated(2.0 * ell);
+const double cell = std::max(ell, 1e-12);
+th.begin(cell, static_cast<size_t>(FB.rows()));
+for (int f = 0; f < FB.rows(); ++f) {
+  Aabb tb;
+  for (int k = 0; k < 3; ++k) tb.add(row3(XB, FB(f, k)));
+  if (!tb.overlaps(reg)) continue;
+  Eigen::Vector3i lo = th.cell_of(tb.lo), hi = th.cell_of(tb.hi);
+  for (int i = lo.x(); i <= hi.x(); ++i)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int k = lo.z(); k <= hi.z(); ++k) th.insert(Eigen::Vector3i(i, j, k), f);
+}
+}
+
+// What the passes share: the query, B's surface, the hashed triangles and the points done.
+struct DepthPass {
+  const CloseFeatureQuery& q;
+  const MatX3 &XB, &NB;
+  const MatX3i& FB;
+  SpatialHash& th;
+  double eps2;
+  std::vector<int> seen_stamp;  // per triangle: the last edge query that tested it
+  int query = 0;
+  std::vector<char> done;
+  std::vector<int> ring;
+};
+
+// 1–2. Border point h (if it is one): the weighted average over its intersection edges.
+void border_depth(DepthPass& c, int h, std::vector<DepthResult>& out) {
+  const MatX3& XA = c.q.XA;
+  const Adjacency& adj = c.q.adjA;
+  const bool self = c.q.self;
+  const MatX3 &XB = c.XB, &NB = c.NB;
+  const MatX3i& FB = c.FB;
+  SpatialHash& th = c.th;
+  int& query = c.query;
+  std::vector<int>& seen_stamp = c.seen_stamp;
+  const double eps2 = c.eps2;
+  const std::vector<PointInTet>& hits = c.q.hits;
+  std::vector<char>& done = c.done;
+  std::vector<int>& ring = c.ring;
+  const int v = hits[h].vertex;
+  const Vec3 p = row3(XA, v);
+  double wsum = 0, dsum = 0;
+  Vec3 nsum = Vec3::Zero();
+  for (int u : adj.of(v)) {
+    if (local_index(hits, u) >= 0) continue;  // edge to another colliding point
+    const Vec3 q = row3(XA, u);
+    // The crossing nearest the outside vertex q (largest t).
+    Aabb sb;
+    sb.add(p);
+    sb.add(q);
+    Eigen::Vector3i lo = th.cell_of(sb.lo), hi = th.cell_of(sb.hi);
+    ++query;
+    double best_t = -1;
+    Vec3 bx = Vec3::Zero(), bn = Vec3::Zero();
     for (int i = lo.x(); i <= hi.x(); ++i)
       for (int j = lo.y(); j <= hi.y(); ++j)
-        for (int k = lo.z(); k <= hi.z(); ++k) th.insert(Eigen::Vector3i(i, j, k), f);
+        for (int k = lo.z(); k <= hi.z(); ++k)
+          th.for_each(Eigen::Vector3i(i, j, k), [&](int f) {
+            if (seen_stamp[f] == query) return;
+            seen_stamp[f] = query;
+            if (self) {  // skip the point's own surface patch
+              const int idx[3] = {FB(f, 0), FB(f, 1), FB(f, 2)};
+              if (touches_ring(idx, 3, v, adj)) return;
+            }
+            auto hit = segment_triangle(p, q, row3(XB, FB(f, 0)), row3(XB, FB(f, 1)), row3(XB, FB(f, 2)));
+            if (!hit || hit->t <= best_t) return;
+            best_t = hit->t;
+            const double w0 = 1 - hit->u - hit->v;
+            bx = w0 * row3(XB, FB(f, 0)) + hit->u * row3(XB, FB(f, 1)) + hit->v * row3(XB, FB(f, 2));
+            bn = w0 * row3(NB, FB(f, 0)) + hit->u * row3(NB, FB(f, 1)) + hit->v * row3(NB, FB(f, 2));
+          });
+    if (best_t < 0 || !(bn.squaredNorm() > 0)) continue;
+    bn.normalize();
+    const double w = 1.0 / std::max((bx - p).squaredNorm(), eps2);
+    wsum += w;
+    dsum += w * (bx - p).dot(bn);
+    nsum += w * bn;
   }
-  std::vector<int> seen_stamp(FB.rows(), -1);
-  int query = 0;
-  std::vector<char> done(nh, 0);
-  std::vector<int> ring;
-  // 1–2. Border points: weighted average over their intersection edges.
-  for (int h = 0; h < nh; ++h) {
-    const int v = hits[h].vertex;
-    const Vec3 p = row3(XA, v);
-    double wsum = 0, dsum = 0;
-    Vec3 nsum = Vec3::Zero();
-    for (int u : adj.of(v)) {
-      if (local(u) >= 0) continue;  // edge to another colliding point
-      const Vec3 q = row3(XA, u);
-      // The crossing nearest the outside vertex q (largest t).
-      Aabb sb;
-      sb.add(p);
-      sb.add(q);
-      Eigen::Vector3i lo = th.cell_of(sb.lo), hi = th.cell_of(sb.hi);
-      ++query;
-      double best_t = -1;
-      Vec3 bx = Vec3::Zero(), bn = Vec3::Zero();
-      for (int i = lo.x(); i <= hi.x(); ++i)
-        for (int j = lo.y(); j <= hi.y(); ++j)
-          for (int k = lo.z(); k <= hi.z(); ++k)
-            th.for_each(Eigen::Vector3i(i, j, k), [&](int f) {
-              if (seen_stamp[f] == query) return;
-              seen_stamp[f] = query;
-              if (self) {  // skip the point's own surface patch
-                const int idx[3] = {FB(f, 0), FB(f, 1), FB(f, 2)};
-                if (touches_ring(idx, 3, v, adj)) return;
-              }
-              auto hit = segment_triangle(p, q, row3(XB, FB(f, 0)), row3(XB, FB(f, 1)), row3(XB, FB(f, 2)));
-              if (!hit || hit->t <= best_t) return;
-              best_t = hit->t;
-              const double w0 = 1 - hit->u - hit->v;
-              bx = w0 * row3(XB, FB(f, 0)) + hit->u * row3(XB, FB(f, 1)) + hit->v * row3(XB, FB(f, 2));
-              bn = w0 * row3(NB, FB(f, 0)) + hit->u * row3(NB, FB(f, 1)) + hit->v * row3(NB, FB(f, 2));
-            });
-      if (best_t < 0 || !(bn.squaredNorm() > 0)) continue;
-      bn.normalize();
-      const double w = 1.0 / std::max((bx - p).squaredNorm(), eps2);
-      wsum += w;
-      dsum += w * (bx - p).dot(bn);
-      nsum += w * bn;
-    }
-    if (wsum > 0 && nsum.squaredNorm() > 0) {
-      out[h].depth = std::max(0.0, dsum / wsum);
-      out[h].dir = nsum.normalized();
-      done[h] = 1;
-      ring.push_back(h);
-    }
+  if (wsum > 0 && nsum.squaredNorm() > 0) {
+    out[h].depth = std::max(0.0, dsum / wsum);
+    out[h].dir = nsum.normalized();
+    done[h] = 1;
+    ring.push_back(h);
   }
-  // 3. Propagate inward ring by ring: each ring uses only the rings before it.
+}
+
+// 3. Propagate inward ring by ring: each ring uses only the rings before it.
+void propagate_inward(DepthPass& c, std::vector<DepthResult>& out) {
+  const MatX3& XA = c.q.XA;
+  const Adjacency& adj = c.q.adjA;
+  const std::vector<PointInTet>& hits = c.q.hits;
+  const int nh = static_cast<int>(hits.size());
+  const double eps2 = c.eps2;
+  std::vector<char>& done = c.done;
+  std::vector<int>& ring = c.ring;
+  auto local = [&](int v) { return local_index(hits, v); };
   std::vector<int> next;
   std::vector<char> in_next(nh, 0);
   while (!ring.empty()) {
@@ -199,11 +221,26 @@ void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& th, std::vect
     }
     ring.swap(next);
   }
+}
+
+}  // namespace
+
+void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& th, std::vector<DepthResult>& out) {
+  const std::vector<PointInTet>& hits = q.hits;
+  const int nh = static_cast<int>(hits.size());
+  out.assign(nh, DepthResult{});
+  if (!nh) return;
+  const MatX3i& FB = *q.B.F;
+  hash_surface_near(*q.B.X, FB, q.region, q.ell, th);
+  DepthPass c{q, *q.B.X, *q.B.N, FB, th, (1e-6 * q.ell) * (1e-6 * q.ell), std::vector<int>(FB.rows(), -1), 0,
+              std::vector<char>(nh, 0), {}};
+  for (int h = 0; h < nh; ++h) border_depth(c, h, out);
+  propagate_inward(c, out);
   // 4. Points no border reaches (total containment, no crossing found): closest surface.
   for (int h = 0; h < nh; ++h)
-    if (!done[h]) {
-      out[h] =
-          closest_surface_depth(row3(XA, hits[h].vertex), B, ell, self ? hits[h].vertex : -1, self ? &adj : nullptr);
+    if (!c.done[h]) {
+      out[h] = closest_surface_depth(row3(q.XA, hits[h].vertex), q.B, q.ell, q.self ? hits[h].vertex : -1,
+                                     q.self ? &q.adjA : nullptr);
       out[h].fallback = true;
     }
 }

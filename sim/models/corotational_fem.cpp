@@ -164,14 +164,11 @@ double CorotationalFEM::elastic_energy(const MatX3& x) const {
   return e;
 }
 
-StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
-  const int nv = static_cast<int>(s.x.rows()), nt = static_cast<int>(T_.rows());
-  const double h = in.dt;
-  const double cK = h * beta_ + h * h;
-  own_threads_ = in.own_threads;
-  const Clock::time_point t_rotate = Clock::now();
-  // Per tet, independent: deformation gradient, warm-started rotation, the stress times the
-  // volume (PV = V·R·σ) and the rotated, scaled shape-function gradients.
+// Per tet, independent: deformation gradient, warm-started rotation, the stress times the
+// volume (PV = V·R·σ) and the rotated, scaled shape-function gradients. Returns whether every
+// tet's stiffness is rebuilt.
+bool CorotationalFEM::rotate_tets(const BodyState& s, double h) {
+  const int nt = static_cast<int>(T_.rows());
   // A tet's stiffness is rebuilt (G_ from the current R) when its rotation has turned more than
   // stiffness_reuse since the last build, or Δt changed; |vec(q_a⁻¹q)| = sin(angle / 2).
   const bool rebuild_all = h != h_built_ || opt_.stiffness_reuse <= 0;
@@ -194,7 +191,10 @@ StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
         }
       },
       512);
-  const Clock::time_point t_assemble = Clock::now();
+  return rebuild_all;
+}
+
+void CorotationalFEM::assemble(int nv, double h, double cK, bool rebuild_all) {
   // Per vertex, independent (a gather over the tets at vertex i, in ascending tet order, in
   // vertex order for the tets' locality): the elastic force f_i = −Σ V·P·g_a and the stiffness
   // blocks of i's row, r = A_.rank[i]. No row is written by two items, so any thread count sums in
@@ -218,7 +218,11 @@ StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
   // The blocks below the diagonal, as transposes, from the rows that rebuilt theirs.
   par(
       nv, [&](int r0, int r1) { A_.mirror_lower(row_stale_, r0, r1); }, 256);
-  const Clock::time_point t_solve = Clock::now();
+}
+
+// The right-hand side M v + h f (in the system's row order) and the residual's scale.
+double CorotationalFEM::build_rhs(const BodyState& s, const StepInputs& in, double h) {
+  const int nv = static_cast<int>(s.x.rows());
   rhs_.resize(nv, 3);
   const auto& M = rd_.mass;
   // The residual's scale: the gross size of the terms b is made of, ‖Mv‖ + h(‖f_e‖ + ‖f_ext‖ +
@@ -238,6 +242,11 @@ StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
     if (in.gravity_on) mg2 += M[i] * M[i];
   }
   const double scale = std::sqrt(mv2) + h * (std::sqrt(fe2) + std::sqrt(fx2) + std::sqrt(mg2) * in.gravity.norm());
+  return scale;
+}
+
+void CorotationalFEM::start_velocities(const BodyState& s, const StepInputs& in) {
+  const int nv = static_cast<int>(s.x.rows());
   // v⁺ warm-started from v; fixed vertices take their prescribed velocities.
   MatX3& vp = cg_.x();
   std::vector<char>& fixed_p = cg_.fixed();
@@ -249,6 +258,21 @@ StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
     if (fixed_p[r]) vp.row(r) = in.v_fixed ? Eigen::RowVector3d(in.v_fixed->row(i)) : Eigen::RowVector3d::Zero();
     else vp.row(r) = s.v.row(i);
   }
+}
+
+StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
+  const int nv = static_cast<int>(s.x.rows());
+  const double h = in.dt;
+  const double cK = h * beta_ + h * h;
+  own_threads_ = in.own_threads;
+  const Clock::time_point t_rotate = Clock::now();
+  const bool rebuild_all = rotate_tets(s, h);
+  const Clock::time_point t_assemble = Clock::now();
+  assemble(nv, h, cK, rebuild_all);
+  const Clock::time_point t_solve = Clock::now();
+  const double scale = build_rhs(s, in, h);
+  start_velocities(s, in);
+  MatX3& vp = cg_.x();
   const CgStats cs = cg_.solve(rhs_, row_stale_, scale, own_threads_);
   StepStats st;
   st.iterations = cs.iterations;

@@ -44,6 +44,12 @@ class CorotationalFEM final : public DeformableModel {
   void assemble_rows(int i0, int i1, double h, double cK, bool rebuild_all);
   SIM_AVX2_FN void assemble_rows_avx(int i0, int i1, double h, double cK, bool rebuild_all);
   void fixed_loads(const std::vector<uint8_t>& fixed, double h, MatX3& out) const;
+  // The phases of step(): rotations and the gradients of the turned tets; the system's rows;
+  // its right-hand side (returns the residual's scale); the CG's start and fixed velocities.
+  bool rotate_tets(const BodyState& s, double h);
+  void assemble(int nv, double h, double cK, bool rebuild_all);
+  double build_rhs(const BodyState& s, const StepInputs& in, double h);
+  void start_velocities(const BodyState& s, const StepInputs& in);
 
   MatX4i T_;
   const RestData& rd_;
