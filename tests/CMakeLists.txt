@@ -73,12 +73,13 @@ if(TARGET render)
 endif()
 
 # The house rules a change can break silently: no file over 450 lines in sim/, app/, render/,
-# python/, and an engine that includes no reader (scripts/check_sizes.py; it also lists long functions).
+# python/, no function over 80 lines outside tests/, and an engine that includes no reader
+# (scripts/check_sizes.py).
 find_program(SOFTCONTACT_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT SOFTCONTACT_PYTHON3)
   find_program(SOFTCONTACT_PYTHON3 python3)
 endif()
 if(SOFTCONTACT_PYTHON3)
-  add_test(NAME House.NoFileOver450LinesAndTheEngineIncludesNoReader
-    COMMAND ${SOFTCONTACT_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_sizes.py ${PROJECT_SOURCE_DIR})
+  add_test(NAME House.NoLongFileOrFunctionAndTheEngineIncludesNoReader
+    COMMAND ${SOFTCONTACT_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_sizes.py --functions ${PROJECT_SOURCE_DIR})
 endif()

@@ -105,9 +105,10 @@ std::string xml_escape(const std::string& s) {
 
 }  // namespace
 
-std::string vtu_tets(const sim::MatX3& x, const sim::MatX4i& T, const std::vector<int>& colliding,
-                     const std::vector<int>& border, const std::vector<int>& stage4, const sim::MatX3& force,
-                     const sim::MatX3& displacement, double t) {
+std::string vtu_tets(const sim::BodySnapshot& b, const sim::MatX4i& T, const sim::MatX3& displacement, double t) {
+  const sim::MatX3& x = b.x;
+  const sim::MatX3& force = b.force;
+  const std::vector<int>&colliding = b.colliding, &border = b.border, &stage4 = b.stage4;
   std::vector<int64_t> conn(T.data(), T.data() + T.size());
   const size_t n = static_cast<size_t>(x.rows());
   return vtu(x, conn, 4, 10 /* VTK_TETRA */, t,
@@ -158,7 +159,7 @@ void VtkSeries::write_frame(int frame, const sim::FrameSnapshot& snap) {
     const sim::MatX3 u = b.x - rest_[i].V;
     const std::string file = names_[i] + "_" + num + ".vtu";
     sim::write_file_atomic((fs::path(dir_) / file).string(),
-                           vtu_tets(b.x, rest_[i].T, b.colliding, b.border, b.stage4, b.force, u, snap.t));
+                           vtu_tets(b, rest_[i].T, u, snap.t));
     collection_ += "    <DataSet timestep=\"" + std::string(ts) + "\" part=\"" + std::to_string(i) + "\" name=\"" +
                    xml_escape(names_[i]) + "\" file=\"" + xml_escape(file) + "\"/>\n";
   }

@@ -26,11 +26,9 @@ class VtkSeries {
   std::string collection_;  // the .pvd's DataSet lines so far
 };
 
-// The .vtu text of one body: points x (#V×3), tets T (#T×4), flags and fields per point
-// (empty force / displacement: zeros). Exposed for the tests.
-std::string vtu_tets(const sim::MatX3& x, const sim::MatX4i& T, const std::vector<int>& colliding,
-                     const std::vector<int>& border, const std::vector<int>& stage4, const sim::MatX3& force,
-                     const sim::MatX3& displacement, double t);
+// The .vtu text of one body of a frame: its points, tets T (#T×4), the colliding, border and
+// stage-4 flags and the force per point, and displacement (empty force / displacement: zeros).
+std::string vtu_tets(const sim::BodySnapshot& b, const sim::MatX4i& T, const sim::MatX3& displacement, double t);
 // A sphere of `radius` at `centre` as triangles (.vtu).
 std::string vtu_sphere(const sim::Vec3& centre, double radius, double t);
 

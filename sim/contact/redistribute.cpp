@@ -11,8 +11,11 @@ namespace {
 // p keeps the rest exactly, so the sum is conserved. With `ramp` (one s_j ∈ [0, 1] per kid, the
 // share ramp of sim/METHOD.md): the weights are ω_j·s_j and the part passed is (1−λ)·max_j s_j,
 // so a kid at s = 0 changes nothing and s = 1 for every kid is eq. (3)–(4) to the bit.
-void pass_on(const MatX3& X, int p, const std::vector<int>& kids, double lambda, double ell, MatX3& F,
-             std::vector<double>& w, const std::vector<double>* ramp = nullptr) {
+// in: the positions X, λ and ℓ of stage 3's inputs; w: scratch for the weights.
+void pass_on(const Stage3Inputs& in, int p, const std::vector<int>& kids, MatX3& F, std::vector<double>& w,
+             const std::vector<double>* ramp = nullptr) {
+  const MatX3& X = in.X;
+  const double lambda = in.lambda, ell = in.ell;
   const double eps2 = (1e-6 * ell) * (1e-6 * ell);
   w.resize(kids.size());
   double wsum = 0, smax = 1;
@@ -52,11 +55,10 @@ void border_points(const Adjacency& adj, const std::vector<int>& colliding, Redi
 }
 
 void stage3(const Stage3Inputs& in, MatX3& F, RedistScratch& s, std::vector<int>& roots) {
-  const MatX3& X = in.X;
   const Adjacency& adj = in.adj;
   const std::vector<int>& colliding = in.colliding;
   const std::vector<double>& depth = in.depth;
-  const double lambda = in.lambda, ell = in.ell, ramp_depth = in.ramp_depth;
+  const double lambda = in.lambda, ramp_depth = in.ramp_depth;
   roots.clear();
   const int n = adj.num_vertices();
   s.colliding.reset(n);
@@ -120,7 +122,7 @@ void stage3(const Stage3Inputs& in, MatX3& F, RedistScratch& s, std::vector<int>
             next.push_back(j);
             if (ramp_depth > 0) s.ramp.push_back(std::min(1.0, std::max(0.0, depth_of(j)) / ramp_depth));
           }
-        if (!s.kids.empty()) pass_on(X, p, s.kids, lambda, ell, F, s.w, ramp_depth > 0 ? &s.ramp : nullptr);
+        if (!s.kids.empty()) pass_on(in, p, s.kids, F, s.w, ramp_depth > 0 ? &s.ramp : nullptr);
       }
       ring.swap(next);
     }

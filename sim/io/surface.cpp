@@ -63,51 +63,66 @@ double enclosed_volume(const SurfaceMesh& s) {
   return v;
 }
 
-SurfaceReport check_and_repair_surface(SurfaceMesh& s, const std::string& name, double weld_rel) {
-  SurfaceReport rep;
-  const int nv = static_cast<int>(s.V.rows());
-  if (nv == 0 || s.F.rows() == 0) throw InputError(name + ": expected at least one triangle, found none");
-  const Vec3 lo = s.V.colwise().minCoeff().transpose(), hi = s.V.colwise().maxCoeff().transpose();
-  const double diag = (hi - lo).norm();
-  if (!(diag > 0)) throw InputError(name + ": expected a surface of non-zero size, found all vertices at one point");
-  // Weld: each vertex onto the first earlier one within tol (a grid of cell tol, 27 cells).
-  const double tol = weld_rel * diag;
+namespace {
+
+// The surface being repaired: its welded, compacted vertices and its triangles, each with the
+// file's number for errors.
+struct Repair {
+  const std::string& name;
+  Vec3 lo;
+  double diag;
+  SurfaceReport& rep;
+  std::vector<Vec3> pts;
+  std::vector<std::array<int, 3>> tri;
+  std::vector<int> orig;  // file triangle of each kept one
+  std::unordered_map<uint64_t, std::vector<int>> edges;
+  const Vec3& P(size_t k, int c) const { return pts[tri[k][c]]; }
+  std::string where(size_t k) const { return name + ": triangle " + std::to_string(orig[k]); }
+};
+
+// Weld: each vertex onto the first earlier one within tol (a grid of cell tol, 27 cells).
+std::vector<int> weld(const MatX3& V, const Vec3& lo, double tol, SurfaceReport& rep) {
+  const int nv = static_cast<int>(V.rows());
   std::vector<int> rep_of(nv);
-  {
-    std::unordered_map<uint64_t, std::vector<int>> grid;
-    auto cell = [&](const Vec3& p, int dx, int dy, int dz) {
-      const int64_t x = static_cast<int64_t>(std::floor((p.x() - lo.x()) / tol)) + dx,
-                    y = static_cast<int64_t>(std::floor((p.y() - lo.y()) / tol)) + dy,
-                    z = static_cast<int64_t>(std::floor((p.z() - lo.z()) / tol)) + dz;
-      return static_cast<uint64_t>(x) * 73856093u ^ static_cast<uint64_t>(y) * 19349663u ^
-             static_cast<uint64_t>(z) * 83492791u;
-    };
-    for (int i = 0; i < nv; ++i) {
-      const Vec3 p = row3(s.V, i);
-      int found = -1;
-      for (int dx = -1; dx <= 1 && found < 0; ++dx)
-        for (int dy = -1; dy <= 1 && found < 0; ++dy)
-          for (int dz = -1; dz <= 1 && found < 0; ++dz) {
-            auto it = grid.find(cell(p, dx, dy, dz));
-            if (it == grid.end()) continue;
-            for (int j : it->second)
-              if ((row3(s.V, j) - p).norm() <= tol) {
-                found = j;
-                break;
-              }
-          }
-      if (found >= 0) {
-        rep_of[i] = found;
-        ++rep.welded;
-      } else {
-        rep_of[i] = i;
-        grid[cell(p, 0, 0, 0)].push_back(i);
-      }
+  std::unordered_map<uint64_t, std::vector<int>> grid;
+  auto cell = [&](const Vec3& p, int dx, int dy, int dz) {
+    const int64_t x = static_cast<int64_t>(std::floor((p.x() - lo.x()) / tol)) + dx,
+                  y = static_cast<int64_t>(std::floor((p.y() - lo.y()) / tol)) + dy,
+                  z = static_cast<int64_t>(std::floor((p.z() - lo.z()) / tol)) + dz;
+    return static_cast<uint64_t>(x) * 73856093u ^ static_cast<uint64_t>(y) * 19349663u ^
+           static_cast<uint64_t>(z) * 83492791u;
+  };
+  for (int i = 0; i < nv; ++i) {
+    const Vec3 p = row3(V, i);
+    int found = -1;
+    for (int dx = -1; dx <= 1 && found < 0; ++dx)
+      for (int dy = -1; dy <= 1 && found < 0; ++dy)
+        for (int dz = -1; dz <= 1 && found < 0; ++dz) {
+          auto it = grid.find(cell(p, dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (int j : it->second)
+            if ((row3(V, j) - p).norm() <= tol) {
+              found = j;
+              break;
+            }
+        }
+    if (found >= 0) {
+      rep_of[i] = found;
+      ++rep.welded;
+    } else {
+      rep_of[i] = i;
+      grid[cell(p, 0, 0, 0)].push_back(i);
     }
   }
-  // Remap the triangles, drop those left with two equal corners, keep the file's numbering for errors.
-  std::vector<int> orig;  // file triangle of each kept one
-  std::vector<std::array<int, 3>> tri;
+  return rep_of;
+}
+
+// Remap the triangles, drop those left with two equal corners, compact the vertices to those used.
+void remap_and_compact(const SurfaceMesh& s, const std::vector<int>& rep_of, Repair& r) {
+  const int nv = static_cast<int>(s.V.rows());
+  SurfaceReport& rep = r.rep;
+  std::vector<std::array<int, 3>>& tri = r.tri;
+  std::vector<int>& orig = r.orig;
   for (int f = 0; f < s.F.rows(); ++f) {
     const std::array<int, 3> t = {rep_of[s.F(f, 0)], rep_of[s.F(f, 1)], rep_of[s.F(f, 2)]};
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
@@ -117,23 +132,24 @@ SurfaceReport check_and_repair_surface(SurfaceMesh& s, const std::string& name, 
     tri.push_back(t);
     orig.push_back(f);
   }
-  auto where = [&](size_t k) { return name + ": triangle " + std::to_string(orig[k]); };
-  if (tri.empty()) throw InputError(name + ": expected triangles of three distinct corners, found none");
-  // Compact the vertices to those used.
+  if (tri.empty()) throw InputError(r.name + ": expected triangles of three distinct corners, found none");
   std::vector<int> newidx(nv, -1);
-  std::vector<Vec3> pts;
+  std::vector<Vec3>& pts = r.pts;
   for (auto& t : tri)
     for (int& v : t) {
       if (newidx[v] < 0) newidx[v] = static_cast<int>(pts.size()), pts.push_back(row3(s.V, v));
       v = newidx[v];
     }
-  const size_t nt = tri.size();
-  auto P = [&](size_t k, int c) -> const Vec3& { return pts[tri[k][c]]; };
+}
+
+// Non-zero areas, and every edge used by exactly two triangles.
+void check_manifold(Repair& r) {
+  const size_t nt = r.tri.size();
+  const std::vector<std::array<int, 3>>& tri = r.tri;
   for (size_t k = 0; k < nt; ++k)
-    if ((P(k, 1) - P(k, 0)).cross(P(k, 2) - P(k, 0)).norm() <= 1e-14 * diag * diag)
-      throw InputError(where(k) + ": expected a triangle of non-zero area (its corners are collinear)");
-  // Edges: each used by exactly two triangles.
-  std::unordered_map<uint64_t, std::vector<int>> edges;
+    if ((r.P(k, 1) - r.P(k, 0)).cross(r.P(k, 2) - r.P(k, 0)).norm() <= 1e-14 * r.diag * r.diag)
+      throw InputError(r.where(k) + ": expected a triangle of non-zero area (its corners are collinear)");
+  auto& edges = r.edges;
   edges.reserve(3 * nt);
   for (size_t k = 0; k < nt; ++k)
     for (int c = 0; c < 3; ++c) edges[edge_key(tri[k][c], tri[k][(c + 1) % 3])].push_back(static_cast<int>(k));
@@ -141,12 +157,22 @@ SurfaceReport check_and_repair_surface(SurfaceMesh& s, const std::string& name, 
     for (int c = 0; c < 3; ++c) {
       const auto& users = edges[edge_key(tri[k][c], tri[k][(c + 1) % 3])];
       if (users.size() == 1)
-        throw InputError(where(k) + ": expected a closed surface, found an edge no other triangle shares (a hole)");
+        throw InputError(r.where(k) + ": expected a closed surface, found an edge no other triangle shares (a hole)");
       if (users.size() > 2)
-        throw InputError(where(k) + ": expected a manifold surface, found an edge shared by " +
+        throw InputError(r.where(k) + ": expected a manifold surface, found an edge shared by " +
                          std::to_string(users.size()) + " triangles");
     }
-  // Orientation: breadth-first over each shell, a neighbour must run the shared edge the other way.
+}
+
+// Orientation: breadth-first over each shell, a neighbour must run the shared edge the other way;
+// returns each triangle's shell.
+std::vector<int> orient_shells(Repair& r) {
+  const size_t nt = r.tri.size();
+  std::vector<std::array<int, 3>>& tri = r.tri;
+  SurfaceReport& rep = r.rep;
+  const std::string& name = r.name;
+  auto& edges = r.edges;
+  const std::vector<int>& orig = r.orig;
   auto runs = [&](size_t k, int a, int b) {  // does triangle k go a → b?
     for (int c = 0; c < 3; ++c)
       if (tri[k][c] == a && tri[k][(c + 1) % 3] == b) return true;
@@ -180,14 +206,19 @@ SurfaceReport check_and_repair_surface(SurfaceMesh& s, const std::string& name, 
     }
   }
   for (char f : flipped) rep.flipped += f;
-  // Outward: a shell whose enclosed volume is negative is turned inside out.
-  std::vector<double> vol(rep.components, 0.0);
-  for (size_t k = 0; k < nt; ++k) vol[shell[k]] += P(k, 0).dot(P(k, 1).cross(P(k, 2))) / 6.0;
-  for (size_t k = 0; k < nt; ++k)
-    if (vol[shell[k]] < 0) std::swap(tri[k][1], tri[k][2]);
-  for (double v : vol) rep.reversed += v < 0, rep.volume += std::abs(v);
-  // Self-intersection: triangle pairs in a grid of the mean edge, not sharing a corner, whose
-  // boxes overlap, tested edge against triangle both ways.
+  return shell;
+}
+
+// Self-intersection: triangle pairs in a grid of the mean edge, not sharing a corner, whose
+// boxes overlap, tested edge against triangle both ways.
+void check_self_intersections(const Repair& r) {
+  const size_t nt = r.tri.size();
+  const std::vector<std::array<int, 3>>& tri = r.tri;
+  const std::vector<int>& orig = r.orig;
+  const std::string& name = r.name;
+  const Vec3& lo = r.lo;
+  const double diag = r.diag;
+  auto P = [&](size_t k, int c) -> const Vec3& { return r.P(k, c); };
   double edge_sum = 0;
   for (size_t k = 0; k < nt; ++k) edge_sum += (P(k, 1) - P(k, 0)).norm();
   const double h = std::max(edge_sum / double(nt), 1e-9 * diag);
@@ -231,7 +262,33 @@ SurfaceReport check_and_repair_surface(SurfaceMesh& s, const std::string& name, 
                          std::to_string(std::max(orig[k], orig[g])));
     }
   }
+}
+
+}  // namespace
+
+SurfaceReport check_and_repair_surface(SurfaceMesh& s, const std::string& name, double weld_rel) {
+  SurfaceReport rep;
+  const int nv = static_cast<int>(s.V.rows());
+  if (nv == 0 || s.F.rows() == 0) throw InputError(name + ": expected at least one triangle, found none");
+  const Vec3 lo = s.V.colwise().minCoeff().transpose(), hi = s.V.colwise().maxCoeff().transpose();
+  const double diag = (hi - lo).norm();
+  if (!(diag > 0)) throw InputError(name + ": expected a surface of non-zero size, found all vertices at one point");
+  Repair r{name, lo, diag, rep, {}, {}, {}, {}};
+  remap_and_compact(s, weld(s.V, lo, weld_rel * diag, rep), r);
+  check_manifold(r);
+  const std::vector<int> shell = orient_shells(r);
+  const size_t nt = r.tri.size();
+  std::vector<std::array<int, 3>>& tri = r.tri;
+  auto P = [&](size_t k, int c) -> const Vec3& { return r.P(k, c); };
+  // Outward: a shell whose enclosed volume is negative is turned inside out.
+  std::vector<double> vol(rep.components, 0.0);
+  for (size_t k = 0; k < nt; ++k) vol[shell[k]] += P(k, 0).dot(P(k, 1).cross(P(k, 2))) / 6.0;
+  for (size_t k = 0; k < nt; ++k)
+    if (vol[shell[k]] < 0) std::swap(tri[k][1], tri[k][2]);
+  for (double v : vol) rep.reversed += v < 0, rep.volume += std::abs(v);
+  check_self_intersections(r);
   for (size_t k = 0; k < nt; ++k) rep.area += 0.5 * (P(k, 1) - P(k, 0)).cross(P(k, 2) - P(k, 0)).norm();
+  const std::vector<Vec3>& pts = r.pts;
   s.V.resize(static_cast<int>(pts.size()), 3);
   for (size_t i = 0; i < pts.size(); ++i) s.V.row(static_cast<int>(i)) = pts[i].transpose();
   s.F.resize(static_cast<int>(nt), 3);
