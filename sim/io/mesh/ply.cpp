@@ -56,6 +56,14 @@ bool parse_type(const std::string& s, Type& t) {
 }
 
 // Values of the body, in order: ASCII tokens or little-endian bytes.
+// A little-endian value of type T from its bytes (the file's order is the machine's: x86-64).
+template <class T>
+double load(const unsigned char* c) {
+  T x;
+  std::memcpy(&x, c, sizeof x);
+  return static_cast<double>(x);
+}
+
 class Body {
  public:
   Body(const std::string& b, size_t start, bool binary, const std::string& name, int header_lines)
@@ -79,44 +87,14 @@ class Body {
     std::memcpy(c, b_.data() + pos_, n);
     double v = 0;
     switch (t) {
-      case Type::i8: v = static_cast<int8_t>(c[0]); break;
-      case Type::u8: v = c[0]; break;
-      case Type::i16: {
-        int16_t x;
-        std::memcpy(&x, c, 2);
-        v = x;
-        break;
-      }
-      case Type::u16: {
-        uint16_t x;
-        std::memcpy(&x, c, 2);
-        v = x;
-        break;
-      }
-      case Type::i32: {
-        int32_t x;
-        std::memcpy(&x, c, 4);
-        v = x;
-        break;
-      }
-      case Type::u32: {
-        uint32_t x;
-        std::memcpy(&x, c, 4);
-        v = x;
-        break;
-      }
-      case Type::f32: {
-        float x;
-        std::memcpy(&x, c, 4);
-        v = x;
-        break;
-      }
-      case Type::f64: {
-        double x;
-        std::memcpy(&x, c, 8);
-        v = x;
-        break;
-      }
+      case Type::i8: v = load<int8_t>(c); break;
+      case Type::u8: v = load<uint8_t>(c); break;
+      case Type::i16: v = load<int16_t>(c); break;
+      case Type::u16: v = load<uint16_t>(c); break;
+      case Type::i32: v = load<int32_t>(c); break;
+      case Type::u32: v = load<uint32_t>(c); break;
+      case Type::f32: v = load<float>(c); break;
+      case Type::f64: v = load<double>(c); break;
     }
     if ((t == Type::f32 || t == Type::f64) && (!std::isfinite(v) || std::abs(v) > kMaxCoordinate))
       fail(std::string(what) + " (a finite number of magnitude <= 1e9)");
