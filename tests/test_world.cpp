@@ -534,25 +534,36 @@ TEST(World, TorqueCorrectionKeepsTheMomentAndTheSum) {
 }
 
 // effects.self_collision is the World's own: a World built in C++ tests each body that is not
-// wholly fixed against itself, after the declared pairs, and a folded body's points are found.
+// wholly fixed against itself, after the declared pairs, and finds a body's own overlap with no
+// pair declared.
 TEST(World, SelfCollisionEffectAddsEachMovableBodysSelfPair) {
   WorldConfig cfg;
   cfg.effects.self_collision = true;
+  {
+    World w(cfg);
+    const int a = w.add_body(sphere_body("a", 0.01, 0.004, Vec3::Zero()));
+    BodyConfig fixed = sphere_body("fixed", 0.01, 0.004, Vec3(0.05, 0, 0));
+    fixed.fixed.assign(fixed.mesh.V.rows(), 1);
+    const int f = w.add_body(fixed);
+    w.add_pair(a, f);
+    const std::vector<std::pair<int, int>> want = {{a, f}, {a, a}};
+    EXPECT_EQ(w.tested_pairs(), want);
+  }
+  // One body of two boxes overlapping by 3 mm (as in SelfCollisionPushesTwoParts…), no pair declared.
+  TetMesh a = grid_box(Vec3(0, 0, 0), Vec3(0.01, 0.01, 0.01), 4, 4, 4);
+  TetMesh b = grid_box(Vec3(0.007, 0.001, 0.0005), Vec3(0.017, 0.011, 0.0105), 4, 4, 4);
+  BodyConfig bc;
+  bc.name = "folded";
+  bc.material.young_modulus = 5e3;
+  bc.mesh.V.resize(a.V.rows() + b.V.rows(), 3);
+  bc.mesh.V << a.V, b.V;
+  bc.mesh.T.resize(a.T.rows() + b.T.rows(), 4);
+  bc.mesh.T << a.T, (b.T.array() + int(a.V.rows())).matrix();
   World w(cfg);
-  const int a = w.add_body(sphere_body("a", 0.01, 0.004, Vec3::Zero()));
-  BodyConfig fixed = sphere_body("fixed", 0.01, 0.004, Vec3(0.05, 0, 0));
-  fixed.fixed.assign(fixed.mesh.V.rows(), 1);
-  const int f = w.add_body(fixed);
-  w.add_pair(a, f);
-  const std::vector<std::pair<int, int>> want = {{a, f}, {a, a}};
-  EXPECT_EQ(w.tested_pairs(), want);
-  // Fold a's top onto its bottom: a self pair finds points of a inside a's own tets.
-  Body& A = w.body(a);
-  for (int v = 0; v < A.num_vertices(); ++v)
-    if (A.state.x(v, 2) > 0.002) A.state.x(v, 2) = -A.state.x(v, 2) + 0.001;
+  w.add_body(bc);
   EXPECT_GT(w.step().n_self, 0);
-  WorldConfig off;
-  World w2(off);
-  w2.add_body(sphere_body("a", 0.01, 0.004, Vec3::Zero()));
-  EXPECT_TRUE(w2.tested_pairs().empty());
+  World off{WorldConfig{}};
+  off.add_body(bc);
+  EXPECT_TRUE(off.tested_pairs().empty());
+  EXPECT_EQ(off.step().n_self, 0);
 }
