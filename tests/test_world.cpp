@@ -30,6 +30,20 @@ int pressed_ball(World& w, double z_end, double seconds) {
   return t;
 }
 Vec3 centroid(const Body& b) { return b.state.x.colwise().mean().transpose(); }
+// One body of two 1 cm boxes (two components) overlapping by 3 mm; na: the first box's vertices.
+BodyConfig two_box_body(int* na = nullptr) {
+  TetMesh a = grid_box(Vec3(0, 0, 0), Vec3(0.01, 0.01, 0.01), 4, 4, 4);
+  TetMesh b = grid_box(Vec3(0.007, 0.001, 0.0005), Vec3(0.017, 0.011, 0.0105), 4, 4, 4);
+  BodyConfig bc;
+  bc.name = "folded";
+  bc.material.young_modulus = 5e3;
+  bc.mesh.V.resize(a.V.rows() + b.V.rows(), 3);
+  bc.mesh.V << a.V, b.V;
+  bc.mesh.T.resize(a.T.rows() + b.T.rows(), 4);
+  bc.mesh.T << a.T, (b.T.array() + int(a.V.rows())).matrix();
+  if (na) *na = int(a.V.rows());
+  return bc;
+}
 }  // namespace
 
 TEST(World, TwoTumoursWithLargeInitialPenetrationSeparate) {
@@ -288,16 +302,8 @@ TEST(World, DeterministicStateHash) {
 
 TEST(World, SelfCollisionPushesTwoPartsOfOneBodyApartAndConservesForce) {
   // One body of two boxes (two components) overlapping by 3 mm: only a self pair can see it.
-  TetMesh a = grid_box(Vec3(0, 0, 0), Vec3(0.01, 0.01, 0.01), 4, 4, 4);
-  TetMesh b = grid_box(Vec3(0.007, 0.001, 0.0005), Vec3(0.017, 0.011, 0.0105), 4, 4, 4);
-  BodyConfig bc;
-  bc.name = "folded";
-  bc.material.young_modulus = 5e3;
-  bc.mesh.V.resize(a.V.rows() + b.V.rows(), 3);
-  bc.mesh.V << a.V, b.V;
-  bc.mesh.T.resize(a.T.rows() + b.T.rows(), 4);
-  bc.mesh.T << a.T, (b.T.array() + int(a.V.rows())).matrix();
-  const int na = int(a.V.rows());
+  int na = 0;
+  const BodyConfig bc = two_box_body(&na);
   auto gap = [&](const World& w) {  // centroid distance of the two parts along x
     const MatX3& X = w.bodies()[0]->state.x;
     return X.bottomRows(X.rows() - na).col(0).mean() - X.topRows(na).col(0).mean();
@@ -550,16 +556,7 @@ TEST(World, SelfCollisionEffectAddsEachMovableBodysSelfPair) {
     EXPECT_EQ(w.tested_pairs(), want);
   }
   // One body of two boxes overlapping by 3 mm (as in SelfCollisionPushesTwoParts…), no pair declared.
-  TetMesh a = grid_box(Vec3(0, 0, 0), Vec3(0.01, 0.01, 0.01), 4, 4, 4);
-  TetMesh b = grid_box(Vec3(0.007, 0.001, 0.0005), Vec3(0.017, 0.011, 0.0105), 4, 4, 4);
-  BodyConfig bc;
-  bc.name = "folded";
-  bc.material.young_modulus = 5e3;
-  bc.mesh.V.resize(a.V.rows() + b.V.rows(), 3);
-  bc.mesh.V << a.V, b.V;
-  bc.mesh.T.resize(a.T.rows() + b.T.rows(), 4);
-  bc.mesh.T << a.T, (b.T.array() + int(a.V.rows())).matrix();
-  World w(cfg);
+  const BodyConfig bc = two_box_body();  World w(cfg);
   w.add_body(bc);
   EXPECT_GT(w.step().n_self, 0);
   World off{WorldConfig{}};
