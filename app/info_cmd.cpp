@@ -50,7 +50,8 @@ int info_scene(const std::string& file, const std::vector<std::string>& sets) {
     j["bodies"].push_back(jb);
   }
   j["pairs"] = json::array();
-  for (auto [a, b] : sim::tested_pairs(s))
+  const sim::World world = sim::build_world(s);  // the pairs by the World's own rule
+  for (auto [a, b] : world.tested_pairs())
     j["pairs"].push_back({s.bodies[a].name, b == sim::kProbe ? std::string("probe") : s.bodies[b].name});
   j["effects"] = s.normalized["simulation"]["effects"];
   j["method"] = s.normalized["simulation"]["method"];

@@ -210,6 +210,13 @@ void Run::draw_frame(int f, bool replay) {
 }
 
 void Run::finish_frames() {
+  for (auto& v : vtk) {
+    try {
+      v->finish();
+    } catch (const std::runtime_error& e) {
+      if (error.empty()) error = std::string("output: ") + e.what();
+    }
+  }
 #ifdef SOFTCONTACT_HAVE_RENDER
   if (writer) {
     try {

@@ -6,7 +6,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <mutex>
+#include <type_traits>
 
 #include "app/runner.hpp"
 #include "app/version.hpp"
@@ -122,29 +124,65 @@ py::array_t<uint8_t> render_world(const PyWorld& w, std::optional<int> width, st
   return a;
 }
 
-void run(py::handle source, const std::string& out, std::optional<int> frames, std::optional<int> width,
-         std::optional<int> height, std::optional<bool> hud, std::optional<std::string> method, bool images, bool quiet,
-         const std::string& backend, py::handle overrides, const std::string& video, const std::string& vtk,
-         const std::string& sheet, const std::vector<int>& sheet_frames) {
+// run()'s keyword arguments after scene and out, with their defaults (the docstring's list).
+struct PyRunArgs {
+  std::optional<int> frames, width, height;
+  std::optional<bool> hud;
+  std::optional<std::string> method;
+  bool images = true, quiet = true;
+  std::string backend = "osmesa";
+  py::object overrides = py::none();
+  std::string video, vtk, sheet;
+  std::vector<int> sheet_frames;
+};
+
+// Each keyword cast to its field's type; an unknown one or a wrong type raises TypeError naming it.
+PyRunArgs run_args(const py::kwargs& kw) {
+  PyRunArgs a;
+  auto take = [&](const char* key, auto& field) {
+    if (!kw.contains(key)) return;
+    try {
+      field = kw[key].template cast<std::remove_reference_t<decltype(field)>>();
+    } catch (const py::cast_error&) {
+      throw py::type_error(std::string("run(): ") + key + ": unexpected type " +
+                           py::str(py::type::handle_of(kw[key]).attr("__name__")).cast<std::string>());
+    }
+  };
+  take("frames", a.frames), take("width", a.width), take("height", a.height), take("hud", a.hud);
+  take("method", a.method), take("images", a.images), take("quiet", a.quiet), take("backend", a.backend);
+  take("video", a.video), take("vtk", a.vtk), take("sheet", a.sheet), take("sheet_frames", a.sheet_frames);
+  if (kw.contains("overrides")) a.overrides = kw["overrides"];
+  static const char* known[] = {"frames", "width", "height", "hud",   "method", "images",      "quiet",
+                                "backend", "overrides", "video", "vtk",   "sheet",  "sheet_frames"};
+  for (auto item : kw) {
+    const std::string k = py::str(item.first);
+    if (std::find_if(std::begin(known), std::end(known), [&](const char* n) { return k == n; }) == std::end(known))
+      throw py::type_error("run() got an unexpected keyword argument '" + k + "'");
+  }
+  return a;
+}
+
+void run(py::handle source, const std::string& out, const py::kwargs& kw) {
+  const PyRunArgs a = run_args(kw);
   // Parsed once, below, with the CLI's extra settings (as the CLI loads it).
-  const PyScene s = source_of(source, overrides, py::none());
+  const PyScene s = source_of(source, a.overrides, py::none());
   // The CLI's own options, as the overrides it would add (so run.json records them the same way).
   std::vector<std::string> extra;
-  if (frames) extra.push_back("/render/frames=" + std::to_string(*frames));
-  if (width) extra.push_back("/render/width=" + std::to_string(*width));
-  if (height) extra.push_back("/render/height=" + std::to_string(*height));
-  if (hud) extra.push_back(std::string("/render/hud=") + (*hud ? "true" : "false"));
-  if (method) extra.push_back("/simulation/method=\"" + *method + "\"");
+  if (a.frames) extra.push_back("/render/frames=" + std::to_string(*a.frames));
+  if (a.width) extra.push_back("/render/width=" + std::to_string(*a.width));
+  if (a.height) extra.push_back("/render/height=" + std::to_string(*a.height));
+  if (a.hud) extra.push_back(std::string("/render/hud=") + (*a.hud ? "true" : "false"));
+  if (a.method) extra.push_back("/simulation/method=\"" + *a.method + "\"");
   app::RunOptions ro;
   ro.out = out;
-  ro.backend = backend;
-  ro.images = images;
-  ro.quiet = quiet;
-  ro.video = video;
-  ro.vtk = vtk;
-  ro.sheet = sheet;
-  ro.sheet_frames = sheet_frames;
-  if (!video.empty()) render::VideoEncoder::check(video);  // before any work, as the CLI
+  ro.backend = a.backend;
+  ro.images = a.images;
+  ro.quiet = a.quiet;
+  ro.video = a.video;
+  ro.vtk = a.vtk;
+  ro.sheet = a.sheet;
+  ro.sheet_frames = a.sheet_frames;
+  if (!a.video.empty()) render::VideoEncoder::check(a.video);  // before any work, as the CLI
   ro.overrides = s.overrides;
   ro.overrides.insert(ro.overrides.end(), extra.begin(), extra.end());
   ro.command_line =
@@ -297,9 +335,7 @@ void bind_render_and_run(py::module_& m) {
         "render(world, width=None, height=None, hud=None, backend='osmesa') -> (H, W, 4) uint8\n\n"
         "The world's current state drawn by the CLI's renderer (defaults: the scene's render block). Rows top "
         "down. The GIL is released while drawing.");
-  m.def("run", &run, "scene"_a, "out"_a, "frames"_a = py::none(), "width"_a = py::none(), "height"_a = py::none(),
-        "hud"_a = py::none(), "method"_a = py::none(), "images"_a = true, "quiet"_a = true, "backend"_a = "osmesa",
-        "overrides"_a = py::none(), "video"_a = "", "vtk"_a = "", "sheet"_a = "", "sheet_frames"_a = std::vector<int>{},
+  m.def("run", &run, "scene"_a, "out"_a,
         "run(scene, out, frames=None, width=None, height=None, hud=None, method=None, images=True, quiet=True, "
         "backend='osmesa', overrides=None, video='', vtk='', sheet='', sheet_frames=[])\n\n"
         "What `softcontact run` does: frames, forces.csv and run.json in out. scene: a Scene, a path or a dict; "

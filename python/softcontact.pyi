@@ -110,7 +110,7 @@ def load_scene(source: Union[str, PathLike[str], Mapping[str, Any], Scene], over
                base_dir: Union[str, PathLike[str], None] = None) -> Scene: ...
 def render(world: World, width: Optional[int] = None, height: Optional[int] = None, hud: Optional[bool] = None,
            backend: str = "osmesa") -> npt.NDArray[np.uint8]: ...
-def run(scene: Union[Scene, str, PathLike[str], Mapping[str, Any]], out: str, frames: Optional[int] = None,
+def run(scene: Union[Scene, str, PathLike[str], Mapping[str, Any]], out: str, *, frames: Optional[int] = None,
         width: Optional[int] = None, height: Optional[int] = None, hud: Optional[bool] = None,
         method: Optional[str] = None, images: bool = True, quiet: bool = True, backend: str = "osmesa",
         overrides: Overrides = None, video: str = "", vtk: str = "", sheet: str = "",

@@ -6,29 +6,18 @@
 
 namespace render {
 
-PngWriter::PngWriter(size_t capacity) : cap_(capacity ? capacity : 1), th_([this] { run(); }) {}
-
-PngWriter::~PngWriter() {
-  {
-    std::lock_guard<std::mutex> l(m_);
-    stop_ = true;
-  }
-  cv_.notify_all();
-  th_.join();
-}
+PngWriter::PngWriter(size_t capacity) : cap_(capacity ? capacity : 1), worker_(cap_) {}
 
 void PngWriter::push(std::string path, Image img) {
-  std::unique_lock<std::mutex> l(m_);
-  cv_.wait(l, [&] { return q_.size() < cap_ || err_; });
-  if (err_) std::rethrow_exception(err_);
-  q_.emplace_back(std::move(path), std::move(img));
-  cv_.notify_all();
-}
-
-void PngWriter::finish() {
-  std::unique_lock<std::mutex> l(m_);
-  cv_.wait(l, [&] { return (q_.empty() && !busy_) || err_; });
-  if (err_) std::rethrow_exception(err_);
+  worker_.push([this, path = std::move(path), img = std::move(img)]() mutable {
+    const auto t0 = sim::Clock::now();
+    if (!path.empty()) write_png(path, img);
+    if (video_) video_->write(img);
+    encode_ms_ += sim::ms_between(t0);
+    written_ += !path.empty();
+    std::lock_guard<std::mutex> l(m_);
+    if (spare_.size() <= cap_) spare_.push_back(std::move(img));
+  });
 }
 
 Image PngWriter::spare() {
@@ -37,37 +26,6 @@ Image PngWriter::spare() {
   Image img = std::move(spare_.back());
   spare_.pop_back();
   return img;
-}
-
-void PngWriter::run() {
-  std::unique_lock<std::mutex> l(m_);
-  while (true) {
-    cv_.wait(l, [&] { return stop_ || !q_.empty(); });
-    if (q_.empty()) return;  // stop requested and nothing left
-    auto job = std::move(q_.front());
-    q_.pop_front();
-    busy_ = true;
-    cv_.notify_all();
-    l.unlock();
-    const auto t0 = sim::Clock::now();
-    std::exception_ptr e;
-    try {
-      if (!job.first.empty()) write_png(job.first, job.second);
-      if (video_) video_->write(job.second);
-    } catch (...) { e = std::current_exception(); }
-    const double ms = sim::ms_between(t0);
-    l.lock();
-    busy_ = false;
-    encode_ms_ += ms;
-    if (e) {
-      if (!err_) err_ = e;
-      q_.clear();
-    } else {
-      written_ += !job.first.empty();
-      if (spare_.size() <= cap_) spare_.push_back(std::move(job.second));
-    }
-    cv_.notify_all();
-  }
 }
 
 }  // namespace render

@@ -4,15 +4,12 @@
 // Invariants: at most `capacity` frames wait (push blocks beyond); an I/O error is rethrown on
 // the next push() or finish(); finish() returns only when every accepted frame is on disk.
 #pragma once
-#include <condition_variable>
-#include <deque>
-#include <exception>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "image.hpp"
+#include "sim/base/serial_worker.hpp"
 
 namespace render {
 
@@ -21,31 +18,26 @@ class VideoEncoder;
 class PngWriter {
  public:
   explicit PngWriter(size_t capacity = 4);
-  ~PngWriter();
   void push(std::string path, Image img);
   // Every frame pushed from now on also goes to `v` (on the writer's thread, in order); v outlives
   // finish().
   void set_video(VideoEncoder* v) { video_ = v; }
-  void finish();
+  void finish() { worker_.finish(); }
   // A written frame's image, for its storage (Renderer::render_into), or an empty one: a frame
   // sequence then reuses a few buffers instead of allocating (and faulting in) one per frame.
   Image spare();
-  double encode_ms() const { return encode_ms_; }  // total time spent encoding + writing
+  // After finish(): the total time spent encoding and writing, and the files written.
+  double encode_ms() const { return encode_ms_; }
   long long frames_written() const { return written_; }
 
  private:
-  void run();
-  std::mutex m_;
-  std::condition_variable cv_;
-  std::deque<std::pair<std::string, Image>> q_;
-  std::vector<Image> spare_;  // written images, at most capacity + 1
+  std::mutex m_;                // guards spare_
+  std::vector<Image> spare_;    // written images, at most capacity + 1
   size_t cap_;
-  bool stop_ = false, busy_ = false;
-  std::exception_ptr err_;
-  double encode_ms_ = 0;
-  long long written_ = 0;
+  double encode_ms_ = 0;        // the worker's, read after finish()
+  long long written_ = 0;       // the worker's, read after finish()
   VideoEncoder* video_ = nullptr;
-  std::thread th_;
+  sim::SerialWorker worker_;    // last: its jobs use the members above
 };
 
 }  // namespace render

@@ -4,19 +4,18 @@
 // thread only). Invariants: at most `capacity` jobs wait (post blocks beyond); a job's exception is
 // rethrown once, by the next post(), call() or finish(), and the jobs queued after it are dropped.
 #pragma once
-#include <condition_variable>
-#include <deque>
-#include <exception>
 #include <functional>
-#include <mutex>
+#include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 #include <utility>
+
+#include "sim/base/serial_worker.hpp"
 
 namespace render {
 
 class Renderer;
+class GlContext;
 
 class RenderThread {
  public:
@@ -32,7 +31,7 @@ class RenderThread {
 
   void post(Job job);
   // Returns when every accepted job has run.
-  void finish();
+  void finish() { worker_.finish(); }
   // f(renderer) on the render thread, after the jobs before it; its result (or exception) here.
   template <class F>
   auto call(F&& f) {
@@ -44,15 +43,11 @@ class RenderThread {
   const std::string& backend() const { return backend_; }
 
  private:
-  void run();
   std::string backend_;
-  std::mutex m_;
-  std::condition_variable cv_;
-  std::deque<Job> q_;
-  size_t cap_;
-  bool stop_ = false, busy_ = false, ready_ = false;
-  std::exception_ptr err_;
-  std::thread th_;
+  // Made, used and destroyed on the worker's thread only.
+  std::unique_ptr<GlContext> ctx_;
+  std::unique_ptr<Renderer> renderer_;
+  sim::SerialWorker worker_;  // last: destroyed first, tearing the two above down on its thread
 };
 
 }  // namespace render

@@ -4,13 +4,14 @@
 - the engine (sim/ outside sim/io/ and sim/copyleft/) includes no reader: no sim/io/ header, no
   JSON, no CLI, no child processes;
 - no function over 80 lines outside tests/ (a function: a line ending in ") {" at some indent, to
-  the "}" at that indent) — listed; with --functions a breach fails too.
+  the "}" at that indent), and none taking 8 or more parameters (take a struct) — listed; with
+  --functions a breach fails too.
 Prints each breach; exit 1 when one fails. Usage: check_sizes.py [--functions] [ROOT]."""
 import re
 import sys
 from pathlib import Path
 
-FILE_LIMIT, FUNC_LIMIT = 450, 80
+FILE_LIMIT, FUNC_LIMIT, PARAM_LIMIT = 450, 80, 8
 ARGS = [a for a in sys.argv[1:] if not a.startswith("--")]
 STRICT_FUNCTIONS = "--functions" in sys.argv
 ROOT = Path(ARGS[0] if ARGS else Path(__file__).resolve().parent.parent)
@@ -20,8 +21,30 @@ HEAD = re.compile(r"\)\s*(const)?\s*(noexcept)?\s*(override)?\s*(->\s*[\w:<>&* ]
 ENGINE_FORBIDDEN = re.compile(r'#include\s*[<"](sim/io/|nlohmann/|CLI/|sim/copyleft/|spawn\.h|sys/wait\.h)')
 
 
+def parameters(signature):
+    """The number of parameters of the first parenthesised list in a definition's signature."""
+    sig = re.sub(r"^\s*template\s*<.*?>\s*", "", signature)
+    sig = sig.replace("operator()", "operator")
+    start = sig.find("(")
+    if start < 0:
+        return 0
+    depth, commas, body = 0, 0, False
+    for ch in sig[start:]:
+        if ch in "(<[{":
+            depth += 1
+        elif ch in ")>]}":
+            depth -= 1
+            if depth == 0:
+                break
+        elif ch == "," and depth == 1:
+            commas += 1
+        elif depth == 1 and not ch.isspace():
+            body = True
+    return commas + 1 if body else 0
+
+
 def functions(lines):
-    """(signature, first line, last line) of each function definition, 1-based."""
+    """(signature, first line, last line, parameters) of each function definition, 1-based."""
     out, i = [], 0
     while i < len(lines):
         line = lines[i]
@@ -36,7 +59,8 @@ def functions(lines):
                                            (len(lines[j]) == len(close) or lines[j][len(close)] in " ;/)")):
                 j += 1
             if j < len(lines):
-                out.append((lines[start].strip()[:70], start + 1, j + 1))
+                signature = " ".join(x.strip() for x in lines[start:i + 1])
+                out.append((lines[start].strip()[:70], start + 1, j + 1, parameters(signature)))
                 i = j
         i += 1
     return out
@@ -60,11 +84,15 @@ def main():
                         failed += 1
             if f.suffix == ".py":
                 continue
-            for name, a, b in functions(lines):
+            for name, a, b, n_params in functions(lines):
                 if b - a + 1 > FUNC_LIMIT:
                     print(f"{rel}:{a}: function of {b - a + 1} lines (limit {FUNC_LIMIT}): {name}")
                     listed += 1
-    print(f"{failed} file or layout breaches, {listed} functions over {FUNC_LIMIT} lines")
+                if n_params >= PARAM_LIMIT:
+                    print(f"{rel}:{a}: function of {n_params} parameters (take a struct from {PARAM_LIMIT}): {name}")
+                    listed += 1
+    print(f"{failed} file or layout breaches, {listed} functions over {FUNC_LIMIT} lines or of "
+          f"{PARAM_LIMIT}+ parameters")
     return 1 if failed or (STRICT_FUNCTIONS and listed) else 0
 
 

@@ -1,7 +1,7 @@
 # The engine (floors 1-4 of the layout: base/, mesh/, contact/, models/, the body, the step report,
 # the world and its frame snapshot): no OpenGL, no JSON, no files, no child processes.
 add_library(sim STATIC
-  base/parallel.cpp base/simd_available.cpp
+  base/parallel.cpp base/serial_worker.cpp base/simd_available.cpp
   mesh/mesh.cpp mesh/mesher.cpp mesh/stuffing.cpp mesh/geometry.cpp mesh/embedding.cpp
   contact/spatial_hash.cpp contact/penetration.cpp contact/penalty.cpp contact/redistribute.cpp contact/probe.cpp
   contact/step_detect.cpp contact/step_response.cpp

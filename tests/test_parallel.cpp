@@ -1,6 +1,7 @@
-// sim/parallel.hpp: ThreadPool::run's split (each item once, contiguous chunks that depend only on
+// sim/base: ThreadPool::run's split (each item once, contiguous chunks that depend only on
 // n, min_items and the pool's size), its serial cut-off, many hand-offs in a row (spinning and
-// sleeping workers), and exceptions from any chunk reaching the caller.
+// sleeping workers), and exceptions from any chunk reaching the caller; SerialWorker's order, its
+// two error policies, drop() and its destructor.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "sim/base/parallel.hpp"
+#include "sim/base/serial_worker.hpp"
 
 using sim::ThreadPool;
 
@@ -149,4 +151,75 @@ TEST(ThreadPool, EveryItemOnceForAnyThreadCountAndSize) {
       }
     }
   }
+}
+
+// Jobs run in order on one thread that is not the caller's; the destructor runs what is queued,
+// then at_exit on that thread.
+TEST(SerialWorker, RunsJobsInOrderOnItsThreadAndDrainsOnDestruction) {
+  std::vector<int> order;
+  std::vector<std::thread::id> ids;
+  std::thread::id exit_id;
+  {
+    sim::SerialWorker w(2, sim::SerialWorker::AfterError::Refuse, [&] { exit_id = std::this_thread::get_id(); });
+    for (int k = 0; k < 50; ++k)
+      w.push([&, k] {
+        if (k % 7 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));  // the queue fills
+        order.push_back(k);
+        ids.push_back(std::this_thread::get_id());
+      });
+  }  // no finish(): the destructor runs the rest
+  ASSERT_EQ(order.size(), 50u);
+  for (int k = 0; k < 50; ++k) EXPECT_EQ(order[k], k);
+  for (const auto& id : ids) EXPECT_EQ(id, ids[0]);
+  EXPECT_NE(ids[0], std::this_thread::get_id());
+  EXPECT_EQ(exit_id, ids[0]);
+}
+
+// Refuse (a writer): after a failed job every push and finish rethrows it, nothing more runs.
+// ReportOnce (a service): rethrown once, then the worker goes on. Both drop the jobs behind it.
+TEST(SerialWorker, AFailedJobRefusesOrIsReportedOnceAndDropsTheJobsBehindIt) {
+  for (auto policy : {sim::SerialWorker::AfterError::Refuse, sim::SerialWorker::AfterError::ReportOnce}) {
+    const bool refuse = policy == sim::SerialWorker::AfterError::Refuse;
+    sim::SerialWorker w(8, policy);
+    std::atomic<bool> go{false};
+    std::atomic<int> ran{0};
+    w.push([&] {
+      while (!go.load()) std::this_thread::yield();  // hold the queue until both are in
+    });
+    w.push([] { throw std::runtime_error("frame 3: disk full"); });
+    w.push([&] { ++ran; });
+    go = true;
+    try {
+      w.finish();
+      ADD_FAILURE() << "finish() returned normally";
+    } catch (const std::runtime_error& e) { EXPECT_STREQ(e.what(), "frame 3: disk full"); }
+    EXPECT_EQ(ran.load(), 0);
+    if (refuse) {
+      EXPECT_THROW(w.push([&] { ++ran; }), std::runtime_error);
+      EXPECT_THROW(w.finish(), std::runtime_error);
+      EXPECT_EQ(ran.load(), 0);
+    } else {
+      EXPECT_NO_THROW(w.finish());
+      w.push([&] { ++ran; });
+      w.finish();
+      EXPECT_EQ(ran.load(), 1);
+    }
+  }
+}
+
+TEST(SerialWorker, DropDiscardsTheJobsNotYetStarted) {
+  std::atomic<bool> go{false}, started{false};
+  std::atomic<int> ran{0};
+  sim::SerialWorker w(8);
+  w.push([&] {
+    started = true;
+    while (!go.load()) std::this_thread::yield();
+    ++ran;
+  });
+  for (int k = 0; k < 5; ++k) w.push([&] { ++ran; });
+  while (!started.load()) std::this_thread::yield();
+  w.drop();
+  go = true;
+  w.finish();
+  EXPECT_EQ(ran.load(), 1);  // the running job ends; the five queued behind it never run
 }

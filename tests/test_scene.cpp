@@ -265,7 +265,7 @@ TEST(Scene, ShippedScenesLoadWithTheirDocumentedSizes) {
 TEST(Scene, SelfCollisionIsAPairOrAnEffect) {
   json doc = full_scene();  // effects.self_collision = true
   Scene s = parse_scene(doc, "t.json", ".");
-  auto tp = tested_pairs(s);
+  auto tp = build_world(s).tested_pairs();
   EXPECT_EQ(s.pairs.size(), 3u);
   ASSERT_EQ(tp.size(), 5u);
   EXPECT_EQ(tp[3], std::make_pair(0, 0));
@@ -274,9 +274,9 @@ TEST(Scene, SelfCollisionIsAPairOrAnEffect) {
   doc["simulation"]["effects"]["self_collision"] = false;
   doc["simulation"]["pairs"].push_back(json::array({"bump", "bump"}));
   s = parse_scene(doc, "t.json", ".");
-  tp = tested_pairs(s);
+  World w = build_world(s);
+  tp = w.tested_pairs();
   ASSERT_EQ(tp.size(), 4u);
   EXPECT_EQ(tp[3], std::make_pair(1, 1));
-  World w = build_world(s);
   EXPECT_NO_THROW(w.step());
 }

@@ -149,7 +149,11 @@ VtkSeries::VtkSeries(std::string dir, const sim::Scene& scene) : dir_(std::move(
   pvd_ = (fs::path(dir_) / "series.pvd").string();
 }
 
-void VtkSeries::write_frame(int frame, const sim::FrameSnapshot& snap) {
+void VtkSeries::write_frame(int frame, sim::FrameSnapshot snap) {
+  worker_.push([this, frame, snap = std::move(snap)] { write_now(frame, snap); });
+}
+
+void VtkSeries::write_now(int frame, const sim::FrameSnapshot& snap) {
   char num[16];
   std::snprintf(num, sizeof num, "%05d", frame);
   char ts[32];

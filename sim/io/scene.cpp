@@ -224,15 +224,4 @@ World build_world(const Scene& s, std::optional<Method> method) {
   return w;
 }
 
-std::vector<std::pair<int, int>> tested_pairs(const Scene& s) {
-  auto out = s.pairs;
-  if (s.world.effects.self_collision)
-    for (int i = 0; i < static_cast<int>(s.bodies.size()); ++i) {
-      const auto& f = s.bodies[i].fixed;
-      const bool all_fixed = !f.empty() && std::all_of(f.begin(), f.end(), [](uint8_t x) { return x != 0; });
-      if (!all_fixed && std::find(out.begin(), out.end(), std::make_pair(i, i)) == out.end()) out.emplace_back(i, i);
-    }
-  return out;
-}
-
 }  // namespace sim

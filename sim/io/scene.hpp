@@ -64,10 +64,6 @@ std::string hash_hex(uint64_t h);  // 16 hex digits
 Scene parse_scene_text(const std::string& text, const std::string& path,
                        const std::vector<std::string>& overrides = {});
 
-// The pairs a world of this scene tests: the declared ones, plus [i, i] for every body not
-// wholly fixed when effects.self_collision is on.
-std::vector<std::pair<int, int>> tested_pairs(const Scene& s);
-
 // Caps every procedural mesh of later parses at max_tets (on top of the scene's own `max_tets`):
 // an embedding application's or the fuzz target's bound on memory. Default 20 000 000.
 void set_procedural_mesh_limit(long long max_tets);

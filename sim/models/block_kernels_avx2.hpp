@@ -6,6 +6,7 @@
 
 #include "sim/base/simd.hpp"
 #include "sim/base/types.hpp"
+#include "sim/models/block_kernels_scalar.hpp"  // ScaledGrad
 
 namespace sim {
 
@@ -50,12 +51,14 @@ struct AvxBlocks {
     std::memcpy(b + 4, &b1, sizeof(V));
     b[8] += e8 + d;
   }
-  static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
+  static SIM_INLINE void add_block(Mat3& B, const ScaledGrad& a, const Vec3& gb, double d) {
+    const Vec3 &la = a.l, &ma = a.m;
     add_entries(B, k0(la) * c0(gb) + k0(gb) * c0(ma), k1(la) * c1(gb) + k1(gb) * c1(ma), la[2] * gb[2] + gb[2] * ma[2],
                 d);
   }
-  static SIM_INLINE void update_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& lo, const Vec3& mo,
-                                      const Vec3& gb, const Vec3& ob, double d) {
+  static SIM_INLINE void update_block(Mat3& B, const ScaledGrad& a, const ScaledGrad& a_old, const Vec3& gb,
+                                      const Vec3& ob, double d) {
+    const Vec3 &la = a.l, &ma = a.m, &lo = a_old.l, &mo = a_old.m;
     add_entries(B, (k0(la) * c0(gb) - k0(lo) * c0(ob)) + (k0(gb) * c0(ma) - k0(ob) * c0(mo)),
                 (k1(la) * c1(gb) - k1(lo) * c1(ob)) + (k1(gb) * c1(ma) - k1(ob) * c1(mo)),
                 (la[2] * gb[2] - lo[2] * ob[2]) + (gb[2] * ma[2] - ob[2] * mo[2]), d);

@@ -9,6 +9,11 @@
 
 namespace sim {
 
+// Corner a's rotated gradient scaled for the assembly: l = Vλ·g_a, m = Vμ·g_a.
+struct ScaledGrad {
+  Vec3 l, m;
+};
+
 // The solve's 3×3 block products (a block column-major, as Mat3 stores it; vectors as 3 doubles):
 // t = B·x entry by entry as (B(i,0)·x0 + B(i,1)·x1) + B(i,2)·x2, then acc + t or acc − t. Scalar
 // code (three entries) and AVX2 code (rows 0–2 in the lanes 0–2 of one register, lane 3 zero) do
@@ -29,7 +34,8 @@ struct ScalarBlocks {
   static SIM_INLINE void sub(V& a, const V& t) { a[0] -= t[0], a[1] -= t[1], a[2] -= t[2]; }
   // The assembly's block updates (a tet corner pair's R·K·Rᵀ block, scaled): per entry (k, c),
   // B(k, c) += e + (k == c ? d : nothing), e = la_k gb_c + gb_k ma_c (add_block) or
-  // (la_k gb_c − lo_k ob_c) + (gb_k ma_c − ob_k mo_c) (update_block: new minus old in one pass).
+  // (la_k gb_c − lo_k ob_c) + (gb_k ma_c − ob_k mo_c) (update_block: new minus old in one pass),
+  // (la, ma) the corner's ScaledGrad, (lo, mo) the one the block was built with.
   template <class E>
   static SIM_INLINE void add_entries(Mat3& B, E&& e, double d) {
     for (int c = 0; c < 3; ++c)
@@ -39,12 +45,14 @@ struct ScalarBlocks {
         B(k, c) += v;
       }
   }
-  static SIM_INLINE void add_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& gb, double d) {
+  static SIM_INLINE void add_block(Mat3& B, const ScaledGrad& a, const Vec3& gb, double d) {
+    const Vec3 &la = a.l, &ma = a.m;
     add_entries(
         B, [&](int k, int c) { return la[k] * gb[c] + gb[k] * ma[c]; }, d);
   }
-  static SIM_INLINE void update_block(Mat3& B, const Vec3& la, const Vec3& ma, const Vec3& lo, const Vec3& mo,
-                                      const Vec3& gb, const Vec3& ob, double d) {
+  static SIM_INLINE void update_block(Mat3& B, const ScaledGrad& a, const ScaledGrad& a_old, const Vec3& gb,
+                                      const Vec3& ob, double d) {
+    const Vec3 &la = a.l, &ma = a.m, &lo = a_old.l, &mo = a_old.m;
     add_entries(
         B, [&](int k, int c) { return (la[k] * gb[c] - lo[k] * ob[c]) + (gb[k] * ma[c] - ob[k] * mo[c]); }, d);
   }

@@ -122,18 +122,18 @@ SIM_INLINE void CorotationalFEM::assemble_rows(int i0, int i1, double h, double 
       // gradients: added (afresh), or changed from the gradients they were built with (G_old_).
       const double V = rd_.volume[t] * cK;
       const std::array<Vec3, 4>& g = G_[t];
-      const Vec3 lga = (V * lambda_) * g[a], mga = (V * mu_) * g[a];
+      const ScaledGrad ga{(V * lambda_) * g[a], (V * mu_) * g[a]};
       const size_t base = static_cast<size_t>(m) * 4;
       const unsigned up = upper_[m];
       if (afresh) {
         for (int b = 0; b < 4; ++b)
-          if (up >> b & 1u) B::add_block(A_.blocks[slot_[base + b]], lga, mga, g[b], mga.dot(g[b]));
+          if (up >> b & 1u) B::add_block(A_.blocks[slot_[base + b]], ga, g[b], ga.m.dot(g[b]));
       } else {
         const std::array<Vec3, 4>& o = G_old_[t];
-        const Vec3 loa = (V * lambda_) * o[a], moa = (V * mu_) * o[a];
+        const ScaledGrad oa{(V * lambda_) * o[a], (V * mu_) * o[a]};
         for (int b = 0; b < 4; ++b)
           if (up >> b & 1u)
-            B::update_block(A_.blocks[slot_[base + b]], lga, mga, loa, moa, g[b], o[b], mga.dot(g[b]) - moa.dot(o[b]));
+            B::update_block(A_.blocks[slot_[base + b]], ga, oa, g[b], o[b], ga.m.dot(g[b]) - oa.m.dot(o[b]));
       }
     }
     if (afresh) A_.blocks[A_.diag[r]].diagonal().array() += M[i] * (1.0 + h * alpha_);

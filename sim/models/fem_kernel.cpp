@@ -7,18 +7,27 @@ namespace {
 
 using namespace rotation_lanes;
 
-// One tet per lane: x_k (k = 0..3, each 3 coordinates), Dm⁻¹ (column-major, as Eigen stores it:
-// dmi[r + 3c] = Dm⁻¹(r, c)), volume → F, q, R, PV.
+// One tet per lane. In: x_k (k = 0..3, each 3 coordinates), Dm⁻¹ (column-major, as Eigen stores
+// it: dmi[r + 3c] = Dm⁻¹(r, c)), the volume, q (w, x, y, z) the warm start. Out: q, R and PV
+// (row-major).
+template <class T>
+struct TetLanes {
+  T x[4][3], dmi[9], vol, q[4], R[9], PV[9];
+};
+
 template <class T, class M>
-SIM_INLINE void tet_kernel(const T (*xv)[3], const T* dmi, const T& vol, double mu, double lambda, int max_iter,
-                           double tol, const M& active, T* q, T* R, T* PV) {
+SIM_INLINE void tet_kernel(const TetKernel& kern, const M& active, TetLanes<T>& L) {
+  const auto& xv = L.x;
+  const T *dmi = L.dmi, &vol = L.vol;
+  T *q = L.q, *R = L.R, *PV = L.PV;
+  const double mu = kern.mu, lambda = kern.lambda;
   T ds[9], F[9];  // Ds (row-major: ds[3i+k] = (x_{k+1} − x_0)_i), F = Ds·Dm⁻¹
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) ds[3 * i + k] = xv[k + 1][i] - xv[0][i];
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       F[3 * i + j] = ds[3 * i] * dmi[3 * j] + ds[3 * i + 1] * dmi[1 + 3 * j] + ds[3 * i + 2] * dmi[2 + 3 * j];
-  rotation_iterate(F, q, active, max_iter, tol);
+  rotation_iterate(F, q, active, kern.max_iter, kern.tol);
   quat_matrix(q, R);
   T S[9];
   rt_times(R, F, S);
@@ -36,13 +45,16 @@ SIM_INLINE void tet_kernel(const T (*xv)[3], const T* dmi, const T& vol, double 
 }
 
 void corotate_one(const TetKernel& k, int t, Eigen::Quaterniond& q, Mat3* R, Mat3& PV) {
-  double xv[4][3], qq[4] = {q.w(), q.x(), q.y(), q.z()}, r[9], pv[9];
+  TetLanes<double> L;
   for (int c = 0; c < 4; ++c)
-    for (int i = 0; i < 3; ++i) xv[c][i] = k.x(k.T(t, c), i);
-  tet_kernel<double, bool>(xv, k.Dm_inv[t].data(), k.volume[t], k.mu, k.lambda, k.max_iter, k.tol, true, qq, r, pv);
-  q = Eigen::Quaterniond(qq[0], qq[1], qq[2], qq[3]);
-  if (R) store(r, *R);
-  store(pv, PV);
+    for (int i = 0; i < 3; ++i) L.x[c][i] = k.x(k.T(t, c), i);
+  for (int e = 0; e < 9; ++e) L.dmi[e] = k.Dm_inv[t].data()[e];
+  L.vol = k.volume[t];
+  L.q[0] = q.w(), L.q[1] = q.x(), L.q[2] = q.y(), L.q[3] = q.z();
+  tet_kernel<double, bool>(k, true, L);
+  q = Eigen::Quaterniond(L.q[0], L.q[1], L.q[2], L.q[3]);
+  if (R) store(L.R, *R);
+  store(L.PV, PV);
 }
 
 // The four lanes of a, b, c, d transposed in registers: a = (a0, b0, c0, d0), b = (a1, …), … .
@@ -75,7 +87,7 @@ SIM_AVX2 void store9(const d4* v, double* const p[4]) {
 
 // Tets t .. t+3.
 SIM_AVX2_FN void corotate_four(const TetKernel& k, int t, Eigen::Quaterniond* q, Mat3* R, Mat3* PV) {
-  d4 xv[4][3], dmi[9], qq[4], r[9], pv[9];
+  TetLanes<d4> L;
   // Corner c's vertex of each tet: (x, y) as one 16-byte load, z alone; (x, y) pairs 0|2 and 1|3
   // in one register each, then unpacked into x and y (no read past a vertex's 3 coordinates).
   const double* xd = k.x.data();
@@ -84,27 +96,27 @@ SIM_AVX2_FN void corotate_four(const TetKernel& k, int t, Eigen::Quaterniond* q,
     for (int l = 0; l < 4; ++l) p[l] = xd + 3 * static_cast<ptrdiff_t>(k.T(t + l, c));
     const __m256d a02 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p[0])), _mm_loadu_pd(p[2]), 1);
     const __m256d a13 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p[1])), _mm_loadu_pd(p[3]), 1);
-    xv[c][0] = _mm256_unpacklo_pd(a02, a13);
-    xv[c][1] = _mm256_unpackhi_pd(a02, a13);
-    xv[c][2] = d4{p[0][2], p[1][2], p[2][2], p[3][2]};
+    L.x[c][0] = _mm256_unpacklo_pd(a02, a13);
+    L.x[c][1] = _mm256_unpackhi_pd(a02, a13);
+    L.x[c][2] = d4{p[0][2], p[1][2], p[2][2], p[3][2]};
   }
   {
     const double* p[4];
     for (int l = 0; l < 4; ++l) p[l] = k.Dm_inv[t + l].data();
-    load9(p, dmi);
+    load9(p, L.dmi);
   }
-  const d4 vol = _mm256_loadu_pd(k.volume.data() + t);
+  L.vol = _mm256_loadu_pd(k.volume.data() + t);
   // Eigen's quaternion coefficients are (x, y, z, w).
-  for (int l = 0; l < 4; ++l) qq[l] = _mm256_loadu_pd(q[t + l].coeffs().data());
-  transpose4(qq[0], qq[1], qq[2], qq[3]);  // now x, y, z, w
+  for (int l = 0; l < 4; ++l) L.q[l] = _mm256_loadu_pd(q[t + l].coeffs().data());
+  transpose4(L.q[0], L.q[1], L.q[2], L.q[3]);  // now x, y, z, w
   {
-    const d4 w = qq[3];
-    qq[3] = qq[2], qq[2] = qq[1], qq[1] = qq[0], qq[0] = w;  // the kernel's (w, x, y, z)
+    const d4 w = L.q[3];
+    L.q[3] = L.q[2], L.q[2] = L.q[1], L.q[1] = L.q[0], L.q[0] = w;  // the kernel's (w, x, y, z)
   }
   const m4 all = d4{} == d4{};
-  tet_kernel<d4, m4>(xv, dmi, vol, k.mu, k.lambda, k.max_iter, k.tol, all, qq, r, pv);
+  tet_kernel<d4, m4>(k, all, L);
   {
-    d4 x = qq[1], y = qq[2], z = qq[3], w = qq[0];
+    d4 x = L.q[1], y = L.q[2], z = L.q[3], w = L.q[0];
     transpose4(x, y, z, w);
     _mm256_storeu_pd(q[t].coeffs().data(), x), _mm256_storeu_pd(q[t + 1].coeffs().data(), y);
     _mm256_storeu_pd(q[t + 2].coeffs().data(), z), _mm256_storeu_pd(q[t + 3].coeffs().data(), w);
@@ -112,7 +124,7 @@ SIM_AVX2_FN void corotate_four(const TetKernel& k, int t, Eigen::Quaterniond* q,
   // The kernel's R and PV are row-major, Mat3 column-major: the element order (r, c) → r + 3c.
   d4 cm[9];
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) cm[i + 3 * j] = pv[3 * i + j];
+    for (int j = 0; j < 3; ++j) cm[i + 3 * j] = L.PV[3 * i + j];
   {
     double* p[4];
     for (int l = 0; l < 4; ++l) p[l] = PV[t + l].data();
@@ -120,7 +132,7 @@ SIM_AVX2_FN void corotate_four(const TetKernel& k, int t, Eigen::Quaterniond* q,
   }
   if (R) {
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) cm[i + 3 * j] = r[3 * i + j];
+      for (int j = 0; j < 3; ++j) cm[i + 3 * j] = L.R[3 * i + j];
     double* p[4];
     for (int l = 0; l < 4; ++l) p[l] = R[t + l].data();
     store9(cm, p);

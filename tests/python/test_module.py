@@ -127,6 +127,14 @@ def test_run_does_what_the_cli_run_does(tmp_path):
     sc.run(scene, out=str(tmp_path / "dt"), frames=1, images=True)
     assert (tmp_path / "dt" / "frame_00000.png").is_file()
     assert run_json(tmp_path / "dt")["overrides"][0] == "/simulation/dt=0.0005"
+    # Keywords only, each checked: a misspelt one or a wrong type raises before anything is written.
+    with pytest.raises(TypeError, match="unexpected keyword argument 'frame'"):
+        sc.run(FIG6, out=str(tmp_path / "typo"), frame=3)
+    with pytest.raises(TypeError, match="run\\(\\): frames: unexpected type str"):
+        sc.run(FIG6, out=str(tmp_path / "type"), frames="3")
+    with pytest.raises(TypeError):
+        sc.run(FIG6, str(tmp_path / "pos"), 3)
+    assert not (tmp_path / "typo").exists() and not (tmp_path / "type").exists()
 
 
 def test_run_writes_the_clis_contact_sheet(tmp_path):

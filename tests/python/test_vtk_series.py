@@ -67,3 +67,18 @@ def test_the_series_is_the_run_frame_by_frame(tmp_path):
                                           world.vertices(b) - world.rest_vertices(b))
             contact_frames += world.colliding(b).size > 0
     assert contact_frames >= 3
+
+
+def test_a_frame_that_cannot_be_written_fails_the_run_and_leaves_a_readable_series(tmp_path):
+    # The files are written off the stepping thread: an error there must still reach the run.
+    vtk_dir = tmp_path / "vtk"
+    (vtk_dir / "kidney_00003.vtu").mkdir(parents=True)  # frame 3's file name taken by a folder
+    p = subprocess.run([CLI, "run", str(FIG6), "--no-images", "-q", "--frames", "8", "--vtk", str(vtk_dir),
+                        "--out", str(tmp_path / "run")], capture_output=True, text=True)
+    assert p.returncode == 1, p.stderr
+    assert "output: " in p.stderr and "kidney_00003.vtu" in p.stderr, p.stderr
+    root = ET.parse(vtk_dir / "series.pvd").getroot()  # the frames before it, each one complete
+    stamps = sorted({float(d.get("timestep")) for d in root.iter("DataSet")})
+    assert len(stamps) == 3
+    for d in root.iter("DataSet"):
+        read(vtk_dir / d.get("file"))
