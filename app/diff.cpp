@@ -162,11 +162,11 @@ bool compare_csv(const std::string& a, const std::string& b, const DiffCliOption
 }
 
 // --- run.json ---------------------------------------------------------------------------------
-// What two runs may differ in without differing: wall times, where and by what they were made
+// What two runs may differ in without differing: wall and step times, where and by what they were made
 // (the overrides too: their effect is in scene_document, which is compared).
 const std::set<std::string> kVolatile = {
     "wall_ms", "scene",        "scene_dir", "overrides", "backend",  "resumed_from_frame",
-    "version", "command_line", "machine",   "date",      "haptic_ms"};
+    "version", "command_line", "machine",   "date",      "haptic_ms", "step_ms"};
 
 void compare_json(const json& a, const json& b, const std::string& ptr, const DiffCliOptions& o,
                   std::vector<std::string>& out) {

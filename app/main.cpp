@@ -153,6 +153,9 @@ struct Cli {
                   "decoupled haptic loop: the probe's feedback force at this rate (Hz) in forces.csv, against the "
                   "latest deformation; the deformation keeps the scene's dt (per-step rows in forces_steps.csv)")
       ->check(CLI::Range(1.0, 1e6));
+  run->add_flag("--realtime", ro.realtime,
+                "pace the run to the wall clock: each step starts when it is due (haptic ticks too); a late step is "
+                "said at once, counted in run.json's step_ms, and the HUD shows the real-time factor");
   compare = app.add_subcommand("compare", "Simulate a scene with several methods, side by side");
   add_run_opts(compare);
   compare->add_option("--methods", methods, "comma-separated methods")->capture_default_str();

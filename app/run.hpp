@@ -57,6 +57,14 @@ class Run {
   // One time step of every method still running (and, in haptic mode, its ticks up to the step's end).
   void step_all();
 
+  // --realtime: sleeps until simulated time t is due on the wall clock (the first call sets t's origin).
+  void pace_until(double t);
+  // The step just taken: its wall time into the track's step_times.csv and counts; with --realtime,
+  // a step that ended after it was due is said (at most once a second).
+  void note_step_time(Track& tr);
+  // The HUD's wall-clock line: the real-time factor so far and the late steps.
+  std::string realtime_line(const Track& tr) const;
+
   // The frame's snapshots (one per track, shared by the VTK series, the contact sheet and the
   // render job) and its render job; a replayed frame (--resume) only fixes the camera.
   void draw_frame(int f, bool replay);
@@ -111,6 +119,9 @@ class Run {
   std::vector<int> sheet_frames;
   std::optional<Progress> progress;
   sim::Clock::time_point t_start;
+  std::optional<sim::Clock::time_point> rt_start;  // --realtime: the wall time simulated time rt_t0 was due
+  double rt_t0 = 0;
+  sim::Clock::time_point last_late_note{};
   double render_ms = 0, encode_ms = 0, total_ms = 0;
   int frames_done = 0, steps_done = 0;
   std::string error;

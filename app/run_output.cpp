@@ -6,6 +6,7 @@
 #include "app/run.hpp"
 #include "app/version.hpp"
 #include "app/writers/step_report.hpp"
+#include "app/writers/step_times.hpp"
 #include "sim/io/atomic_file.hpp"
 #include "sim/io/read_file.hpp"
 
@@ -186,6 +187,11 @@ json Run::method_record(const Track& track) {
   const Continuity c = force_continuity(track.f);
   const std::string csv_name = opt.compare ? "forces_" + track.name + ".csv" : "forces.csv";
   sim::write_file_atomic((out / csv_name).string(), track.csv.str());
+  const std::string times_name = opt.compare ? "step_times_" + track.name + ".csv" : "step_times.csv";
+  sim::write_file_atomic((out / times_name).string(), step_times_header() + track.times_csv);
+  json step_ms = step_ms_json(analysis::step_time_stats(track.step_ms, dt * 1e3));
+  step_ms["csv"] = times_name;
+  if (opt.realtime) step_ms["realtime"] = {{"late_steps", track.late}, {"max_behind_ms", track.max_behind_ms}};
   json hj = nullptr;
   if (haptic) {
     const std::string steps_name = opt.compare ? "forces_steps_" + track.name + ".csv" : "forces_steps.csv";
@@ -208,6 +214,7 @@ json Run::method_record(const Track& track) {
        {"steps", track.world.steps()},
        {"sim_time_s", track.world.time()},
        {"wall_ms", times_json(track.ms, render_ms / tracks.size(), encode_ms / tracks.size(), track.ms.total())},
+       {"step_ms", step_ms},
        {"max_residual_penetration_m", track.last_depth},
        {"max_penetration_m", track.max_depth},
        {"force_conservation_error", track.summary.conservation_error},
@@ -287,6 +294,7 @@ json Run::run_record(const json& methods) {
   if (!error.empty()) j["error"] = error;
   if (opt.compare || tracks.size() > 1) j["methods"] = methods;
   if (haptic) j["haptic"] = methods[0]["haptic"];
+  j["step_ms"] = methods[0]["step_ms"];  // the first method's (each method's in "methods")
   return j;
 }
 

@@ -13,6 +13,9 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <thread>
+
+#include "app/writers/step_times.hpp"
 
 
 namespace app {
@@ -40,6 +43,9 @@ int Run::execute() {
   if (opt.resume && !opt.vtk.empty()) throw sim::InputError("--vtk: not with --resume (run again without --resume)");
   if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
   if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
+  if (opt.realtime && (opt.resume || opt.methods.size() > 1 || opt.haptic_rate > 0))
+    throw sim::InputError("--realtime: one method, without --resume or --haptic-rate (the haptic loop paced on a "
+                          "thread of its own is not built yet)");
   sheet_frames = choose_sheet_frames();  // bad input: before anything is written
   prepare_output();
   start_tracks();
@@ -134,7 +140,9 @@ void Run::step_all() {
                       hs.force.z(), hs.force.norm(), hs.n_contacts, hs.max_depth, tr->world.time());
         tr->csv << hl;
       }
+      if (opt.realtime) pace_until(tr->world.time());  // each step starts when it is due
       tr->last = tr->world.step();
+      note_step_time(*tr);
     } catch (const sim::NumericalError& e) {
       tr->failed = e.what();
       if (!opt.compare) throw;  // the run fails, and says so once
@@ -160,6 +168,42 @@ void Run::step_all() {
     if (!csv_bodies.empty()) tr->pair_f.push_back(tr->nets[0]);
     tr->history.push(tr->fmag.back());
   }
+}
+
+void Run::pace_until(double t) {
+  if (!rt_start) {
+    rt_start = Clock::now();
+    rt_t0 = t;
+  }
+  std::this_thread::sleep_until(*rt_start + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(t - rt_t0)));
+}
+
+void Run::note_step_time(Track& tr) {
+  const sim::StepReport& r = tr.last;
+  const double deadline = dt * 1e3;
+  double behind = 0;
+  if (rt_start) {  // --realtime: how far this step ended after it was due
+    behind = std::max(0.0, ms_between(*rt_start) - (r.t - rt_t0) * 1e3);
+    if (behind > 0 && !opt.quiet && ms_between(last_late_note) > 1000) {  // said at once, at most once a second
+      progress->abort_line();
+      std::fprintf(stderr, "softcontact: realtime: step %d (t = %.3f s) ended %.2f ms late; %lld late so far\n",
+                   r.step, r.t, behind, tr.late + 1);
+      last_late_note = Clock::now();
+    }
+  }
+  tr.late += rt_start ? behind > 0 : r.wall_ms > deadline;
+  tr.max_behind_ms = std::max(tr.max_behind_ms, behind);
+  tr.step_ms.push_back(r.wall_ms);
+  append_step_times(tr.times_csv, r, deadline, behind);
+}
+
+std::string Run::realtime_line(const Track& tr) const {
+  const double wall = ms_between(*rt_start), sim_ms = (tr.world.time() - rt_t0) * 1e3;
+  char s[96];
+  std::snprintf(s, sizeof s, "real time x%.2f   late %lld of %zu steps", wall > 0 ? sim_ms / wall : 1.0, tr.late,
+                tr.step_ms.size());
+  return s;
 }
 
 void Run::draw_frame(int f, bool replay) {
@@ -190,6 +234,7 @@ void Run::draw_frame(int f, bool replay) {
         if (opt.compare)
           panels[i].label = tracks[i]->failed.empty() ? tracks[i]->name : tracks[i]->name + " (diverged, stopped)";
         panels[i].hud = tracks[i]->history.hud(scene.name, tracks[i]->name);
+        if (rt_start) panels[i].hud.timing = realtime_line(*tracks[i]);
       }
       // render_ms is written by the render thread only, and read after its finish().
       renderer->post([snaps = std::move(snaps), panels = std::move(panels),

@@ -28,6 +28,7 @@ struct RunOptions {
   bool resume = false;  // continue the interrupted run in `out` from its last complete frame
   int threads_hint = 0;
   double haptic_rate = 0;              // Hz; > 0: the decoupled haptic loop (forces.csv at this rate)
+  bool realtime = false;  // pace the steps (and haptic ticks) to the wall clock; say when one is late
   std::string command_line;            // as typed, for run.json
   std::vector<std::string> overrides;  // every override applied to the scene file, in order
 };

@@ -20,6 +20,7 @@ py::dict times_dict(const sim::StageTimes& s) {
   SOFTCONTACT_STAGE_TIMES(SOFTCONTACT_PY_TIME)
 #undef SOFTCONTACT_PY_TIME
   d["total"] = s.total();
+  d["rotate"] = s.model.rotate, d["assemble"] = s.model.assemble, d["solve"] = s.model.solve;  // integrate's phases
   return d;
 }
 
@@ -31,6 +32,7 @@ py::dict report_dict(const sim::StepReport& rep) {
   SOFTCONTACT_STEP_FIELDS(SOFTCONTACT_PY_FIELD)
 #undef SOFTCONTACT_PY_FIELD
   d["ms"] = times_dict(rep.ms);
+  d["wall_ms"] = rep.wall_ms;  // the step's wall time; its deadline in real time is dt
   return d;
 }
 

@@ -90,6 +90,7 @@ void build_hud(const std::vector<Panel>& panels, const RenderOptions& o, int col
       if (!p.hud.method.empty() && !(compact && p.label == p.hud.method))
         ImGui::Text("method  %s", p.hud.method.c_str());
       ImGui::Text("t = %.3f s   step %d", f.t, f.step);
+      if (!p.hud.timing.empty()) ImGui::Text("%s", p.hud.timing.c_str());
       // The legend: each set's swatch in the colour it is drawn with, and its size this step.
       legend_item(o.colliding_color, "colliding", f.n_colliding, true);
       legend_item(o.border_color, "border", f.n_border, o.show_border);

@@ -37,6 +37,7 @@ struct HudInfo {
   std::vector<float> force_history;  // |F| of the probe over the last seconds (N)
   double history_seconds = 0;
   double history_filled = 1;  // the share of the window the history covers so far (it ends at "now")
+  std::string timing;         // a line of wall-clock figures (run --realtime), drawn when set
 };
 
 struct Panel {

@@ -48,6 +48,7 @@ struct StepReport {
   SOFTCONTACT_STEP_FIELDS(SOFTCONTACT_REPORT_MEMBER)
 #undef SOFTCONTACT_REPORT_MEMBER
   StageTimes ms;
+  double wall_ms = 0;  // the whole step's wall time, ms (stages, probe, bookkeeping): its deadline is Δt
 };
 
 // The field names in list order (what forces.csv's header and run.json's summary carry).

@@ -74,6 +74,7 @@ ContactInputs World::contact_inputs(const Vec3& v_probe) const {
 // gives each a penalty force from the momentum it must lose, stages 3 and 4 spread those forces
 // over the body, and the models step under them.
 StepReport World::step() {
+  const auto t_begin = Clock::now();
   StepReport rep;
   const Vec3 v_probe = advance_probe(rep);  // the probe to its position at t + Δt
   const ContactInputs in = contact_inputs(v_probe);
@@ -88,6 +89,7 @@ StepReport World::step() {
   rep.t = t_;
   rep.step = step_;
   if (!rep.probe_force.allFinite()) throw NumericalError("non-finite probe feedback force");
+  rep.wall_ms = ms_between(t_begin);
   return rep;
 }
 

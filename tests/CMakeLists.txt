@@ -22,7 +22,8 @@ if(TARGET render)
 endif()
 
 # The CLI end to end: run each shipped scene for a few frames, bad input, diff.
-add_executable(cli_tests test_main.cpp test_cli.cpp test_cli_diff.cpp test_cli_provenance.cpp test_cli_resume.cpp)
+add_executable(cli_tests test_main.cpp test_cli.cpp test_cli_diff.cpp test_cli_provenance.cpp test_cli_resume.cpp
+  test_cli_step_times.cpp)
 target_link_libraries(cli_tests PRIVATE sim_io GTest::gtest softcontact_warnings)
 target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cli_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

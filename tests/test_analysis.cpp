@@ -49,6 +49,27 @@ TEST(Validation, MedianAndForceContinuityByHand) {
   EXPECT_EQ(force_continuity(std::vector<Vec3>{Vec3(1, 0, 0)}).rms_jump, 0.0);
 }
 
+// Nearest-rank percentiles of 1000 steps of 1..1000 ms against a 990 ms deadline, by hand.
+TEST(Validation, StepTimeStatsByHand) {
+  std::vector<double> ms;
+  for (int k = 1000; k >= 1; --k) ms.push_back(k);  // any order
+  const analysis::StepTimeStats s = analysis::step_time_stats(ms, 990);
+  EXPECT_EQ(s.steps, 1000);
+  EXPECT_EQ(s.p50, 500);
+  EXPECT_EQ(s.p90, 900);
+  EXPECT_EQ(s.p99, 990);
+  EXPECT_EQ(s.p999, 999);
+  EXPECT_EQ(s.max, 1000);
+  EXPECT_DOUBLE_EQ(s.mean, 500.5);
+  EXPECT_EQ(s.over_deadline, 10);  // 991..1000
+  EXPECT_DOUBLE_EQ(s.realtime_factor, 990.0 / 500.5);
+  const analysis::StepTimeStats one = analysis::step_time_stats({2.5}, 1);
+  EXPECT_EQ(one.p50, 2.5);
+  EXPECT_EQ(one.p999, 2.5);
+  EXPECT_EQ(one.over_deadline, 1);
+  EXPECT_EQ(analysis::step_time_stats({}, 1).steps, 0);
+}
+
 TEST(Validation, ParetoFront) {
   //                 cost: 1    2    3    4     5
   const std::vector<double> c{1, 2, 3, 4, 5}, e{0.5, 0.6, 0.2, 0.2, NAN};

@@ -68,4 +68,26 @@ Continuity force_continuity(const std::vector<Vec3>& f) {
   return c;
 }
 
+StepTimeStats step_time_stats(std::vector<double> ms, double deadline_ms) {
+  StepTimeStats st;
+  st.deadline_ms = deadline_ms;
+  st.steps = static_cast<long long>(ms.size());
+  if (ms.empty()) return st;
+  double sum = 0;
+  for (double v : ms) {
+    sum += v;
+    st.over_deadline += v > deadline_ms;
+  }
+  std::sort(ms.begin(), ms.end());
+  const size_t n = ms.size();
+  auto rank = [&](double q) {  // the nearest rank: the smallest value with at least q of the steps at or below it
+    const size_t r = static_cast<size_t>(std::ceil(q * static_cast<double>(n)));
+    return ms[std::min(n, std::max<size_t>(r, 1)) - 1];
+  };
+  st.p50 = rank(0.5), st.p90 = rank(0.9), st.p99 = rank(0.99), st.p999 = rank(0.999), st.max = ms.back();
+  st.mean = sum / static_cast<double>(n);
+  st.realtime_factor = sum > 0 ? deadline_ms * static_cast<double>(n) / sum : 0;
+  return st;
+}
+
 }  // namespace analysis

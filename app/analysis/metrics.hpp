@@ -1,5 +1,5 @@
-// Metrics over simulated signals: the study's force error and Pareto front, medians, and the
-// force-continuity statistics of a feedback force.
+// Metrics over simulated signals: the study's force error and Pareto front, medians, the
+// force-continuity statistics of a feedback force, and the distribution of step wall times.
 #pragma once
 #include <vector>
 
@@ -28,5 +28,16 @@ struct Continuity {
   int samples = 0;
 };
 Continuity force_continuity(const std::vector<Vec3>& f);
+
+// Step wall times against the deadline each step has in real time (its Δt): percentiles by the
+// nearest rank (p999 the 99.9th), the max, and how many steps took longer than the deadline. Real
+// time at this Δt means over_deadline == 0 (a haptic trainer: every step before the next is due).
+struct StepTimeStats {
+  double p50 = 0, p90 = 0, p99 = 0, p999 = 0, max = 0, mean = 0;
+  long long steps = 0, over_deadline = 0;
+  double deadline_ms = 0;
+  double realtime_factor = 0;  // simulated time / wall time of the steps (1: as fast as real time)
+};
+StepTimeStats step_time_stats(std::vector<double> ms, double deadline_ms);
 
 }  // namespace analysis

@@ -1,6 +1,7 @@
 #include "sim/base/parallel.hpp"
 
 #include <algorithm>
+#include <chrono>
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
 #define SIM_PAUSE() _mm_pause()
@@ -11,21 +12,56 @@
 namespace sim {
 
 namespace {
-constexpr int kSpins = 4000;  // ~tens of microseconds of polling before a worker sleeps
-}
+constexpr int kSpins = 4000;       // ~tens of microseconds of polling before a worker sleeps
+constexpr int kCallerSpins = 256;  // the caller's polling for claimed chunks before it yields its core
+constexpr unsigned long long kMask = (1ull << 12) - 1;
+constexpr long long kSerialBase = 1024, kSerialMax = 1 << 20;  // runs taken serially after two strikes
+using PoolClock = std::chrono::steady_clock;
+}  // namespace
 
 ThreadPool::ThreadPool(int threads) {
-  for (int i = 1; i < std::max(1, threads); ++i) workers_.emplace_back([this, i] { work(i); });
+  for (int i = 1; i < std::max(1, threads); ++i) workers_.emplace_back([this] { work(); });
 }
 
 ThreadPool::~ThreadPool() {
-  stop_.store(true);
   {
     std::lock_guard<std::mutex> lk(m_);
-    generation_.fetch_add(1);
+    stop_.store(true);
+    claim_.store((generation_ + 1) << (2 * kChunkBits));  // wakes every worker, nothing to claim
   }
   go_.notify_all();
   for (auto& t : workers_) t.join();
+}
+
+bool ThreadPool::claim(unsigned long long gen, int& k, int& chunks) {
+  unsigned long long c = claim_.load();
+  for (;;) {
+    if ((c >> (2 * kChunkBits)) != gen) return false;
+    const int ch = static_cast<int>((c >> kChunkBits) & kMask), next = static_cast<int>(c & kMask);
+    if (next >= ch) return false;
+    if (claim_.compare_exchange_weak(c, c + 1)) {
+      k = next, chunks = ch;
+      return true;
+    }
+  }
+}
+
+void ThreadPool::run_chunk(int k, int chunks, bool on_caller, std::exception_ptr& caller_error) {
+  // A claimed chunk keeps its run from returning, so job_ and n_ are this run's here.
+  const int b = static_cast<int>(static_cast<long long>(n_) * k / chunks);
+  const int e = static_cast<int>(static_cast<long long>(n_) * (k + 1) / chunks);
+  try {
+    (*job_)(b, e);
+  } catch (...) {
+    if (on_caller) {
+      if (!caller_error) caller_error = std::current_exception();
+    } else {
+      std::lock_guard<std::mutex> lk(m_);
+      if (!worker_error_) worker_error_ = std::current_exception();
+      worker_failed_.store(true);  // before done_ counts it: the caller sees it once all are done
+    }
+  }
+  done_.fetch_add(1);
 }
 
 void ThreadPool::run(int n, RangeFn f, int min_items) {
@@ -35,21 +71,40 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
     f(0, n);
     return;
   }
+  if (serial_left_ > 0) {  // the split of a parallel run, every chunk on the caller
+    --serial_left_;
+    for (int k = 0; k < chunks; ++k)
+      f(static_cast<int>(static_cast<long long>(n) * k / chunks),
+        static_cast<int>(static_cast<long long>(n) * (k + 1) / chunks));
+    return;
+  }
   job_ = &f;
   n_ = n;
-  chunks_ = chunks;
-  pending_.store(static_cast<int>(workers_.size()));  // every worker acknowledges every generation
-  generation_.fetch_add(1);                           // publishes job_, n_, chunks_ (seq_cst)
+  done_.store(0);
+  const unsigned long long gen = ++generation_;
+  // Chunk 0 is the caller's from the start (next = 1); the store publishes job_ and n_ (seq_cst).
+  claim_.store(gen << (2 * kChunkBits) | static_cast<unsigned long long>(chunks) << kChunkBits | 1u);
   if (sleepers_.load() > 0) {
     std::lock_guard<std::mutex> lk(m_);
     go_.notify_all();
   }
   std::exception_ptr caller_error;
-  try {
-    f(0, n / chunks);  // chunk 0
-  } catch (...) { caller_error = std::current_exception(); }
-  while (pending_.load() != 0) SIM_PAUSE();  // f's captures must outlive every chunk
+  const auto t0 = PoolClock::now();
+  run_chunk(0, chunks, true, caller_error);
+  for (int k = 0, ch = 0; claim(gen, k, ch);) run_chunk(k, ch, true, caller_error);
+  const auto t1 = PoolClock::now();
+  bool waited = false;
+  // The chunks workers claimed: f's captures must outlive them.
+  for (int spins = 0; done_.load() != chunks; ++spins) {
+    waited = true;
+    if (spins < kCallerSpins) {
+      SIM_PAUSE();
+    } else {
+      std::this_thread::yield();  // a worker preempted mid-chunk may be waiting for this core
+    }
+  }
   job_ = nullptr;
+  note_wait(waited && PoolClock::now() - t1 > t1 - t0);
   std::exception_ptr worker_error;
   if (worker_failed_.load() && worker_failed_.exchange(false)) {  // taken in every case: none reaches the next run
     std::lock_guard<std::mutex> lk(m_);
@@ -59,33 +114,34 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
   if (worker_error) std::rethrow_exception(worker_error);
 }
 
-void ThreadPool::work(int index) {
-  unsigned long long seen = 0;
+void ThreadPool::note_wait(bool strike) {
+  if (!strike) {
+    strikes_ = 0;
+    if (serial_len_ > 0 && serial_left_ == 0) serial_len_ = std::max(kSerialBase, serial_len_ / 2);
+    return;
+  }
+  if (++strikes_ < 2) return;
+  strikes_ = 0;
+  serial_len_ = serial_len_ == 0 ? kSerialBase : std::min(kSerialMax, serial_len_ * 2);
+  serial_left_ = serial_len_;
+}
+
+void ThreadPool::work() {
+  unsigned long long seen = 0;  // the last generation this worker took part in
   for (;;) {
+    auto current = [&] { return claim_.load() >> (2 * kChunkBits); };
     int spins = 0;
-    while (generation_.load() == seen && spins < kSpins) ++spins, SIM_PAUSE();
-    if (generation_.load() == seen) {
+    while (current() == seen && spins < kSpins) ++spins, SIM_PAUSE();
+    if (current() == seen) {
       sleepers_.fetch_add(1);
       std::unique_lock<std::mutex> lk(m_);
-      go_.wait(lk, [&] { return generation_.load() != seen; });
+      go_.wait(lk, [&] { return current() != seen; });
       sleepers_.fetch_sub(1);
     }
     if (stop_.load()) return;
-    seen = generation_.load();
-    const int chunks = chunks_;
-    if (index < chunks) {
-      const int n = n_;
-      const int b = static_cast<int>(static_cast<long long>(n) * index / chunks);
-      const int e = static_cast<int>(static_cast<long long>(n) * (index + 1) / chunks);
-      try {
-        (*job_)(b, e);
-      } catch (...) {
-        std::lock_guard<std::mutex> lk(m_);
-        if (!worker_error_) worker_error_ = std::current_exception();
-        worker_failed_.store(true);  // before pending_ drops: the caller sees it once all are done
-      }
-    }
-    pending_.fetch_sub(1);  // so no worker can lag a generation behind
+    seen = current();
+    std::exception_ptr unused;
+    for (int k = 0, ch = 0; claim(seen, k, ch);) run_chunk(k, ch, false, unused);
   }
 }
 

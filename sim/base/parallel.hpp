@@ -44,16 +44,33 @@ class ThreadPool {
   void run(int n, RangeFn f, int min_items = 256);
 
  private:
-  void work(int index);
-  // Workers spin briefly on `generation_` before sleeping on `go_`: a CG solve issues a parallel
-  // loop every few microseconds, and a condition-variable wake-up costs more than the loop.
+  void work();
+  // Claims the next unstarted chunk of generation `gen`: its index and the run's chunk count.
+  bool claim(unsigned long long gen, int& k, int& chunks);
+  // Runs chunk k of `chunks` and counts it done; a worker's exception is kept for the caller.
+  void run_chunk(int k, int chunks, bool on_caller, std::exception_ptr& caller_error);
+  void note_wait(bool strike);  // after a parallel run: was the caller held up by a worker?
+  // Chunks are claimed, not assigned: the caller takes chunk 0, then whichever chunks no worker
+  // has started, so a worker the OS has not scheduled (a busy machine) never holds a run up. One
+  // atomic word holds the run's generation (high bits), its chunk count and the next chunk, so a
+  // worker that wakes late cannot claim a chunk of a later run. Workers spin briefly on it before
+  // sleeping on `go_`: a CG solve issues a parallel loop every few microseconds, and a
+  // condition-variable wake-up costs more than the loop.
+  // A busy machine: when the caller, done with its own chunks, waits longer for a worker's than
+  // it took for them (the worker was preempted), that is a strike; two strikes in a row and the
+  // next `serial_len_` runs go serially on the caller (the same chunks, so bitwise the same
+  // result), doubling up to ~1M runs while strikes continue, back to the base after a clean probe.
+  int strikes_ = 0;
+  long long serial_left_ = 0, serial_len_ = 0;
+  static constexpr int kChunkBits = 12;  // chunks <= size() <= 64
   std::vector<std::thread> workers_;
   std::mutex m_;
   std::condition_variable go_;
   const RangeFn* job_ = nullptr;
-  int n_ = 0, chunks_ = 1;
-  std::atomic<unsigned long long> generation_{0};
-  std::atomic<int> pending_{0}, sleepers_{0};
+  int n_ = 0;
+  unsigned long long generation_ = 0;  // the caller's count of runs
+  std::atomic<unsigned long long> claim_{0};
+  std::atomic<int> done_{0}, sleepers_{0};
   std::atomic<bool> stop_{false};
   std::exception_ptr worker_error_;         // the first exception a worker caught this run (under m_)
   std::atomic<bool> worker_failed_{false};  // worker_error_ is set

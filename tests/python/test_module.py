@@ -106,7 +106,7 @@ def test_every_report_field_reaches_csv_run_json_and_the_dict(tmp_path):
     world = sc.World(sc.load_scene(FIG4))
     scene_steps = run_json(tmp_path / "cli")["steps"]
     report = world.step(scene_steps)
-    dict_fields = [k for k in report if k not in ("t", "step", "probe_force", "ms")]
+    dict_fields = [k for k in report if k not in ("t", "step", "probe_force", "ms", "wall_ms")]
     assert len(csv_fields) >= 13 and csv_fields == dict_fields and sorted(summary) == sorted(csv_fields)
     last = dict(zip(head, rows[-1].split(",")))
     for k in csv_fields:
@@ -114,6 +114,7 @@ def test_every_report_field_reaches_csv_run_json_and_the_dict(tmp_path):
     for k in ("torque_error", "momentum_capped", "max_residual", "depth_fallbacks", "n_self", "bodies_integrated"):
         assert k in dict_fields
     assert summary["n_colliding"] == report["n_colliding"]  # "Last": the final step's
+    assert report["wall_ms"] > 0 and report["ms"]["total"] <= report["wall_ms"] * 1.01 + 1e-3
 
 
 def test_run_does_what_the_cli_run_does(tmp_path):
