@@ -13,7 +13,12 @@ World::World(WorldConfig cfg) : cfg_(std::move(cfg)) {
 int World::add_body(BodyConfig bc) {
   const int idx = static_cast<int>(bodies_.size());
   bodies_.push_back(build_body(std::move(bc), bodies_, cfg_.effects.damping, cfg_.effects.gravity, cfg_.solver));
-  const Body& b = *bodies_.back();
+  Body& b = *bodies_.back();
+  // Set-up before the first step: what a body's first step would build (a model's system matrix
+  // and preconditioner) is built now, and again for a target whose mass this body's two-way
+  // attachment changed, so no step pays for it (a body asleep until touched would, mid-run).
+  b.model->prepare(b.state, cfg_.dt);
+  if (b.cfg.attach_two_way) bodies_[b.cfg.attach_to]->model->prepare(bodies_[b.cfg.attach_to]->state, cfg_.dt);
   const size_t level = b.cfg.attachments.empty() ? 0 : body_level_[b.cfg.attach_to] + 1;
   if (levels_.size() <= level) levels_.resize(level + 1);
   levels_[level].push_back(idx);

@@ -40,14 +40,19 @@ void BlockPcg::precondition(const MatX3& r, MatX3& z) {
   });
 }
 
-CgStats BlockPcg::solve(const MatX3& rhs, const std::vector<char>& rebuilt, double scale, bool own_threads) {
-  own_threads_ = own_threads;
-  const int nv = static_cast<int>(vp_.rows());
+void BlockPcg::invert_diagonal(const std::vector<char>& rebuilt) {
+  const int nv = static_cast<int>(rebuilt.size());
   Pinv_.resize(nv);
   par(nv, [&](int r0, int r1) {
     for (int r = r0; r < r1; ++r)
       if (rebuilt[r]) Pinv_[r] = A_.blocks[A_.diag[r]].inverse();
   });
+}
+
+CgStats BlockPcg::solve(const MatX3& rhs, const std::vector<char>& rebuilt, double scale, bool own_threads) {
+  own_threads_ = own_threads;
+  const int nv = static_cast<int>(vp_.rows());
+  invert_diagonal(rebuilt);
   r_.resize(nv, 3);
   matvec(vp_, r_);
   r_ = rhs - r_;

@@ -33,6 +33,8 @@ class BlockPcg {
   // a body whose own terms are all zero; a warm start is then asked for a 1/tol reduction).
   // own_threads: the pool may be used.
   CgStats solve(const MatX3& rhs, const std::vector<char>& rebuilt, double scale, bool own_threads);
+  // The preconditioner's diagonal blocks of the `rebuilt` rows, inverted (solve does it first).
+  void invert_diagonal(const std::vector<char>& rebuilt);
 
  private:
   template <class F>

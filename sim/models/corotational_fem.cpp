@@ -260,6 +260,13 @@ void CorotationalFEM::start_velocities(const BodyState& s, const StepInputs& in)
   }
 }
 
+void CorotationalFEM::prepare(const BodyState& s, double dt) {
+  h_built_ = -1;  // everything afresh
+  const bool rebuild_all = rotate_tets(s, dt);
+  assemble(static_cast<int>(s.x.rows()), dt, dt * beta_ + dt * dt, rebuild_all);
+  cg_.invert_diagonal(row_stale_);
+}
+
 StepStats CorotationalFEM::step(BodyState& s, const StepInputs& in) {
   const int nv = static_cast<int>(s.x.rows());
   const double h = in.dt;

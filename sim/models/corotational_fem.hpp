@@ -28,6 +28,8 @@ class CorotationalFEM final : public DeformableModel {
   void elastic_forces(const MatX3& x, MatX3& f) const override;
   double elastic_energy(const MatX3& x) const override;
   StepStats step(BodyState& s, const StepInputs& in) override;
+  // The rotations, the stiffness blocks and the preconditioner at s for step dt.
+  void prepare(const BodyState& s, double dt) override;
 
  private:
   TetKernel kernel(const MatX3& x, int max_iter, double tol) const;

@@ -64,6 +64,12 @@ class DeformableModel {
   virtual void elastic_forces(const MatX3& x, MatX3& f) const = 0;
   virtual double elastic_energy(const MatX3& x) const = 0;
   virtual StepStats step(BodyState& s, const StepInputs& in) = 0;
+  // Builds, at state s and step dt, what the next step would otherwise build from nothing (the
+  // same values, so the step's result is unchanged); called again, it starts afresh.
+  virtual void prepare(const BodyState& s, double dt) {
+    (void)s;
+    (void)dt;
+  }
 };
 
 }  // namespace sim
