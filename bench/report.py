@@ -134,6 +134,17 @@ def python_overhead(bench_dir):
     return table(head, body) + "\n\n" + reads
 
 
+def deadlines(bench_dir):
+    path = os.path.join(bench_dir, "deadlines.json")
+    if not os.path.exists(path):
+        return "(the deadline runs did not run)"
+    head = ["scene", "threads", "machine", "run (s)", "steps over Δt", "Δt (ms)", "p50", "p99", "p99.9", "max (ms)"]
+    body = [[r["scene"], r["threads"], "one core busy" if r["busy_core"] else "idle", r["wall_s"],
+             f"{r['over_deadline']} of {r['steps']}", r["deadline_ms"], r["p50"], r["p99"], r["p999"], r["max"]]
+            for r in json.load(open(path))]
+    return table(head, body)
+
+
 def main():
     bench_dir, template, out = sys.argv[1:4]
     ctx, rows = medians(os.path.join(bench_dir, "bench.json"))
@@ -149,7 +160,8 @@ def main():
                        "{{TABLE:model_step}}": model_step(rows), "{{SLOPES}}": slopes(rows),
                        "{{TABLE:contact_scaling}}": contact_scaling(rows), "{{TABLE:other}}": other(rows),
                        "{{TABLE:bullet}}": bullet(bench_dir),
-                       "{{TABLE:python}}": python_overhead(bench_dir)}.items():
+                       "{{TABLE:python}}": python_overhead(bench_dir),
+                       "{{TABLE:deadlines}}": deadlines(bench_dir)}.items():
         text = text.replace(key, value)
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(out)), prefix=".performance.")
     with os.fdopen(fd, "w") as f:

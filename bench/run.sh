@@ -81,6 +81,10 @@ fi
 if [ -d "$BUILD/python" ]; then
   /usr/bin/python3 "$(dirname "$0")/python_overhead.py" "$BUILD" "$OUT" "$(dirname "$0")/../scenes" | tee -a "$OUT/summary.txt"
 fi
+# Each step against its deadline: the shipped scenes, 1 and 2 threads, idle and beside a busy core.
+if [ $# -le 1 ]; then
+  /usr/bin/python3 "$(dirname "$0")/deadlines.py" "$BUILD" "$OUT" "$(dirname "$0")/../scenes" | tee -a "$OUT/summary.txt"
+fi
 # The tables of docs/performance.md from this run (only a full run: a filtered one would drop rows).
 if [ $# -le 1 ]; then
   /usr/bin/python3 "$(dirname "$0")/report.py" "$OUT" "$(dirname "$0")/performance.md.in" "$(dirname "$0")/../docs/performance.md"
