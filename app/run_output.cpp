@@ -177,9 +177,17 @@ int Run::exit_status() const {
               << " says so; continue it with the same command line and --resume\n";
     return 1;
   }
-  if (!opt.quiet)
+  if (!opt.quiet) {
     std::cerr << "softcontact: " << frames_done << " frames, " << steps_done << " steps in "
               << static_cast<long>(total_ms) << " ms → " << out.string() << "\n";
+    for (const auto& tr : tracks) {  // each method's steps against their deadline, as run.json's step_ms
+      const analysis::StepTimeStats st = analysis::step_time_stats(tr->step_ms, dt * 1e3);
+      char b[256];
+      std::snprintf(b, sizeof b, "softcontact: %s: step p50 %.3g, p99 %.3g, max %.3g ms; %lld of %lld over Δt = %.3g ms\n",
+                    tr->name.c_str(), st.p50, st.p99, st.max, st.over_deadline, st.steps, st.deadline_ms);
+      std::cerr << b;
+    }
+  }
   return 0;
 }
 

@@ -67,6 +67,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, bool f
     for (double ts : sample_t) sample_step.push_back(std::llround(ts / d.dt));
   size_t next = 0;
   std::vector<sim::StageTimes> times;
+  std::vector<double> walls;
   long long cg = 0;
   double total = 0;
   for (int k = 0; k < d.steps; ++k) {
@@ -89,6 +90,7 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, bool f
     d.tunnelling += r.probe_tunnelling;
     cg += r.solver_iterations;
     times.push_back(r.ms);
+    walls.push_back(r.wall_ms);
     for (size_t b = 0; b < w.bodies().size(); ++b)
       for (int vtx : w.contact(b).colliding) d.ever[b][vtx] = 1;
     for (; next < sample_step.size() && sample_step[next] <= k + 1; ++next)
@@ -101,6 +103,8 @@ bool run_config(const sim::Scene& s, const std::vector<double>& sample_t, bool f
   d.med = median_per_stage(times, d.ms_step);
   d.ms_mean = d.steps ? total / d.steps : 0;
   d.cg_mean = d.steps ? double(cg) / d.steps : 0;
+  const analysis::StepTimeStats st = analysis::step_time_stats(walls, d.dt * 1e3);
+  d.ms_p99 = st.p99, d.ms_p999 = st.p999, d.ms_max = st.max, d.over_deadline = st.over_deadline;
   return true;
 }
 

@@ -18,7 +18,7 @@ std::string csv_text(const std::vector<Row>& rows) {
   std::ostringstream o;
   o << "knob,value,baseline,reference,tets,vertices,dt,steps,ms_step,ms_detect,ms_depth,ms_penalty,ms_stage3,ms_stage4,"
        "ms_integrate,ms_rotate,ms_assemble,ms_solve,ms_contact,ms_step_mean,ms_per_sim_ms,cg_iterations_mean,force_error,displacement_error,max_depth_m,force_jump,"
-       "tunnelling_steps,pareto,failed\n";
+       "tunnelling_steps,pareto,ms_step_p99,ms_step_p999,ms_step_max,steps_over_deadline,keeps_realtime,failed\n";
   for (const auto& r : rows) {
     const auto& d = r.d;
     o << r.knob << "," << r.value << "," << r.baseline << "," << r.reference << "," << d.tets << "," << d.vertices
@@ -27,7 +27,8 @@ std::string csv_text(const std::vector<Row>& rows) {
       << num(d.med.integrate) << "," << num(d.med.model.rotate) << "," << num(d.med.model.assemble) << ","
       << num(d.med.model.solve) << "," << num(d.med.contact()) << "," << num(d.ms_mean) << "," << num(r.cost()) << ","
       << num(d.cg_mean) << "," << num(r.force_err) << "," << num(r.disp_err) << "," << num(d.max_depth) << ","
-      << num(r.jump) << "," << d.tunnelling << "," << r.pareto << ",\"" << (d.failed.empty() ? "" : "diverged")
+      << num(r.jump) << "," << d.tunnelling << "," << r.pareto << "," << num(d.ms_p99) << "," << num(d.ms_p999) << ","
+      << num(d.ms_max) << "," << d.over_deadline << "," << d.keeps_realtime() << ",\"" << (d.failed.empty() ? "" : "diverged")
       << "\"\n";
   }
   return o.str();
@@ -78,6 +79,33 @@ std::string plain_answer(const std::vector<Row>& rows, bool by_disp) {
          " One knob changes at a time; the time is the mean wall time per simulated ms (see the noise line below).\n\n";
 }
 
+// The most accurate row that keeps real time here, and how far the reference is from it.
+std::string realtime_answer(const std::vector<Row>& rows, bool by_disp) {
+  const Row* best = nullptr;
+  const Row* ref = !rows.empty() && rows[0].reference ? &rows[0] : nullptr;
+  for (const auto& r : rows)
+    if (!r.reference && r.d.keeps_realtime() && std::isfinite(r.error(by_disp)) &&
+        (!best || r.error(by_disp) < best->error(by_disp)))
+      best = &r;
+  char b[512];
+  std::string o = "**Real time on this machine** (no step over its Δt at p99.9, none over 2Δt): ";
+  if (best) {
+    std::snprintf(b, sizeof b, "the most accurate row that keeps it is `%s` = %s%s (%s error %.3g; p99 %.3g, max %.3g ms "
+                  "against Δt %.3g ms). ", best->knob.c_str(), best->value.c_str(), best->baseline ? " (the scene's)" : "",
+                  by_disp ? "displacement" : "force", best->error(by_disp), best->d.ms_p99, best->d.ms_max, best->d.dt * 1e3);
+  } else {
+    std::snprintf(b, sizeof b, "no row keeps it. ");
+  }
+  o += b;
+  if (ref && ref->d.dt > 0) {
+    std::snprintf(b, sizeof b, "The reference's p99 step is %.3g ms, ×%.3g its Δt. ", ref->d.ms_p99,
+                  ref->d.ms_p99 / (ref->d.dt * 1e3));
+    o += b;
+  }
+  return o + "A longer Δt keeps the deformation in time only beside the haptic loop (`run --haptic-rate`), which "
+             "gives the force at the device's rate between steps.\n\n";
+}
+
 // Pareto front over distinct configurations: cost against the chosen error.
 void mark_pareto(std::vector<Row>& rows, bool by_disp) {
   {
@@ -126,13 +154,13 @@ void write_legend(std::ostringstream& md, const StudyPlan& plan, const ReportInf
      << " error; `--error` chooses). Timings of rows "
         "within a few per cent of each other are within the machine's noise.\n\n"
      << "| knob | value | tets | dt (ms) | ms/step | contact (ms) | rotate / assemble / solve (ms) | CG its | ms/sim ms | "
-        "force error | displacement error | max depth (mm) | jump | Pareto |\n"
-     << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|\n";
+        "force error | displacement error | max depth (mm) | jump | Pareto | p99 / max step (ms) | real time |\n"
+     << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|---:|:-:|\n";
 }
 
 void write_table(std::ostringstream& md, const std::vector<Row>& rows) {
   for (const auto& r : rows) {
-    char b[640], fe[32] = "—", de[32] = "—";  // the reference's own errors are zero by definition
+    char b[768], fe[32] = "—", de[32] = "—";  // the reference's own errors are zero by definition
     if (!r.reference) {
       std::snprintf(fe, sizeof fe, "%.3g", r.force_err);
       std::snprintf(de, sizeof de, "%.3g", r.disp_err);
@@ -140,12 +168,14 @@ void write_table(std::ostringstream& md, const std::vector<Row>& rows) {
     const sim::PhaseTimes& m = r.d.med.model;
     std::snprintf(
         b, sizeof b,
-        "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f / %.3f / %.3f | %.1f | %.3f | %s | %s | %.3f | %.3g | %s |\n",
+        "| %s | %s%s | %d | %.3g | %.3f | %.4f | %.3f / %.3f / %.3f | %.1f | %.3f | %s | %s | %.3f | %.3g | %s | %.3g / %.3g | "
+        "%s |\n",
         r.reference ? "**reference**" : r.knob.c_str(), r.reference ? "finest of every knob" : r.value.c_str(),
         r.baseline ? " *scene*" : "", r.d.tets, r.d.dt * 1e3, r.d.ms_step, r.d.med.contact(), m.rotate, m.assemble,
-        m.solve, r.d.cg_mean, r.cost(), fe, de, r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "");
+        m.solve, r.d.cg_mean, r.cost(), fe, de, r.d.max_depth * 1e3, r.jump, r.pareto ? "◆" : "", r.d.ms_p99,
+        r.d.ms_max, r.d.keeps_realtime() ? "✓" : "");
     md << b;
-    if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |  |  |\n";
+    if (!r.d.failed.empty()) md << "|  | ↳ " << r.d.failed << " |  |  |  |  |  |  |  |  |  |  |  |  |  |  |\n";
   }
 }
 
@@ -161,7 +191,7 @@ std::string study_md(const StudyPlan& plan, const std::vector<Row>& rows, const 
     for (size_t i = 0; i < info.missing.size(); ++i) md << (i ? ", " : "") << "job " << info.missing[i];
     md << "); their rows are left out" << (ref ? "" : " and, without the reference, no row has an error") << ".\n\n";
   }
-  md << plain_answer(rows, by_disp);
+  md << plain_answer(rows, by_disp) << realtime_answer(rows, by_disp);
   md << "Reference: the finest setting of every knob (" << plan.ref_desc << ")";
   if (ref) md << ": " << ref->d.tets << " tets, " << num(ref->d.ms_mean) << " ms per step (mean)";
   md << ". ";

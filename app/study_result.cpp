@@ -72,6 +72,7 @@ std::string result_bytes(const RunData& d, const std::string& plan_id) {
   j["stage_medians_ms"] = times(d.med);
   j["ms_step"] = d.ms_step;
   j["ms_mean"] = d.ms_mean;
+  j["ms_p99"] = d.ms_p99, j["ms_p999"] = d.ms_p999, j["ms_max"] = d.ms_max, j["over_deadline"] = d.over_deadline;
   j["failed"] = d.failed;
   j["tets"] = d.tets;
   j["vertices"] = d.vertices;
@@ -132,6 +133,8 @@ bool read_result(const std::string& path, const std::string& plan_id, RunData& d
     r.med = times_of(j.at("stage_medians_ms"));
     r.ms_step = j.at("ms_step").get<double>();
     r.ms_mean = j.at("ms_mean").get<double>();
+    r.ms_p99 = j.at("ms_p99").get<double>(), r.ms_p999 = j.at("ms_p999").get<double>();
+    r.ms_max = j.at("ms_max").get<double>(), r.over_deadline = j.at("over_deadline").get<long long>();
     r.failed = j.at("failed").get<std::string>();
     r.tets = j.at("tets").get<int>();
     r.vertices = j.at("vertices").get<int>();

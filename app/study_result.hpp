@@ -21,11 +21,18 @@ struct RunData {
   double max_depth = 0, cg_mean = 0;
   sim::StageTimes med;              // medians per stage, ms
   double ms_step = 0, ms_mean = 0;  // median and mean wall time of a step, ms
+  // Each step's whole wall time against its deadline Δt: p99, p99.9, max (ms), steps over Δt.
+  double ms_p99 = 0, ms_p999 = 0, ms_max = 0;
+  long long over_deadline = 0;
   std::string failed;               // non-empty: the configuration diverged (its message)
   int tets = 0, vertices = 0, steps = 0;
   double dt = 0;
   long long tunnelling = 0;
   std::string machine, date;  // where and when it ran
+  // Real time on the machine it ran on: no step over Δt at p99.9, none over 2Δt.
+  bool keeps_realtime() const {
+    return failed.empty() && steps > 0 && ms_p999 <= dt * 1e3 && ms_max <= 2 * dt * 1e3;
+  }
 };
 
 // The result file's bytes, stamped with the plan's id.

@@ -63,7 +63,7 @@ stable() {  # the columns that do not measure wall time
   /usr/bin/python3 -c '
 import csv, sys
 rows = list(csv.reader(open(sys.argv[1])))
-keep = [i for i, h in enumerate(rows[0]) if not h.startswith("ms_") and h != "pareto"]
+keep = [i for i, h in enumerate(rows[0]) if not h.startswith("ms_") and h not in ("pareto", "steps_over_deadline", "keeps_realtime")]
 print("\n".join(",".join(r[i] for i in keep) for r in rows))' "$1"
 }
 "$bin" study "$scene" "${knobs[@]}" --out "$work/one"

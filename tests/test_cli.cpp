@@ -432,6 +432,12 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
         std::stod(c[col("ms_rotate")]) + std::stod(c[col("ms_assemble")]) + std::stod(c[col("ms_solve")]);
     EXPECT_GT(phases, 0.0) << rows[i];
     EXPECT_GT(std::stoi(c[col("tets")]), 0);
+    // Each row's steps against its own Δt: ordered figures, and "keeps real time" as defined.
+    const double p99 = std::stod(c[col("ms_step_p99")]), p999 = std::stod(c[col("ms_step_p999")]),
+                 mx = std::stod(c[col("ms_step_max")]), dt_ms = 1e3 * std::stod(c[col("dt")]);
+    EXPECT_TRUE(0 < p99 && p99 <= p999 && p999 <= mx) << rows[i];
+    EXPECT_EQ(c[col("keeps_realtime")] == "1", p999 <= dt_ms && mx <= 2 * dt_ms) << rows[i];
+    EXPECT_EQ(std::stoi(c[col("steps_over_deadline")]) == 0, mx <= dt_ms) << rows[i];
     pareto += c[col("pareto")] == "1";
     if (c[col("baseline")] == "1") {
       if (base_err >= 0) { EXPECT_EQ(fe, base_err) << "the scene's own configuration recurs in every series"; }
@@ -446,6 +452,9 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   // It opens with the answer in words, and marks the reference.
   EXPECT_NE(md.find("\n**The answer.** "), std::string::npos) << md;
   EXPECT_NE(md.find("within 5 % of the reference"), std::string::npos) << md;
+  EXPECT_NE(md.find("\n**Real time on this machine** (no step over its Δt at p99.9, none over 2Δt): "), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| p99 / max step (ms) | real time |"), std::string::npos) << md;
   EXPECT_NE(md.find("| **reference** | finest of every knob |"), std::string::npos) << md;
   EXPECT_NE(md.find("| rotate / assemble / solve (ms) | CG its |"), std::string::npos);
   EXPECT_NE(md.find("◆"), std::string::npos);
