@@ -319,6 +319,9 @@ void bind_world(py::module_& m) {
       .def("set_probe", &PyWorld::set_probe, "position"_a, "velocity"_a = py::none(),
            "set_probe(position, velocity=None): the next step moves the probe to position (m) with velocity "
            "(m/s; default: the backward difference). From then on the probe follows the script, not its path.")
+      .def("feedback", &PyWorld::feedback,
+           "feedback() -> (t, force): the last finished step's time (s) and feedback force on the probe (N), read "
+           "without waiting for a running step (a device thread at its own rate; examples/device_driver.py).")
       .def("set_probe_path", &PyWorld::set_probe_path, "keys"_a, "interp"_a = "linear", "loop"_a = false,
            "set_probe_path(keys, interp='linear', loop=False): keys a (K, 4) array of rows t, x, y, z (s, m) or a "
            "CSV file 't,x,y,z'; interp 'linear' or 'catmull_rom'. The probe jumps to the path at the current time.")

@@ -68,6 +68,10 @@ py::dict PyWorld::step(int n) {
         throw;
       }
       history_.push(last_.probe_force.norm());
+      {
+        std::lock_guard<std::mutex> fl(feedback_m_);
+        feedback_t_ = last_.t, feedback_f_ = last_.probe_force;
+      }
       if ((i + 1) % 64 == 0 && i + 1 < n) {  // Ctrl-C between whole steps
         py::gil_scoped_acquire gil;
         if (PyErr_CheckSignals() != 0) throw py::error_already_set();
@@ -231,6 +235,17 @@ void PyWorld::set_probe_path(py::handle keys, const std::string& interp, bool lo
     drive_.reset();
   }
   world_.set_probe(std::move(p));
+}
+
+std::pair<double, py::array_t<double>> PyWorld::feedback() const {
+  require_probe("feedback");
+  double t = 0;
+  sim::Vec3 f;
+  {
+    std::lock_guard<std::mutex> fl(feedback_m_);  // held for a copy only: no GIL concern
+    t = feedback_t_, f = feedback_f_;
+  }
+  return {t, vec3_array(f)};
 }
 
 sim::ProbePath PyWorld::probe_path() const {

@@ -57,6 +57,10 @@ class PyWorld {
   // What render() draws: the latest state, the HUD's force history.
   std::pair<sim::FrameSnapshot, render::HudInfo> frame() const;
 
+  // The last finished step's time and feedback force on the probe, without waiting for a running
+  // step: a device thread's read at its own rate.
+  std::pair<double, py::array_t<double>> feedback() const;
+
  private:
   std::unique_lock<std::mutex> lock() const;  // the world's mutex, waited for without the GIL
   int body_index(py::handle body) const;
@@ -79,6 +83,9 @@ class PyWorld {
   std::string failed_;  // the message of the NumericalError that stopped this world
   mutable std::mutex m_;
   std::mutex drive_m_;
+  mutable std::mutex feedback_m_;  // guards the two below, published after every step
+  double feedback_t_ = 0;
+  sim::Vec3 feedback_f_ = sim::Vec3::Zero();
   struct Drive {
     sim::Vec3 p;
     std::optional<sim::Vec3> v;
