@@ -13,7 +13,7 @@ void expect_same(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double cell
   const double eps = 1e-12 * ell * ell * ell;
   Aabb region = bounds(XA).intersect(bounds(XB));
   SpatialHash h;
-  std::vector<int> scratch;
+  sim::PointsInTetsScratch scratch;
   std::vector<PointInTet> fast, slow;
   detect_points_in_tets({XA, XB, TB, region, cell, eps}, h, scratch, fast);
   detect_points_in_tets_brute(XA, XB, TB, eps, slow);
@@ -60,7 +60,7 @@ TEST(SpatialHash, PrimeTableAndNoHitsOutsideRegion) {
   TetMesh B = grid_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 2, 2, 2);
   MatX3 XA(1, 3);
   XA << 0.5, 0.5, 0.5;
-  std::vector<int> scratch;
+  sim::PointsInTetsScratch scratch;
   std::vector<PointInTet> out;
   Aabb far{Vec3(2, 2, 2), Vec3(3, 3, 3)};
   detect_points_in_tets({XA, B.V, B.T, far, 0.5, 1e-12}, h, scratch, out);
@@ -83,7 +83,7 @@ void expect_self_same(const MatX3& X, const MatX4i& T, const Adjacency& adj, dou
   const double ell = mean_edge_length(X, T);
   const double eps = 1e-12 * ell * ell * ell;
   SpatialHash h;
-  std::vector<int> scratch;
+  sim::PointsInTetsScratch scratch;
   std::vector<PointInTet> fast, slow;
   detect_points_in_tets({X, X, T, bounds(X), cell, eps, &adj}, h, scratch, fast);
   detect_points_in_tets_brute(X, X, T, eps, slow, &adj);

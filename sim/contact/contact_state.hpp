@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "sim/base/stable_sort.hpp"
 #include "sim/contact/penetration.hpp"
 #include "sim/contact/redistribute.hpp"
 #include "sim/contact/spatial_hash.hpp"
@@ -81,6 +82,7 @@ struct BodyContactState {
   double magnitude_before = 0;                                     // Σ |F| over them
   std::vector<std::pair<int, Vec3>> held;  // cancel_elastic's parts, added back after stage 4
   ProbeCandidates probe_candidates;
+  std::vector<Contact> sort_buffer;  // penalty's stable sort of `contacts`
 };
 
 struct ContactState {
@@ -88,9 +90,10 @@ struct ContactState {
   std::vector<Query> queries;  // the first n_queries are this step's
   size_t n_queries = 0;
   SpatialHash point_hash, triangle_hash;
-  std::vector<int> hash_scratch;
+  PointsInTetsScratch hash_scratch;
   std::vector<SphereHit> sphere_hits;
   std::vector<DepthResult> depths;
+  DepthScratch depth_scratch;
   RedistScratch redistribution;
   std::vector<int> roots;
   PenaltyForces penalty;

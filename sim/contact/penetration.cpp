@@ -102,10 +102,11 @@ struct DepthPass {
   const MatX3i& FB;
   SpatialHash& th;
   double eps2;
-  std::vector<int> seen_stamp;  // per triangle: the last edge query that tested it
+  std::vector<int>& seen_stamp;  // per triangle: the last edge query that tested it
   int query = 0;
-  std::vector<char> done;
-  std::vector<int> ring;
+  std::vector<char>& done;
+  std::vector<int>& ring;
+  DepthScratch& s;  // propagate_inward's buffers
 };
 
 // 1–2. Border point h (if it is one): the weighted average over its intersection edges.
@@ -179,8 +180,9 @@ void propagate_inward(DepthPass& c, std::vector<DepthResult>& out) {
   std::vector<char>& done = c.done;
   std::vector<int>& ring = c.ring;
   auto local = [&](int v) { return local_index(hits, v); };
-  std::vector<int> next;
-  std::vector<char> in_next(nh, 0);
+  std::vector<int>& next = c.s.next;
+  std::vector<char>& in_next = c.s.in_next;
+  in_next.assign(nh, 0);
   while (!ring.empty()) {
     next.clear();
     for (int h : ring)
@@ -192,7 +194,8 @@ void propagate_inward(DepthPass& c, std::vector<DepthResult>& out) {
         }
       }
     std::sort(next.begin(), next.end());
-    std::vector<DepthResult> vals(next.size());
+    std::vector<DepthResult>& vals = c.s.vals;
+    vals.assign(next.size(), DepthResult{});
     for (size_t k = 0; k < next.size(); ++k) {
       const int h = next[k];
       const Vec3 p = row3(XA, hits[h].vertex);
@@ -225,15 +228,17 @@ void propagate_inward(DepthPass& c, std::vector<DepthResult>& out) {
 
 }  // namespace
 
-void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& th, std::vector<DepthResult>& out) {
+void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& th, DepthScratch& s, std::vector<DepthResult>& out) {
   const std::vector<PointInTet>& hits = q.hits;
   const int nh = static_cast<int>(hits.size());
   out.assign(nh, DepthResult{});
   if (!nh) return;
   const MatX3i& FB = *q.B.F;
   hash_surface_near(*q.B.X, FB, q.region, q.ell, th);
-  DepthPass c{q, *q.B.X, *q.B.N, FB, th, (1e-6 * q.ell) * (1e-6 * q.ell), std::vector<int>(FB.rows(), -1), 0,
-              std::vector<char>(nh, 0), {}};
+  s.seen_stamp.assign(FB.rows(), -1);
+  s.done.assign(nh, 0);
+  s.ring.clear();
+  DepthPass c{q, *q.B.X, *q.B.N, FB, th, (1e-6 * q.ell) * (1e-6 * q.ell), s.seen_stamp, 0, s.done, s.ring, s};
   for (int h = 0; h < nh; ++h) border_depth(c, h, out);
   propagate_inward(c, out);
   // 4. Points no border reaches (total containment, no crossing found): closest surface.

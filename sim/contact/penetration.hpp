@@ -51,7 +51,18 @@ struct CloseFeatureQuery {
   Aabb region;
   bool self = false;
 };
-void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& tri_hash, std::vector<DepthResult>& out);
+// The passes' per-call buffers, kept by the caller so a step allocates nothing once they have grown.
+struct DepthScratch {
+  std::vector<int> seen_stamp, ring, next;
+  std::vector<char> done, in_next;
+  std::vector<DepthResult> vals;
+};
+void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& tri_hash, DepthScratch& scratch,
+                          std::vector<DepthResult>& out);
+inline void close_feature_depths(const CloseFeatureQuery& q, SpatialHash& tri_hash, std::vector<DepthResult>& out) {
+  DepthScratch scratch;  // a one-off call
+  close_feature_depths(q, tri_hash, scratch, out);
+}
 
 // Distance to B's nearest boundary triangle; direction toward it (the face normal when the
 // distance is below 1e-9·ℓ). Self-collision: with self_adj given, p is B's own vertex

@@ -67,8 +67,9 @@ int hash_points(const MatX3& XA, const Aabb& region, double cell, SpatialHash& h
 }
 }  // namespace
 
-void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::vector<int>& hit_tet,
+void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, PointsInTetsScratch& scratch,
                            std::vector<PointInTet>& out) {
+  std::vector<int>& hit_tet = scratch.hit_tet;
   const MatX3 &XA = q.XA, &XB = q.XB;
   const MatX4i& TB = q.TB;
   const Aabb& region = q.region;
@@ -79,7 +80,8 @@ void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::v
   const int na = static_cast<int>(XA.rows());
   if (!hash_points(XA, region, q.cell_size, hash)) return;
   hit_tet.assign(na, -1);
-  std::vector<std::pair<int, Vec4>> found;
+  std::vector<std::pair<int, Vec4>>& found = scratch.found;
+  found.clear();
   // Pass 2: every B tet whose box meets the region looks up the cells of its box.
   for (int t = 0; t < TB.rows(); ++t) {
     Vec3 a = row3(XB, TB(t, 0)), b = row3(XB, TB(t, 1)), c = row3(XB, TB(t, 2)), d = row3(XB, TB(t, 3));
@@ -133,8 +135,10 @@ void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::v
       for (int j = lo.y(); j <= hi.y(); ++j)
         for (int k = lo.z(); k <= hi.z(); ++k) hash.for_each(Eigen::Vector3i(i, j, k), test);
   }
-  // A vertex is reported once, with its lowest tet (the pairs are in tet order; keep the first).
-  std::stable_sort(found.begin(), found.end(), [](auto& x, auto& y) { return x.first < y.first; });
+  // A vertex is reported once, with its lowest tet: test() skips a vertex already found in a
+  // lower tet, and tets go in ascending order, so each vertex is found once and a plain sort (no
+  // buffer, unlike stable_sort) orders them as a stable one would.
+  std::sort(found.begin(), found.end(), [](auto& x, auto& y) { return x.first < y.first; });
   for (size_t k = 0; k < found.size(); ++k) {
     if (k && found[k].first == found[k - 1].first) continue;
     out.push_back({found[k].first, hit_tet[found[k].first], found[k].second});

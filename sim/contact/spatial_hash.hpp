@@ -54,7 +54,7 @@ struct PointInTet {
 };
 
 // Vertices of A inside tets of B, restricted to `region` (the overlap of the two boxes), in
-// ascending vertex order. `scratch` is per-A-size scratch storage reused across calls.
+// ascending vertex order. `scratch` is storage reused across calls (no allocation once grown).
 // self_adj: null for two bodies; for self-collision (XA = XB) A's edge adjacency, and tets
 // sharing a vertex with the point's 1-ring {v} ∪ N(v) are skipped (see sim/METHOD.md).
 struct PointsInTetsQuery {
@@ -66,7 +66,11 @@ struct PointsInTetsQuery {
   double vol_eps;    // m³: a tet below this volume holds no point
   const Adjacency* self_adj = nullptr;
 };
-void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, std::vector<int>& scratch,
+struct PointsInTetsScratch {
+  std::vector<int> hit_tet;                   // per A vertex: the tet it was found in, or -1
+  std::vector<std::pair<int, Vec4>> found;    // (vertex, barycentric), in tet order
+};
+void detect_points_in_tets(const PointsInTetsQuery& q, SpatialHash& hash, PointsInTetsScratch& scratch,
                            std::vector<PointInTet>& out);
 // Same answer by brute force (every vertex against every tet): the tests' reference.
 void detect_points_in_tets_brute(const MatX3& XA, const MatX3& XB, const MatX4i& TB, double vol_eps,

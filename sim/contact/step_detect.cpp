@@ -115,13 +115,13 @@ void compute_depths(const ContactInputs& in, ContactState& cs, StepReport& rep) 
     const Body& Q = *in.bodies[q.other];
     BodyContactState& other = cs.bodies[q.other];
     if (!other.normals_ready) {
-      other.normals = vertex_normals(Q.state.x, Q.rest.faces);
+      vertex_normals(Q.state.x, Q.rest.faces, other.normals);
       other.normals_ready = true;
     }
     SurfaceView sv{&Q.state.x, &Q.rest.faces, &other.normals};
     if (rp.depth == DepthMethod::CloseFeatures) {
       close_feature_depths({P.state.x, P.rest.adj, P.rest.mean_edge, q.hits, sv, q.region, q.self}, cs.triangle_hash,
-                           cs.depths);
+                           cs.depth_scratch, cs.depths);
     } else {
       cs.depths.resize(q.hits.size());
       for (size_t k = 0; k < q.hits.size(); ++k)

@@ -136,7 +136,7 @@ void penalty(const ContactInputs& in, ContactState& cs, StepReport& rep) {
     A.out.colliding.clear();
     A.out.depth.clear();
     if (contacts.empty()) continue;
-    std::stable_sort(contacts.begin(), contacts.end(), [](const Contact& x, const Contact& y) {
+    stable_sort_with(contacts, A.sort_buffer, [](const Contact& x, const Contact& y) {
       return x.vertex != y.vertex ? x.vertex < y.vertex : x.d.depth > y.d.depth;
     });
     contacts.erase(std::unique(contacts.begin(), contacts.end(),

@@ -125,7 +125,13 @@ Adjacency edge_adjacency(int nv, const MatX4i& T) {
 }
 
 MatX3 vertex_normals(const MatX3& V, const MatX3i& F) {
-  MatX3 N = MatX3::Zero(V.rows(), 3);
+  MatX3 N;
+  vertex_normals(V, F, N);
+  return N;
+}
+
+void vertex_normals(const MatX3& V, const MatX3i& F, MatX3& N) {
+  N.setZero(V.rows(), 3);
   for (int f = 0; f < F.rows(); ++f) {
     Vec3 a = row3(V, F(f, 0)), b = row3(V, F(f, 1)), c = row3(V, F(f, 2));
     Eigen::RowVector3d n = (b - a).cross(c - a).transpose();  // |n| = 2·area: area weighting
@@ -135,7 +141,6 @@ MatX3 vertex_normals(const MatX3& V, const MatX3i& F) {
     double len = N.row(i).norm();
     if (len > 0) N.row(i) /= len;
   }
-  return N;
 }
 
 std::array<double, 6> dihedral_angles(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {

@@ -47,6 +47,7 @@ MatX3i boundary_faces(const MatX4i& T);
 Adjacency edge_adjacency(int num_vertices, const MatX4i& T);
 // Area-weighted vertex normals of the surface F; zero rows for vertices not on F.
 MatX3 vertex_normals(const MatX3& V, const MatX3i& F);
+void vertex_normals(const MatX3& V, const MatX3i& F, MatX3& N);  // into N's storage (no allocation once sized)
 // The six dihedral angles of a tet (radians).
 std::array<double, 6> dihedral_angles(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 

@@ -91,7 +91,8 @@ void BlockPcg::warm_start(double scale2, double& rr) {
   }
   if (extrapolate) {
     int kept = 0;
-    std::vector<double> eAe(k);
+    std::vector<double>& eAe = eAe_;
+    eAe.assign(k, 0.0);
     for (int j = 0; j < k; ++j) {
       MatX3 &e = dir_[j], &ae = adir_[j];
       ae.resize(nv, 3);
@@ -316,7 +317,8 @@ CgStats BlockPcg::cg_ssor(double rr, double scale2) {
   double beta = 0;
   const double tol2 = opt_.cg_tolerance * opt_.cg_tolerance * scale2;
   const bool avx = use_avx();
-  const std::vector<int> all_rows = {0, nv};  // the update's one range: its rows never couple
+  all_rows_.assign({0, nv});  // the update's one range: its rows never couple (a member: no allocation a solve)
+  const std::vector<int>& all_rows = all_rows_;
   CgStats st;
   while (st.iterations < opt_.cg_max_iterations && rr > tol2) {
     sweep(Sweep::Backward, beta);

@@ -75,6 +75,8 @@ class BlockPcg {
   std::vector<MatX3> hist_, dir_, adir_;  // warm starts of the last solves; extrapolation directions, A times them
   MatX3 vp_, r_, z_, p_, q_v_, rho_, drho_, s_, t_, y_;  // the solve's vectors, by position
   std::vector<double> red_, red2_;                       // per-row parts of the SSOR sums (threads), by position
+  std::vector<int> all_rows_;                            // cg_ssor's one row range {0, nv}
+  std::vector<double> eAe_;                              // warm_start's dᵀAd of the kept directions
 };
 
 }  // namespace sim
