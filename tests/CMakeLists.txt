@@ -1,8 +1,7 @@
 add_executable(sim_tests test_main.cpp test_hard_cases.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp test_corotational.cpp
   test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp
   test_scene.cpp test_analysis.cpp test_rotation.cpp test_parallel.cpp test_atomic_file.cpp test_snapshot.cpp
-  test_fem_kernel.cpp test_block_matrix.cpp test_block_pcg.cpp test_json_reader.cpp test_attachments.cpp test_world_threads.cpp test_surface.cpp
-  test_step_allocations.cpp)
+  test_fem_kernel.cpp test_block_matrix.cpp test_block_pcg.cpp test_json_reader.cpp test_attachments.cpp test_world_threads.cpp test_surface.cpp)
 target_link_libraries(sim_tests PRIVATE sim_io analysis GTest::gtest softcontact_warnings)
 if(TARGET sim_copyleft_tetgen)
   target_link_libraries(sim_tests PRIVATE sim_copyleft_tetgen)
@@ -11,6 +10,20 @@ target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(sim_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60)
+
+# A step's allocations, counted by replacing operator new: a binary of its own, so the replacement
+# touches no other test (GCC's -Wmismatched-new-delete cannot see that new and delete are both ours).
+# Not in the sanitizer tree: ASan's runtime owns operator new (the default tree runs it).
+if(NOT CMAKE_CXX_FLAGS MATCHES "fsanitize=address")
+  add_executable(alloc_tests test_main.cpp test_step_allocations.cpp)
+  target_link_libraries(alloc_tests PRIVATE sim_io GTest::gtest softcontact_warnings)
+  target_include_directories(alloc_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(alloc_tests PRIVATE SOFTCONTACT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(alloc_tests PRIVATE -Wno-mismatched-new-delete)
+  endif()
+  gtest_discover_tests(alloc_tests DISCOVERY_TIMEOUT 60)
+endif()
 
 if(TARGET render)
   add_executable(render_tests test_main.cpp test_render.cpp test_render_thread.cpp)

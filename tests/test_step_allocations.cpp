@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
+#include <memory>
 #include <new>
 #include <random>
 
@@ -15,10 +16,15 @@
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
+void count() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
 
+// Every operator new of this test binary (alloc_tests, a binary of its own for this reason, and
+// not in the sanitizer tree, whose runtime owns operator new).
 void* operator new(size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count();
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
@@ -41,6 +47,13 @@ TEST(StepAllocations, AContactStepAllocatesNothingOnceItsBuffersHaveGrown) {
   const sim::Scene sc = sim::load_scene(std::string(SOFTCONTACT_SOURCE_DIR) + "/scenes/fig4_two_tumours.json", {});
   sim::World w = sim::build_world(sc);
   for (int k = 0; k < 300; ++k) w.step();
+  {  // the counter sees an allocation (an untouched hook would pass the test below vacuously)
+    g_allocations = 0;
+    g_counting = true;
+    auto v = std::make_unique<std::vector<double>>(1000);
+    g_counting = false;
+    ASSERT_GE(g_allocations.load(), 2) << v->size();
+  }
   EXPECT_GT(w.contact(0).colliding.size() + w.contact(1).colliding.size(), 0u) << "the tumours should be in contact";
   EXPECT_EQ(allocations_in(w, 300), 0);
 }
