@@ -151,7 +151,10 @@ void Run::write_sheet() {
 int Run::write_outputs() {
   try {
     json methods = json::array();
-    for (auto& tr : tracks) methods.push_back(method_record(*tr));
+    for (auto& tr : tracks) {
+      tr->step_stats = analysis::step_time_stats(tr->step_ms, dt * 1e3);
+      methods.push_back(method_record(*tr));
+    }
     json j = run_record(methods);
     write_comparison();
 #ifdef SOFTCONTACT_HAVE_RENDER
@@ -181,7 +184,7 @@ int Run::exit_status() const {
     std::cerr << "softcontact: " << frames_done << " frames, " << steps_done << " steps in "
               << static_cast<long>(total_ms) << " ms → " << out.string() << "\n";
     for (const auto& tr : tracks) {  // each method's steps against their deadline, as run.json's step_ms
-      const analysis::StepTimeStats st = analysis::step_time_stats(tr->step_ms, dt * 1e3);
+      const analysis::StepTimeStats& st = tr->step_stats;
       char b[256];
       std::snprintf(b, sizeof b, "softcontact: %s: step p50 %.3g, p99 %.3g, max %.3g ms; %lld of %lld over Δt = %.3g ms\n",
                     tr->name.c_str(), st.p50, st.p99, st.max, st.over_deadline, st.steps, st.deadline_ms);
@@ -197,7 +200,7 @@ json Run::method_record(const Track& track) {
   sim::write_file_atomic((out / csv_name).string(), track.csv.str());
   const std::string times_name = opt.compare ? "step_times_" + track.name + ".csv" : "step_times.csv";
   sim::write_file_atomic((out / times_name).string(), step_times_header() + track.times_csv);
-  json step_ms = step_ms_json(analysis::step_time_stats(track.step_ms, dt * 1e3));
+  json step_ms = step_ms_json(track.step_stats);
   step_ms["csv"] = times_name;
   if (opt.realtime) step_ms["realtime"] = {{"late_steps", track.late}, {"max_behind_ms", track.max_behind_ms}};
   json hj = nullptr;

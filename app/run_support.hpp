@@ -45,6 +45,7 @@ struct Track {
   std::vector<sim::Vec3> haptic_f;  // haptic force per tick (N)
   std::string failed;               // non-empty: this method diverged and stopped (its message)
   std::vector<double> step_ms;      // per step: its wall time (StepReport::wall_ms)
+  analysis::StepTimeStats step_stats;  // of step_ms against Δt, once the run ends (run.json and stderr)
   std::string times_csv;            // step_times.csv (app/writers/step_times.hpp)
   long long late = 0;               // steps over their deadline so far (--realtime: ended after due)
   double max_behind_ms = 0;         // --realtime: the latest a step ended after it was due

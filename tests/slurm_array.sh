@@ -59,13 +59,7 @@ done
 
 knobs=(--duration 0.2 --knobs dt,attenuation --values dt=2,1 --values attenuation=0.25,1 --no-images -q)
 scene=$scenes/fig4_two_tumours.json
-stable() {  # the columns that do not measure wall time
-  /usr/bin/python3 -c '
-import csv, sys
-rows = list(csv.reader(open(sys.argv[1])))
-keep = [i for i, h in enumerate(rows[0]) if not h.startswith("ms_") and h not in ("pareto", "steps_over_deadline", "keeps_realtime")]
-print("\n".join(",".join(r[i] for i in keep) for r in rows))' "$1"
-}
+stable() { /usr/bin/python3 "$src/tests/study_stable.py" "$1"; }  # the columns that are not wall times
 "$bin" study "$scene" "${knobs[@]}" --out "$work/one"
 "$bin" study "$scene" "${knobs[@]}" --plan "$work/plan"
 n=$(wc -l < "$work/plan/jobs.txt")

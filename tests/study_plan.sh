@@ -13,15 +13,7 @@ knobs=(--duration 0.2 --knobs dt,attenuation --values dt=2,1 --values attenuatio
 scene=$scenes/fig4_two_tumours.json
 
 # The columns that do not measure wall time (ms_*, the deadline columns, and the Pareto flag, which depends on cost).
-stable() {
-  /usr/bin/python3 - "$1" <<'PY'
-import csv, sys
-rows = list(csv.reader(open(sys.argv[1])))
-keep = [i for i, h in enumerate(rows[0]) if not h.startswith("ms_") and h not in ("pareto", "steps_over_deadline", "keeps_realtime")]
-for r in rows:
-    print(",".join(r[i] for i in keep))
-PY
-}
+stable() { /usr/bin/python3 "$src/tests/study_stable.py" "$1"; }
 
 "$bin" study "$scene" "${knobs[@]}" --out "$work/one"
 stable "$work/one/study.csv" > "$work/one.csv"

@@ -135,6 +135,35 @@ TEST(ThreadPool, AnExceptionInAnyChunkReachesTheCallerAfterEveryChunkFinished) {
   EXPECT_EQ(items.load(), n);
 }
 
+// After two runs in which the caller waited on a slow worker, runs go serially on the caller: an
+// exception there too comes after every chunk has run.
+TEST(ThreadPool, TheSerialFallbackRunsEveryChunkBeforeRethrowing) {
+  ThreadPool pool(2);
+  const std::thread::id caller = std::this_thread::get_id();
+  for (int attempt = 0; attempt < 100 && pool.serial_runs_left() == 0; ++attempt)
+    pool.run(  // a worker's chunk takes 3 ms, the caller's 0.2 (time for a worker to claim chunk 1)
+        2,
+        [&](int, int) {
+          const bool on_caller = std::this_thread::get_id() == caller;
+          std::this_thread::sleep_for(std::chrono::microseconds(on_caller ? 200 : 3000));
+        },
+        1);
+  ASSERT_GT(pool.serial_runs_left(), 0) << "the pool never fell back to serial runs";
+  std::atomic<int> ran{0};
+  try {
+    pool.run(
+        2,
+        [&](int b, int) {
+          EXPECT_EQ(std::this_thread::get_id(), caller);
+          if (b == 0) throw std::runtime_error("chunk 0");
+          ran.fetch_add(1);
+        },
+        1);
+    ADD_FAILURE() << "run() returned normally";
+  } catch (const std::runtime_error& e) { EXPECT_EQ(std::string(e.what()), "chunk 0"); }
+  EXPECT_EQ(ran.load(), 1) << "chunk 1 did not run";
+}
+
 TEST(ThreadPool, EveryItemOnceForAnyThreadCountAndSize) {
   for (int threads : {1, 2, 3, 5}) {
     sim::ThreadPool pool(threads);

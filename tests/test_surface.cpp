@@ -229,6 +229,22 @@ TEST(Surface, MalformedFilesAreOneLineEach) {
   }
 }
 
+// Two far-apart pairs of close vertices make a tetrahedron of four long slivers whose first edges
+// are short: the self-intersection grid, sized by those edges, would ask for ~1e12 cells (the
+// fuzzer's out-of-memory); it is coarsened until the boxes cover a few cells each.
+TEST(Surface, SliversOfShortFirstEdgesAreCheckedInBoundedCells) {
+  SurfaceMesh s;
+  s.V.resize(4, 3);
+  s.V << 0, 0, 0, 1e-6, 0, 0, 0, 1, 1, 0, 1, 1 + 1e-6;
+  s.F.resize(4, 3);
+  s.F << 1, 0, 2, 0, 1, 3, 3, 2, 0, 2, 3, 1;  // outward, each from the short edge 0–1 or 2–3
+  const SurfaceReport rep = check_and_repair_surface(s, "sliver.stl", 1e-9);
+  EXPECT_EQ(rep.triangles, 4);
+  EXPECT_EQ(rep.components, 1);
+  EXPECT_EQ(rep.flipped + rep.reversed, 0);  // as written, so the short edges stay first
+  EXPECT_NEAR(rep.volume, 1e-12 / 6, 1e-16);
+}
+
 // The TetGen component on a sphere's surface (642 vertices, 1280 triangles, radius 1 cm): the
 // tets fill the surface's volume, which is 0.86 % under the sphere's, and none is a sliver.
 TEST(Surface, TetGenMeshesTheSphereWithinTwoPercentOfItsVolume) {

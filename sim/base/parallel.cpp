@@ -17,6 +17,9 @@ constexpr int kCallerSpins = 256;  // the caller's polling for claimed chunks be
 constexpr unsigned long long kMask = (1ull << 12) - 1;
 constexpr long long kSerialBase = 1024, kSerialMax = 1 << 20;  // runs taken serially after two strikes
 using PoolClock = std::chrono::steady_clock;
+
+// Where chunk k of `chunks` over [0, n) begins (chunk k ends where chunk k + 1 begins).
+int chunk_begin(int n, int k, int chunks) { return static_cast<int>(static_cast<long long>(n) * k / chunks); }
 }  // namespace
 
 ThreadPool::ThreadPool(int threads) {
@@ -48,10 +51,8 @@ bool ThreadPool::claim(unsigned long long gen, int& k, int& chunks) {
 
 void ThreadPool::run_chunk(int k, int chunks, bool on_caller, std::exception_ptr& caller_error) {
   // A claimed chunk keeps its run from returning, so job_ and n_ are this run's here.
-  const int b = static_cast<int>(static_cast<long long>(n_) * k / chunks);
-  const int e = static_cast<int>(static_cast<long long>(n_) * (k + 1) / chunks);
   try {
-    (*job_)(b, e);
+    (*job_)(chunk_begin(n_, k, chunks), chunk_begin(n_, k + 1, chunks));
   } catch (...) {
     if (on_caller) {
       if (!caller_error) caller_error = std::current_exception();
@@ -71,11 +72,17 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
     f(0, n);
     return;
   }
-  if (serial_left_ > 0) {  // the split of a parallel run, every chunk on the caller
+  if (serial_left_ > 0) {  // the split of a parallel run, every chunk on the caller, as in a parallel one
     --serial_left_;
-    for (int k = 0; k < chunks; ++k)
-      f(static_cast<int>(static_cast<long long>(n) * k / chunks),
-        static_cast<int>(static_cast<long long>(n) * (k + 1) / chunks));
+    std::exception_ptr first;
+    for (int k = 0; k < chunks; ++k) {
+      try {
+        f(chunk_begin(n, k, chunks), chunk_begin(n, k + 1, chunks));
+      } catch (...) {
+        if (!first) first = std::current_exception();
+      }
+    }
+    if (first) std::rethrow_exception(first);
     return;
   }
   job_ = &f;

@@ -42,6 +42,8 @@ class ThreadPool {
   // caller's exception is rethrown, else the first caught on a worker; the rest are dropped.
   // Not reentrant: one run() at a time per pool, and not from inside f.
   void run(int n, RangeFn f, int min_items = 256);
+  // Runs still to go serially on the caller after workers held it up (see note_wait); 0 normally.
+  long long serial_runs_left() const { return serial_left_; }
 
  private:
   void work();

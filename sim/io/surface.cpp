@@ -209,8 +209,8 @@ std::vector<int> orient_shells(Repair& r) {
   return shell;
 }
 
-// Self-intersection: triangle pairs in a grid of the mean edge, not sharing a corner, whose
-// boxes overlap, tested edge against triangle both ways.
+// Self-intersection: triangle pairs in a grid of the mean edge (coarsened, below), not sharing a
+// corner, whose boxes overlap, tested edge against triangle both ways.
 void check_self_intersections(const Repair& r) {
   const size_t nt = r.tri.size();
   const std::vector<std::array<int, 3>>& tri = r.tri;
@@ -221,7 +221,7 @@ void check_self_intersections(const Repair& r) {
   auto P = [&](size_t k, int c) -> const Vec3& { return r.P(k, c); };
   double edge_sum = 0;
   for (size_t k = 0; k < nt; ++k) edge_sum += (P(k, 1) - P(k, 0)).norm();
-  const double h = std::max(edge_sum / double(nt), 1e-9 * diag);
+  double h = std::max(edge_sum / double(nt), 1e-9 * diag);
   std::unordered_map<uint64_t, std::vector<int>> grid;
   auto key = [&](int64_t x, int64_t y, int64_t z) {
     return static_cast<uint64_t>(x) * 73856093u ^ static_cast<uint64_t>(y) * 19349663u ^
@@ -232,6 +232,16 @@ void check_self_intersections(const Repair& r) {
     blo[k] = P(k, 0).cwiseMin(P(k, 1)).cwiseMin(P(k, 2));
     bhi[k] = P(k, 0).cwiseMax(P(k, 1)).cwiseMax(P(k, 2));
   }
+  // The cells the boxes cover at cell size h; h doubles until they are at most 8 a triangle on
+  // average, so that long slivers among short edges cannot ask for 1e12 cells. It ends: once h
+  // exceeds the diagonal every box covers at most 2 × 2 × 2 cells.
+  auto cells_at = [&](double hh) {
+    double n = 0;
+    for (size_t k = 0; k < nt; ++k)
+      n += (((bhi[k] - lo) / hh).array().floor() - ((blo[k] - lo) / hh).array().floor() + 1).prod();
+    return n;
+  };
+  while (cells_at(h) > 8.0 * double(nt)) h *= 2;
   std::vector<int> cand;
   std::vector<int> seen(nt, -1);
   for (size_t k = 0; k < nt; ++k) {
