@@ -20,14 +20,16 @@ std::string opt_num(double v) { return std::isfinite(v) ? short_num(v) : std::st
 std::string claims_csv(const ClaimsResults& r) {
   std::ostringstream csv;
   csv << "series,method,knob,value,diverged,rms_jump_over_mean,mean_force_N,residual_penetration_mm,"
-         "max_penetration_mm,torque_error_mean,torque_error_max,interface_rms_mm,end_colliding,force_error\n";
+         "max_penetration_mm,torque_error_mean,torque_error_max,interface_rms_mm,end_colliding,force_error,"
+         "step_ms_p99,step_ms_max,steps_over_deadline\n";
   for (size_t i = 0; i < r.cfgs.size(); ++i) {
     const Outcome& o = r.res[i];
     const Config& c = r.cfgs[i];
     csv << c.series << "," << c.method << "," << c.knob << "," << c.value << "," << (o.diverged ? 1 : 0) << ","
         << num(o.smooth) << "," << num(o.mean_force) << "," << num(o.residual_mm) << "," << num(o.peak_mm) << ","
         << num(o.torque_mean) << "," << num(o.torque_max) << "," << num(o.interface_rms_mm) << "," << o.end_colliding
-        << "," << num(o.force_error) << "\n";
+        << "," << num(o.force_error) << "," << num(o.step_ms.p99) << "," << num(o.step_ms.max) << ","
+        << o.step_ms.over_deadline << "\n";
   }
   return csv.str();
 }
@@ -118,22 +120,25 @@ std::string write_md_surface(std::ostringstream& md, const ClaimsResults& r) {
         "the deepest penetration, the contact area (a third of each surface triangle of "
      << surface_body_name(base) << " per colliding corner)"
      << (pair_scene ? ", the interface's RMS distance from its best-fit plane" : "")
-     << "; per step in surface.csv.\n\n| method | RMS jump / mean | penetration (mm) | area (mm²) |"
-     << (pair_scene ? " interface (mm) |" : "") << " force error |\n|---|---:|---:|---:|" << (pair_scene ? "---:|" : "")
-     << "---:|\n";
+     << "; per step in surface.csv. The step's wall time against its deadline Δt = " << num(base.world.dt * 1e3)
+     << " ms on this machine (one thread; claims.csv has every configuration's).\n\n"
+     << "| method | RMS jump / mean | penetration (mm) | area (mm²) |" << (pair_scene ? " interface (mm) |" : "")
+     << " force error | step p99 / max (ms) | steps over Δt |\n|---|---:|---:|---:|" << (pair_scene ? "---:|" : "")
+     << "---:|---:|---:|\n";
   std::ostringstream surf;
   surf << "method,t,max_penetration_mm,contact_area_mm2,interface_rms_mm\n";
   for (size_t i = r.first_scene; i < r.cfgs.size(); ++i) {
     const Outcome& o = r.res[i];
     md << "| " << r.cfgs[i].value << " | ";
     if (o.diverged) {
-      md << "diverged | | |" << (pair_scene ? " |" : "") << " |\n";
+      md << "diverged | | |" << (pair_scene ? " |" : "") << " | | |\n";
       continue;
     }
     md << short_num(o.smooth) << " | " << short_num(window_mean(o.depth_mm)) << " | "
        << short_num(window_mean(o.area_mm2)) << " |"
        << (pair_scene ? " " + short_num(window_mean(o.interface_mm)) + " |" : "") << " " << opt_num(o.force_error)
-       << " |\n";
+       << " | " << short_num(o.step_ms.p99) << " / " << short_num(o.step_ms.max) << " | " << o.step_ms.over_deadline
+       << " of " << o.step_ms.steps << " |\n";
     for (size_t k = 0; k < o.t.size(); ++k)
       surf << r.cfgs[i].value << "," << num(o.t[k]) << "," << num(o.depth_mm[k]) << "," << num(o.area_mm2[k]) << ","
            << num(o.interface_mm[k]) << "\n";

@@ -110,9 +110,12 @@ Outcome run_one(const std::string& file, const std::vector<std::string>& sets, c
   double tsum = 0;
   int tn = 0;
   std::vector<sim::Vec3> pts;
+  std::vector<double> walls;
+  walls.reserve(static_cast<size_t>(steps));
   try {
     for (int k = 0; k < steps; ++k) {
       const sim::StepReport r = w.step();
+      walls.push_back(r.wall_ms);
       o.force.push_back(probe ? r.probe_force : pair.empty() ? sim::Vec3::Zero() : net_response(w, pair[0]));
       depth.push_back(r.max_depth);
       if (r.n_colliding > 0) tsum += r.torque_error, ++tn, o.torque_max = std::max(o.torque_max, r.torque_error);
@@ -128,6 +131,7 @@ Outcome run_one(const std::string& file, const std::vector<std::string>& sets, c
     o.why = e.what();
     return o;
   }
+  o.step_ms = analysis::step_time_stats(walls, s.world.dt * 1e3);
   if (all_forces) *all_forces = o.force;
   measure(o, depth, probe, ref);
   o.torque_mean = tn ? tsum / tn : 0;

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "app/analysis/metrics.hpp"
 #include "app/claims.hpp"
 #include "sim/base/types.hpp"
 
@@ -27,6 +28,7 @@ struct Outcome {
   double interface_rms_mm = 0;  // body–body: the colliding points' RMS distance from their best plane at the end
   int end_colliding = 0;
   double force_error = NAN;  // RMS |F − F_ref| / RMS |F_ref| over the measured window (NAN: no reference)
+  analysis::StepTimeStats step_ms;  // each step's wall time against Δt (as run.json's step_ms)
   // Per step: the contact surface (body–body: the pair's first body; probe: the probed body).
   std::vector<double> t, depth_mm, interface_mm, area_mm2;
   std::vector<sim::Vec3> force;

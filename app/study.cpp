@@ -16,6 +16,7 @@
 #include "report.hpp"
 #include "runner.hpp"
 #include "sim/io/atomic_file.hpp"
+#include "sim/io/read_file.hpp"
 #include "sim/mesh/embedding.hpp"
 #include "sim/world.hpp"
 #include "study_plan.hpp"
@@ -248,7 +249,7 @@ int run_job(const StudyOptions& opt) {
     if (!opt.quiet) std::cerr << "softcontact: " << label << ": done already (" << file << ")\n";
     return 0;
   }
-  if (file_hash(plan.scene) != plan.scene_hash)
+  if (scene_hash(sim::read_text_file(plan.scene, size_t(64) << 20), plan.scene) != plan.scene_hash)
     throw sim::InputError(plan.scene + ": the scene changed since the plan was written; write the plan again");
   const sim::Scene s = job_scene(plan, k);
   if (!run_config(s, plan.sample_t, plan.jobs[k].fields, d)) {

@@ -196,6 +196,13 @@ std::vector<Knob> make_knobs(const sim::Scene& base) {
 
 void finish_knobs(std::vector<Knob>& k) {
   for (auto& kn : k) {
+    // A value spelt otherwise than the scene's own ("1e-3/60" for "0.001/60") is the scene's row.
+    std::vector<std::string> vals;
+    for (const auto& v : kn.values) {
+      const std::string& same = v != kn.baseline && kn.sets(v) == kn.sets(kn.baseline) ? kn.baseline : v;
+      if (std::find(vals.begin(), vals.end(), same) == vals.end()) vals.push_back(same);
+    }
+    kn.values = std::move(vals);
     if (std::find(kn.values.begin(), kn.values.end(), kn.baseline) == kn.values.end()) kn.values.push_back(kn.baseline);
     if (kn.name == "resolution" || kn.name == "dt") {
       // Over the default values too: --values dt=2 sweeps less, it does not coarsen the reference.

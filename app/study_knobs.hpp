@@ -24,8 +24,9 @@ double to_number(const std::string& v);
 double parse_number(const std::string& knob, const std::string& v);
 // Every knob the scene supports, with its default values.
 std::vector<Knob> make_knobs(const sim::Scene& base);
-// Adds the scene's own value to each knob's values; the resolution and dt knobs: the finest value
-// swept or by default becomes the reference's, and the values are ordered coarse to fine.
+// Adds the scene's own value to each knob's values (a value setting what it sets becomes it); the
+// resolution and dt knobs: the finest value swept or by default becomes the reference's, and the
+// values are ordered coarse to fine.
 void finish_knobs(std::vector<Knob>& k);
 
 }  // namespace app

@@ -25,9 +25,9 @@ std::vector<std::string> with(std::vector<std::string> a, const std::vector<std:
 }
 }  // namespace
 
-std::string file_hash(const std::string& path) {
-  const std::string bytes = sim::read_text_file(path);
-  return hex64(sim::fnv1a(bytes.data(), bytes.size()));
+std::string scene_hash(const std::string& bytes, const std::string& path) {
+  const std::string doc = sim::scene_document(bytes, path).dump();
+  return hex64(sim::fnv1a(doc.data(), doc.size()));
 }
 
 namespace {
@@ -73,7 +73,7 @@ StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes) {
   const std::string bytes = sim::read_text_file(opt.scene, size_t(64) << 20);
   const sim::Scene base = sim::parse_scene_text(bytes, opt.scene, p.base_sets);
   print_warnings(base);
-  p.scene_hash = hex64(sim::fnv1a(bytes.data(), bytes.size()));
+  p.scene_hash = scene_hash(bytes, opt.scene);
   if (opt.error != "force" && opt.error != "displacement")
     throw sim::InputError("--error: expected force or displacement, found '" + opt.error + "'");
   p.error = opt.error;

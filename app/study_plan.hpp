@@ -57,7 +57,8 @@ StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes = n
 StudyPlan read_plan(const std::string& dir);
 // The scene of job k (parsed, meshed).
 sim::Scene job_scene(const StudyPlan& p, int k);
-// FNV-1a of a file's bytes, hex.
-std::string file_hash(const std::string& path);
+// FNV-1a of the scene's document (its JSON with what it extends, sim::scene_document), hex: a
+// job refuses a plan whose scene or base scene changed since.
+std::string scene_hash(const std::string& bytes, const std::string& path);
 
 }  // namespace app

@@ -139,7 +139,8 @@ def deadlines(bench_dir):
     if not os.path.exists(path):
         return "(the deadline runs did not run)"
     head = ["scene", "threads", "machine", "run (s)", "steps over Δt", "Δt (ms)", "p50", "p99", "p99.9", "max (ms)"]
-    body = [[r["scene"], r["threads"], "one core busy" if r["busy_core"] else "idle", r["wall_s"],
+    body = [[r["scene"] + (f" (run {r['run']})" if r.get("run", 1) > 1 else ""), r["threads"],
+             "one core busy" if r["busy_core"] else "idle", r["wall_s"],
              f"{r['over_deadline']} of {r['steps']}", r["deadline_ms"], r["p50"], r["p99"], r["p999"], r["max"]]
             for r in json.load(open(path))]
     return table(head, body)

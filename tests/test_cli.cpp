@@ -397,12 +397,13 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   const std::string out = tmp("study");
   CliResult r = cli("study " + kScenes +
                         "hertz_indentation.json --set /bodies/0/mesh/h=0.006 --duration 0.3 "
-                        "--knobs dt,attenuation --values dt=2,1 --values attenuation=0.25,1 -q --out " +
+                        "--knobs dt,attenuation --values dt=2,1.0 --values attenuation=0.25,1 -q --out " +
                         out,
                     out);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto rows = lines(slurp(out + "/study.csv"));
-  // reference + dt {2, 1} + lambda {0.25, 1, 0.5 (the scene's, appended)}.
+  // reference + dt {2, 1.0 (the scene's 1, spelt otherwise: one row)} + lambda {0.25, 1, 0.5 (the
+  // scene's, appended)}.
   ASSERT_EQ(rows.size(), 1u + 1 + 2 + 3);
   const auto head = split_csv(rows[0]);
   auto col = [&](const std::string& n) {
@@ -579,9 +580,16 @@ TEST(Cli, ClaimsSweepsEachMethodAndBoundsTheBaselinesStiffness) {
       EXPECT_GT(std::stod(v[col("residual_penetration_mm")]), 0) << rows[i];
       const double fe = std::stod(v[col("force_error")]);
       EXPECT_TRUE(fe > 0 && fe < 10) << rows[i];
+      // Each run's steps against Δt, as run.json's step_ms: a distribution, its misses counted.
+      const double p99 = std::stod(v[col("step_ms_p99")]), mx = std::stod(v[col("step_ms_max")]);
+      const long over = std::stol(v[col("steps_over_deadline")]);
+      EXPECT_TRUE(p99 > 0 && p99 <= mx) << rows[i];
+      EXPECT_TRUE(over >= 0 && over <= 400) << rows[i];
+      EXPECT_EQ(over > 0, mx > 1.0) << rows[i];  // Δt = 1 ms
     }
   }
   EXPECT_EQ(paper, 18);
+  EXPECT_NE(slurp(out + "/claims.md").find("| steps over Δt |"), std::string::npos);
   // The contact surface over time: each of the 7 methods, one row per step of the 0.4 s run.
   const auto surf = lines(slurp(out + "/surface.csv"));
   ASSERT_EQ(surf.size(), 1u + 7u * 400u);

@@ -1,5 +1,5 @@
 // Scene files: every key round-trips, every validation error names file + JSON pointer,
-// overrides, attachments, and the shipped scenes load.
+// overrides, attachments, `extends`, and the shipped scenes load.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +8,7 @@
 #include <set>
 
 #include "sim/io/scene.hpp"
+#include "test_util.hpp"
 
 using namespace sim;
 using nlohmann::json;
@@ -279,4 +280,44 @@ TEST(Scene, SelfCollisionIsAPairOrAnEffect) {
   ASSERT_EQ(tp.size(), 4u);
   EXPECT_EQ(tp[3], std::make_pair(1, 1));
   EXPECT_NO_THROW(w.step());
+}
+
+// "extends": the base's document with the file's keys merged over it (RFC 7386), chains, and
+// each way it can be wrong as one line naming the file.
+TEST(Scene, ExtendsMergesTheFileOverItsBase) {
+  const Scene rt = load_scene(kScenes + "fig6_kidney_probe_realtime.json");
+  const Scene f6 = load_scene(kScenes + "fig6_kidney_probe.json");
+  EXPECT_EQ(rt.name, "fig6_kidney_probe_realtime");
+  EXPECT_DOUBLE_EQ(rt.world.dt, 0.004);
+  EXPECT_DOUBLE_EQ(rt.world.solver.cg_tolerance, 0.01);
+  EXPECT_EQ(rt.world.solver.rotation_iterations, f6.world.solver.rotation_iterations);  // the base's, kept
+  ASSERT_EQ(rt.bodies.size(), f6.bodies.size());
+  EXPECT_EQ(rt.bodies[0].mesh.T.rows(), f6.bodies[0].mesh.T.rows());
+  EXPECT_EQ(rt.normalized.count("extends"), 0u);  // run.json's scene_document stands alone
+  const auto dir = testutil::temp_dir("extends");
+  const std::string fig4 = kScenes + "fig4_two_tumours.json";
+  // A chain of two, and null deleting a key (the probe-less fig4 gains none; its description goes).
+  testutil::write(dir / "a.json", R"({"extends": ")" + fig4 + R"(", "description": null, "simulation": {"dt": 0.002}})");
+  testutil::write(dir / "b.json", R"({"extends": "a.json", "name": "b"})");
+  const Scene b = load_scene((dir / "b.json").string());
+  EXPECT_EQ(b.name, "b");
+  EXPECT_DOUBLE_EQ(b.world.dt, 0.002);
+  EXPECT_EQ(b.description, "");
+  EXPECT_EQ(b.bodies.size(), 2u);
+  testutil::write(dir / "loop1.json", R"({"extends": "loop2.json"})");
+  testutil::write(dir / "loop2.json", R"({"extends": "loop1.json"})");
+  testutil::write(dir / "missing.json", R"({"extends": "nowhere.json"})");
+  testutil::write(dir / "number.json", R"({"extends": 3})");
+  testutil::write(dir / "array.json", R"({"extends": "list.json"})");
+  testutil::write(dir / "list.json", "[1, 2]");
+  for (const auto& [file, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"loop1.json", "/extends: expected at most 8 scenes extending each other (a cycle?)"},
+           {"missing.json", "missing.json: /extends: " + (dir / "nowhere.json").string() + ": expected an existing file"},
+           {"number.json", "number.json: /extends: expected the file name of the scene this one changes"},
+           {"array.json", "list.json: expected the scene to be a JSON object, found an array"}}) {
+    const std::string e = testutil::error_of([&] { load_scene((dir / file).string()); });
+    EXPECT_NE(e.find(expect), std::string::npos) << file << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  }
+  std::filesystem::remove_all(dir);
 }

@@ -170,8 +170,36 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   return parse_scene_text(read_text_file(path, size_t(64) << 20), path, overrides);
 }
 
+namespace {
+json resolve_extends(json doc, const std::string& path, int depth) {
+  if (!doc.is_object() || !doc.contains("extends")) return doc;
+  const json& e = doc["extends"];
+  if (!e.is_string() || e.get<std::string>().empty())
+    throw InputError(path + ": /extends: expected the file name of the scene this one changes (a string)");
+  if (depth >= 8) throw InputError(path + ": /extends: expected at most 8 scenes extending each other (a cycle?)");
+  std::filesystem::path base = e.get<std::string>();
+  if (base.is_relative()) base = std::filesystem::path(path).parent_path() / base;
+  json parent;
+  try {
+    parent = parse_json_text(read_text_file(base.string(), size_t(64) << 20), base.string());
+  } catch (const InputError& err) {
+    throw InputError(path + ": /extends: " + err.what());
+  }
+  if (!parent.is_object())
+    throw InputError(base.string() + ": expected the scene to be a JSON object, found " + json_type_name(parent));
+  parent = resolve_extends(std::move(parent), base.string(), depth + 1);
+  doc.erase("extends");
+  parent.merge_patch(doc);
+  return parent;
+}
+}  // namespace
+
+json scene_document(const std::string& text, const std::string& path) {
+  return resolve_extends(parse_json_text(text, path), path, 0);
+}
+
 Scene parse_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
-  json doc = parse_json_text(text, path);
+  json doc = scene_document(text, path);
   if (!doc.is_object())
     throw InputError(path + ": expected the scene to be a JSON object, found " + json_type_name(doc));
   std::string base = std::filesystem::path(path).parent_path().string();

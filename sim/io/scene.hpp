@@ -60,6 +60,10 @@ Scene parse_scene(const nlohmann::json& doc, const std::string& file, const std:
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
 inline constexpr const char* kRunFormat = "softcontact-run";
 std::string hash_hex(uint64_t h);  // 16 hex digits
+// A scene file's JSON with the scene it "extends" merged under it: the base file (relative to this
+// one; a chain of at most 8) patched by this file's keys as RFC 7386 merges (objects merge key by
+// key, any other value replaces, null deletes). No "extends": the file's JSON as it is.
+nlohmann::json scene_document(const std::string& text, const std::string& path);
 // The same from the file's text (the fuzz target's entry): `path` names it and anchors relative paths.
 Scene parse_scene_text(const std::string& text, const std::string& path,
                        const std::vector<std::string>& overrides = {});
