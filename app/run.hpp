@@ -11,6 +11,7 @@
 #include "app/run_support.hpp"
 #include "app/runner.hpp"
 #include "app/writers/vtk_series.hpp"
+#include "sim/haptic_loop.hpp"
 #include "sim/snapshot.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/context.hpp"
@@ -64,6 +65,8 @@ class Run {
   void note_step_time(Track& tr);
   // The HUD's wall-clock line: the real-time factor so far and the late steps.
   std::string realtime_line(const Track& tr) const;
+  // --realtime --haptic-rate: the haptic thread's ticks up to now into the track's forces.csv.
+  void collect_haptic_ticks();
 
   // The frame's snapshots (one per track, shared by the VTK series, the contact sheet and the
   // render job) and its render job; a replayed frame (--resume) only fixes the camera.
@@ -122,6 +125,9 @@ class Run {
   std::optional<sim::Clock::time_point> rt_start;  // --realtime: the wall time simulated time rt_t0 was due
   double rt_t0 = 0;
   sim::Clock::time_point last_late_note{};
+  // --realtime with --haptic-rate: the haptic loop on its own thread, its World built up front.
+  std::unique_ptr<sim::World> haptic_shadow;
+  std::unique_ptr<sim::HapticLoop> haptic_loop;
   double render_ms = 0, encode_ms = 0, total_ms = 0;
   int frames_done = 0, steps_done = 0;
   std::string error;

@@ -216,8 +216,11 @@ json Run::method_record(const Track& track) {
           {"steps_csv", steps_name},
           {"ms_median", analysis::median(track.haptic_ms)},
           {"ms_max", mx},
+          {"thread", opt.realtime ? "its own, paced to the wall clock" : "the stepping thread, between steps"},
           {"force_continuity",
            {{"max_jump_N", hc.max_jump}, {"rms_jump_N", hc.rms_jump}, {"mean_force_N", hc.mean_force}}}};
+    // A tick late by a period or more missed its slot on the device.
+    if (opt.realtime) hj["realtime"] = {{"late_ticks", track.late_ticks}, {"max_late_ms", track.max_tick_late_ms}};
   }
   return {{"method", track.name},
        {"haptic", hj},

@@ -53,6 +53,20 @@ sim::Vec3 net_response(const sim::World& w, int body) {
   return R.rows() > 0 ? sim::Vec3(R.colwise().sum().transpose()) : sim::Vec3::Zero();
 }
 
+void add_haptic_tick(Track& tr, double th, const sim::HapticSample& hs, double state_t, double late_ms) {
+  tr.haptic_ms.push_back(hs.ms);
+  tr.haptic_f.push_back(hs.force);
+  char hl[256];
+  std::snprintf(hl, sizeof hl, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.6f", th, hs.force.x(), hs.force.y(), hs.force.z(),
+                hs.force.norm(), hs.n_contacts, hs.max_depth, state_t);
+  tr.csv << hl;
+  if (late_ms >= 0) {
+    std::snprintf(hl, sizeof hl, ",%.4f", late_ms);
+    tr.csv << hl;
+  }
+  tr.csv << "\n";
+}
+
 std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<sim::Vec3>& nets) {
   const sim::Vec3& F = r.probe_force;
   const sim::Vec3 p = w.has_probe() ? w.probe_position() : sim::Vec3::Zero();

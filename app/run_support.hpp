@@ -49,6 +49,8 @@ struct Track {
   std::string times_csv;            // step_times.csv (app/writers/step_times.hpp)
   long long late = 0;               // steps over their deadline so far (--realtime: ended after due)
   double max_behind_ms = 0;         // --realtime: the latest a step ended after it was due
+  long long late_ticks = 0;         // --realtime haptic thread: ticks that started a period or more late
+  double max_tick_late_ms = 0;      // … and the latest start
 };
 
 class Progress {
@@ -97,6 +99,9 @@ std::string csv_header(const sim::Scene& s);
 sim::Vec3 net_response(const sim::World& w, int body);  // Σ of the body's contact response forces (N)
 // nets: the net contact response on each pair body (pair_bodies), computed once a step.
 std::string csv_row(const sim::StepReport& r, int frame, const sim::World& w, const std::vector<sim::Vec3>& nets);
+// Haptic mode: one tick (time th, its sample, the simulated time of the state it saw and, paced
+// to the wall clock, how late it started) into the track's forces.csv row, force and time series.
+void add_haptic_tick(Track& tr, double th, const sim::HapticSample& hs, double state_t, double late_ms = -1);
 // force_continuity.csv of a comparison: one row a method.
 void write_continuity(const std::vector<std::unique_ptr<Track>>& tracks, const std::vector<analysis::Continuity>& cont,
                       const std::filesystem::path& out);

@@ -43,9 +43,8 @@ int Run::execute() {
   if (opt.resume && !opt.vtk.empty()) throw sim::InputError("--vtk: not with --resume (run again without --resume)");
   if (opt.methods.empty()) throw sim::InputError("--methods: expected at least one method");
   if (opt.haptic_rate > 0 && !scene.probe) throw sim::InputError("--haptic-rate: the scene has no probe");
-  if (opt.realtime && (opt.resume || opt.methods.size() > 1 || opt.haptic_rate > 0))
-    throw sim::InputError("--realtime: one method, without --resume or --haptic-rate (the haptic loop paced on a "
-                          "thread of its own is not built yet)");
+  if (opt.realtime && (opt.resume || opt.methods.size() > 1))
+    throw sim::InputError("--realtime: one method, without --resume");
   sheet_frames = choose_sheet_frames();  // bad input: before anything is written
   prepare_output();
   start_tracks();
@@ -74,6 +73,7 @@ int Run::execute() {
   } catch (const std::runtime_error& e) {  // a frame could not be written (full disk, I/O error)
     error = std::string("output: ") + e.what();
   }
+  collect_haptic_ticks();
   finish_frames();
   total_ms = ms_between(t_start, Clock::now());
   if (stopped || !error.empty()) progress->abort_line();
@@ -87,6 +87,8 @@ void Run::start_tracks() {
       vtk.push_back(
           std::make_unique<VtkSeries>(opt.compare ? (fs::path(opt.vtk) / tr->name).string() : opt.vtk, scene));
   dt = scene.world.dt;
+  if (opt.realtime && opt.haptic_rate > 0)  // the haptic thread's own World of the same scene
+    haptic_shadow = std::unique_ptr<sim::World>(new sim::World(sim::build_world(scene, opt.methods[0])));
   frames = scene.frames();
   spf = scene.steps_per_frame();
   steps = scene.run_steps();
@@ -94,7 +96,7 @@ void Run::start_tracks() {
   csv_bodies = pair_bodies(scene);
   for (auto& tr : tracks) {
     if (haptic) {
-      tr->csv << "t,fx,fy,fz,f_mag,n_probe_contacts,max_depth,deformation_t\n";
+      tr->csv << "t,fx,fy,fz,f_mag,n_probe_contacts,max_depth,deformation_t" << (opt.realtime ? ",late_ms\n" : "\n");
       tr->steps_csv << csv_header(scene);
     } else {
       tr->csv << csv_header(scene);
@@ -128,20 +130,17 @@ void Run::step_all() {
   for (auto& tr : tracks) {
     if (!tr->failed.empty()) continue;
     try {
-      // Haptic loop: every tick up to the end of this step, against the latest deformation.
+      // Haptic loop (offline): every tick up to the end of this step, against the latest deformation.
       const double t_end = tr->world.time() + dt;
-      while (haptic && static_cast<double>(tr->next_tick) / opt.haptic_rate <= t_end + 1e-9 * dt) {
+      while (haptic && !opt.realtime && static_cast<double>(tr->next_tick) / opt.haptic_rate <= t_end + 1e-9 * dt) {
         const double th = static_cast<double>(tr->next_tick++) / opt.haptic_rate;
-        const sim::HapticSample hs = tr->world.probe_feedback(th);
-        tr->haptic_ms.push_back(hs.ms);
-        tr->haptic_f.push_back(hs.force);
-        char hl[256];
-        std::snprintf(hl, sizeof hl, "%.6f,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.6f\n", th, hs.force.x(), hs.force.y(),
-                      hs.force.z(), hs.force.norm(), hs.n_contacts, hs.max_depth, tr->world.time());
-        tr->csv << hl;
+        add_haptic_tick(*tr, th, tr->world.probe_feedback(th), tr->world.time());
       }
       if (opt.realtime) pace_until(tr->world.time());  // each step starts when it is due
+      if (haptic_shadow)  // real time: the haptic loop ticks on its own thread from now on
+        haptic_loop = std::make_unique<sim::HapticLoop>(std::move(haptic_shadow), opt.haptic_rate, *rt_start, rt_t0);
       tr->last = tr->world.step();
+      if (haptic_loop) haptic_loop->publish(tr->world);
       note_step_time(*tr);
     } catch (const sim::NumericalError& e) {
       tr->failed = e.what();
@@ -177,6 +176,21 @@ void Run::pace_until(double t) {
   }
   std::this_thread::sleep_until(*rt_start + std::chrono::duration_cast<Clock::duration>(
                                                 std::chrono::duration<double>(t - rt_t0)));
+}
+
+void Run::collect_haptic_ticks() {
+  if (!haptic_loop) return;
+  Track& tr = *tracks[0];
+  try {
+    for (const sim::HapticLoop::Tick& tk : haptic_loop->finish(tr.world.time())) {
+      add_haptic_tick(tr, tk.t, tk.sample, tk.state_t, tk.late_ms);
+      tr.late_ticks += tk.late_ms >= 1e3 / opt.haptic_rate;
+      tr.max_tick_late_ms = std::max(tr.max_tick_late_ms, tk.late_ms);
+    }
+  } catch (const sim::NumericalError& e) {
+    if (error.empty()) error = std::string("numerical failure: haptic loop: ") + e.what();
+  }
+  haptic_loop.reset();
 }
 
 void Run::note_step_time(Track& tr) {

@@ -7,7 +7,7 @@ add_library(sim STATIC
   contact/step_detect.cpp contact/step_response.cpp
   models/model_factory.cpp models/corotational_fem.cpp models/block_matrix.cpp models/block_pcg.cpp
   models/fem_kernel.cpp models/rotation.cpp models/xpbd.cpp
-  body.cpp step_report.cpp world.cpp world_integrate.cpp snapshot.cpp)
+  body.cpp step_report.cpp world.cpp world_integrate.cpp snapshot.cpp haptic_loop.cpp)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sim PUBLIC Eigen3::Eigen Threads::Threads PRIVATE softcontact_warnings)
 

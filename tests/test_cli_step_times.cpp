@@ -93,7 +93,41 @@ TEST(CliStepTimes, RealtimePacesTheStepsToTheWallClock) {
   // What it cannot pace is bad input.
   const CliResult c = cli("compare " + kScenes + "fig5_force_continuity.json --realtime --no-images -q --out " + out, out + "_c");
   EXPECT_EQ(c.code, 2);
-  const CliResult h = cli("run " + kScenes + "fig5_force_continuity.json --realtime --haptic-rate 1000 -q --out " + out, out + "_h");
-  EXPECT_EQ(h.code, 2);
-  EXPECT_NE(h.err.find("--realtime: "), std::string::npos) << h.err;
+}
+
+// In real time the haptic loop ticks on a thread of its own at its rate, against the latest state
+// the steps published: every tick is made, in order, none against a state from after its own
+// step; the steps themselves do the same arithmetic as an unpaced haptic run.
+TEST(CliStepTimes, RealtimeHapticLoopTicksOnItsOwnThread) {
+  const std::string out = tmp("rt_haptic"), plain = tmp("haptic_plain");
+  const std::string args = "fig5_force_continuity.json --haptic-rate 1000 --no-images -q --frames 15 --out ";
+  const CliResult r = cli("run " + kScenes + args + out + " --realtime", out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(cli("run " + kScenes + args + plain, plain).code, 0);
+  const json j = json::parse(slurp(out + "/run.json"));
+  const double sim_s = j["sim_time_s"].get<double>(), dt = 1e-3;
+  const json& h = j["haptic"];
+  EXPECT_EQ(h["thread"], "its own, paced to the wall clock");
+  ASSERT_TRUE(h.contains("realtime"));
+  EXPECT_GE(h["realtime"]["late_ticks"].get<long long>(), 0);
+  const Rows f = read_csv(out + "/forces.csv");
+  ASSERT_EQ(f.head, (std::vector<std::string>{"t", "fx", "fy", "fz", "f_mag", "n_probe_contacts", "max_depth",
+                                              "deformation_t", "late_ms"}));
+  ASSERT_EQ(static_cast<long>(f.rows.size()), std::lround(sim_s * 1000));  // every tick, 1 ms apart
+  double last_state = 0, lag = 0;
+  int touching = 0;
+  for (size_t i = 0; i < f.rows.size(); ++i) {
+    const double t = f.rows[i][0], state_t = f.rows[i][7], late = f.rows[i][8] * 1e-3;
+    EXPECT_NEAR(t, 1e-3 * double(i + 1), 1e-9) << i;
+    EXPECT_GE(late, 0.0) << i;
+    // At the latest the state of the step that started when the tick ran (one Δt ahead of it).
+    EXPECT_LE(state_t, t + late + dt + 1e-6) << i;
+    EXPECT_GE(state_t, last_state) << i;
+    last_state = state_t;
+    lag += t - state_t;
+    touching += f.rows[i][4] > 0;
+  }
+  EXPECT_GT(touching, 50) << "the probe touches within 0.5 s";
+  EXPECT_LT(lag / double(f.rows.size()), 0.02) << "ticks saw states 20 ms old on average";
+  EXPECT_EQ(slurp(out + "/forces_steps.csv"), slurp(plain + "/forces_steps.csv"));
 }
