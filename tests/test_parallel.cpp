@@ -1,12 +1,14 @@
 // sim/base: ThreadPool::run's split (each item once, contiguous chunks that depend only on
 // n, min_items and the pool's size), its serial cut-off, many hand-offs in a row (spinning and
-// sleeping workers), and exceptions from any chunk reaching the caller; SerialWorker's order, its
-// two error policies, drop() and its destructor.
+// sleeping workers), each loop learning split or serial, the serial fallback, and exceptions from
+// any chunk reaching the caller; SerialWorker's order, its two error policies, drop() and its
+// destructor.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -138,20 +140,25 @@ TEST(ThreadPool, AnExceptionInAnyChunkReachesTheCallerAfterEveryChunkFinished) {
 // After two runs in which the caller waited on a slow worker, runs go serially on the caller: an
 // exception there too comes after every chunk has run.
 TEST(ThreadPool, TheSerialFallbackRunsEveryChunkBeforeRethrowing) {
-  ThreadPool pool(2);
   const std::thread::id caller = std::this_thread::get_id();
-  for (int attempt = 0; attempt < 100 && pool.serial_runs_left() == 0; ++attempt)
-    pool.run(  // a worker's chunk takes 3 ms, the caller's 0.2 (time for a worker to claim chunk 1)
-        2,
-        [&](int, int) {
-          const bool on_caller = std::this_thread::get_id() == caller;
-          std::this_thread::sleep_for(std::chrono::microseconds(on_caller ? 200 : 3000));
-        },
-        1);
-  ASSERT_GT(pool.serial_runs_left(), 0) << "the pool never fell back to serial runs";
+  std::unique_ptr<ThreadPool> pool;
+  // A fresh pool each attempt: its loops are still exploring (split every other run), so the
+  // split runs that strike are not learnt away.
+  for (int attempt = 0; attempt < 50 && !(pool && pool->serial_runs_left() > 0); ++attempt) {
+    pool = std::make_unique<ThreadPool>(2);
+    for (int k = 0; k < 6 && pool->serial_runs_left() == 0; ++k)
+      pool->run(  // a worker's chunk takes 3 ms, the caller's 0.2 (time for a worker to claim chunk 1)
+          2,
+          [&](int, int) {
+            const bool on_caller = std::this_thread::get_id() == caller;
+            std::this_thread::sleep_for(std::chrono::microseconds(on_caller ? 200 : 3000));
+          },
+          1);
+  }
+  ASSERT_GT(pool->serial_runs_left(), 0) << "the pool never fell back to serial runs";
   std::atomic<int> ran{0};
   try {
-    pool.run(
+    pool->run(
         2,
         [&](int b, int) {
           EXPECT_EQ(std::this_thread::get_id(), caller);
@@ -162,6 +169,29 @@ TEST(ThreadPool, TheSerialFallbackRunsEveryChunkBeforeRethrowing) {
     ADD_FAILURE() << "run() returned normally";
   } catch (const std::runtime_error& e) { EXPECT_EQ(std::string(e.what()), "chunk 0"); }
   EXPECT_EQ(ran.load(), 1) << "chunk 1 did not run";
+}
+
+// Each loop learns which way is faster: a loop whose chunks each take 1 ms runs split (half the
+// time); one whose chunk costs 0.2 ms on a worker and nothing on the caller (a worker that must
+// first be scheduled) runs on the caller — after three runs each way, bar one run in 64 that
+// tries the other.
+TEST(ThreadPool, EachLoopRunsTheWayItMeasuredFaster) {
+  ThreadPool pool(2);
+  const std::thread::id caller = std::this_thread::get_id();
+  auto serial_runs = [&](auto&& body, int runs) {
+    const long long before = pool.serial_by_choice();
+    for (int k = 0; k < runs; ++k) pool.run(2, body, 1);
+    return pool.serial_by_choice() - before;
+  };
+  const long long even =
+      serial_runs([&](int, int) { std::this_thread::sleep_for(std::chrono::milliseconds(1)); }, 40);
+  const long long lopsided = serial_runs(
+      [&](int, int) {
+        if (std::this_thread::get_id() != caller) std::this_thread::sleep_for(std::chrono::microseconds(200));
+      },
+      400);
+  EXPECT_LE(even, 3 + 2) << "the 1 ms chunks should run split once explored";
+  EXPECT_GE(lopsided, 400 - 3 - 400 / 64 - 10) << "the chunks that cost only on a worker should run on the caller";
 }
 
 TEST(ThreadPool, EveryItemOnceForAnyThreadCountAndSize) {

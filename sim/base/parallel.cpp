@@ -65,6 +65,17 @@ void ThreadPool::run_chunk(int k, int chunks, bool on_caller, std::exception_ptr
   done_.fetch_add(1);
 }
 
+ThreadPool::Site* ThreadPool::site_of(uintptr_t key, int n) {
+  const int bucket = 31 - __builtin_clz(static_cast<unsigned>(n));
+  const size_t h = (key * 0x9E3779B97F4A7C15ull ^ static_cast<size_t>(bucket)) % sites_.size();
+  for (size_t i = 0; i < 8; ++i) {  // a short probe; a full neighbourhood leaves the loop unlearnt
+    Site& s = sites_[(h + i) % sites_.size()];
+    if (s.bucket < 0) s.key = key, s.bucket = bucket;
+    if (s.key == key && s.bucket == bucket) return &s;
+  }
+  return nullptr;
+}
+
 void ThreadPool::run(int n, RangeFn f, int min_items) {
   if (n <= 0) return;
   const int chunks = std::clamp(n / std::max(1, min_items), 1, size());
@@ -72,19 +83,44 @@ void ThreadPool::run(int n, RangeFn f, int min_items) {
     f(0, n);
     return;
   }
-  if (serial_left_ > 0) {  // the split of a parallel run, every chunk on the caller, as in a parallel one
+  if (serial_left_ > 0) {  // held up by preempted workers lately
     --serial_left_;
-    std::exception_ptr first;
-    for (int k = 0; k < chunks; ++k) {
-      try {
-        f(chunk_begin(n, k, chunks), chunk_begin(n, k + 1, chunks));
-      } catch (...) {
-        if (!first) first = std::current_exception();
-      }
-    }
-    if (first) std::rethrow_exception(first);
+    run_serial(n, f, chunks);
     return;
   }
+  Site* s = site_of(f.site(), n);
+  bool serial = false;
+  if (s) {
+    ++s->runs;
+    const bool exploring = s->seen[0] < 3 || s->seen[1] < 3;
+    const bool serial_faster = s->ns_per_item[1] <= s->ns_per_item[0];
+    serial = exploring ? s->runs % 2 == 0 : serial_faster != (s->runs % 64 == 0);
+    serial_by_choice_ += serial;
+  }
+  const auto t0 = PoolClock::now();
+  if (serial) run_serial(n, f, chunks);
+  else run_parallel(n, f, chunks);
+  if (s) {
+    const double ns = std::chrono::duration<double, std::nano>(PoolClock::now() - t0).count() / n;
+    double& avg = s->ns_per_item[serial];
+    avg = s->seen[serial]++ == 0 ? ns : 0.8 * avg + 0.2 * ns;
+  }
+}
+
+// The split of a parallel run, every chunk on the caller (an exception after every chunk, as there).
+void ThreadPool::run_serial(int n, const RangeFn& f, int chunks) {
+  std::exception_ptr first;
+  for (int k = 0; k < chunks; ++k) {
+    try {
+      f(chunk_begin(n, k, chunks), chunk_begin(n, k + 1, chunks));
+    } catch (...) {
+      if (!first) first = std::current_exception();
+    }
+  }
+  if (first) std::rethrow_exception(first);
+}
+
+void ThreadPool::run_parallel(int n, const RangeFn& f, int chunks) {
   job_ = &f;
   n_ = n;
   done_.store(0);

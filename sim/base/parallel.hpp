@@ -2,10 +2,13 @@
 // over [0, n) split into at most size() contiguous chunks, chunk 0 on the calling thread. Invariants:
 // the split depends only on n, min_items and size(); callers whose per-item work does not depend on
 // the split (each item writes only its own output) get bitwise the same result for any thread count.
-// An exception from f in any chunk is rethrown by run() after every chunk has finished.
+// An exception from f in any chunk is rethrown by run() after every chunk has finished. A loop
+// may run its chunks on the caller alone when that measured faster (Site), the same chunks.
 #pragma once
 #include <atomic>
+#include <array>
 #include <condition_variable>
+#include <cstdint>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -24,6 +27,8 @@ class RangeFn {
       : obj_(const_cast<void*>(static_cast<const void*>(&f))),
         call_([](void* o, int b, int e) { (*static_cast<std::remove_reference_t<F>*>(o))(b, e); }) {}
   void operator()(int b, int e) const { call_(obj_, b, e); }
+  // The callable's type (one per lambda in the source): which loop of the code this is.
+  uintptr_t site() const { return reinterpret_cast<uintptr_t>(call_); }
 
  private:
   void* obj_;
@@ -44,6 +49,8 @@ class ThreadPool {
   void run(int n, RangeFn f, int min_items = 256);
   // Runs still to go serially on the caller after workers held it up (see note_wait); 0 normally.
   long long serial_runs_left() const { return serial_left_; }
+  // Of the runs so far, how many went serially because that loop measured faster so (see Site).
+  long long serial_by_choice() const { return serial_by_choice_; }
 
  private:
   void work();
@@ -52,6 +59,22 @@ class ThreadPool {
   // Runs chunk k of `chunks` and counts it done; a worker's exception is kept for the caller.
   void run_chunk(int k, int chunks, bool on_caller, std::exception_ptr& caller_error);
   void note_wait(bool strike);  // after a parallel run: was the caller held up by a worker?
+  void run_serial(int n, const RangeFn& f, int chunks);
+  void run_parallel(int n, const RangeFn& f, int chunks);
+  // Each loop (the callable's type, and n to a power of two) learns whether it is faster split or
+  // on the caller alone: the wall time per item of each way, an average of the recent runs
+  // (explored three times each, then the faster taken, the other tried one run in 64 so that a
+  // change of load is seen). Both ways run the same chunks, so the result is the same bits.
+  struct Site {
+    uintptr_t key = 0;
+    int bucket = -1;
+    double ns_per_item[2] = {0, 0};  // [0] split, [1] serial
+    int seen[2] = {0, 0};
+    unsigned runs = 0;
+  };
+  Site* site_of(uintptr_t key, int n);
+  std::array<Site, 256> sites_{};
+  long long serial_by_choice_ = 0;
   // Chunks are claimed, not assigned: the caller takes chunk 0, then whichever chunks no worker
   // has started, so a worker the OS has not scheduled (a busy machine) never holds a run up. One
   // atomic word holds the run's generation (high bits), its chunk count and the next chunk, so a
