@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <mutex>
+#include <functional>
 #include <thread>
 
 #include "app/analysis/metrics.hpp"
@@ -80,22 +81,31 @@ void run_reference(const ClaimsOptions& opt, const sim::Scene& base, const std::
 std::vector<Outcome> run_sweep(const ClaimsOptions& opt, const std::vector<Config>& cfgs, const Reference& ref) {
   std::vector<Outcome> res(cfgs.size());
   std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
   std::mutex io;
-  auto worker = [&] {
-    for (size_t i; (i = next++) < cfgs.size() && !interrupted();) {
-      res[i] = run_one(opt.scene, cfgs[i].sets, &ref);
-      if (!opt.quiet) {
-        std::lock_guard<std::mutex> lk(io);
-        std::cerr << "softcontact claims: " << cfgs[i].method << " " << cfgs[i].knob << " = " << cfgs[i].value
-                  << (res[i].diverged ? ": diverged" : "") << "\n";
+  // A configuration that throws (bad input, an output error) stops both loops; the thread is
+  // joined before its error, or the caller's, is rethrown.
+  auto worker = [&](std::exception_ptr& error) {
+    try {
+      for (size_t i; !failed && (i = next++) < cfgs.size() && !interrupted();) {
+        res[i] = run_one(opt.scene, cfgs[i].sets, &ref);
+        if (!opt.quiet) {
+          std::lock_guard<std::mutex> lk(io);
+          std::cerr << "softcontact claims: " << cfgs[i].method << " " << cfgs[i].knob << " = " << cfgs[i].value
+                    << (res[i].diverged ? ": diverged" : "") << "\n";
+        }
       }
+    } catch (...) {
+      error = std::current_exception();
+      failed = true;
     }
   };
-  {
-    std::thread t(worker);
-    worker();
-    t.join();
-  }
+  std::exception_ptr mine, theirs;
+  std::thread t(worker, std::ref(theirs));
+  worker(mine);
+  t.join();
+  if (mine) std::rethrow_exception(mine);
+  if (theirs) std::rethrow_exception(theirs);
   return res;
 }
 
@@ -159,11 +169,15 @@ int run_claims(const ClaimsOptions& opt) {
   std::vector<std::string> base_sets = opt.sets;
   if (opt.duration > 0) base_sets.push_back("/simulation/duration=" + num(opt.duration));
   const sim::Scene base = app::load_scene(opt.scene, base_sets);
-  if (!base.probe && pair_bodies(base).empty())
-    throw sim::InputError(opt.scene + ": expected a probe or a body–body pair (claims measures a contact force)");
+  if (base.pairs.empty() || (!base.probe && pair_bodies(base).empty()))
+    throw sim::InputError(opt.scene + ": /simulation/pairs: expected a probe pair or a body–body pair (claims "
+                                      "measures a contact force)");
   ClaimsResults r;
   r.base = &base;
   r.k_lim = baseline_stiffness_limit(base);
+  if (!(r.k_lim > 0))
+    throw sim::InputError(opt.scene + ": /simulation/pairs: expected a colliding body with free surface vertices "
+                                      "(the baselines' stiffness is sized by their mass)");
   r.cfgs = make_configs(base_sets, r.k_lim, r.first_scene);
   run_reference(opt, base, base_sets, r);
   r.res = run_sweep(opt, r.cfgs, r.ref);

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "app/cli_checks.hpp"
 #include "claims.hpp"
 #include "app/scene_load.hpp"
 #include "mesh_cmd.hpp"
@@ -104,15 +105,15 @@ struct Cli {
   mesh_from = mesh->add_option("--from", mfo.from, "surface file: .stl (ASCII or binary), .obj, .ply");
   mesh->add_option("--max-edge", mfo.mesh.max_edge,
                    "with --from: target longest edge (m, after --units); 0: TetGen's sizing")
-      ->check(CLI::NonNegativeNumber);
+      ->check(app::non_negative());
   mesh->add_option("--quality", mfo.mesh.quality, "with --from: radius-edge ratio bound (TetGen -q)")
       ->capture_default_str()
-      ->check(CLI::Range(1.1, 10.0));
+      ->check(app::in_range(1.1, 10.0));
   mesh->add_option("--units", mfo.units, "with --from: the file's length unit")
       ->capture_default_str()
       ->check(CLI::IsMember({"m", "cm", "mm"}));
   mesh->add_flag("--msh", mfo.msh, "with --from: also write BASE.msh (Gmsh 4.1)");
-  mesh->add_option("--h", h, "lattice spacing (m)")->capture_default_str()->check(CLI::PositiveNumber);
+  mesh->add_option("--h", h, "lattice spacing (m)")->capture_default_str()->check(app::positive());
   mesh->add_option("--mesher", mesher, "lattice | stuffing (default: stuffing, a box: lattice)")
       ->check(CLI::IsMember({"lattice", "stuffing"}));
   mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele");
@@ -124,18 +125,18 @@ struct Cli {
     c->add_option("SCENE", file, "scene file (.json)")->required();
     c->add_option("--out", ro.out, "output folder")->capture_default_str();
     c->add_option("--frames", frames, "number of frames (overrides the scene's duration)")
-        ->check(CLI::Range(1, 10000000));
+        ->check(app::in_range(1, 10000000));
     c->add_option("--set", sets, "override a scene value: /json/pointer=VALUE (repeatable)");
     c->add_option("--backend", ro.backend, "off-screen GL: osmesa | egl")
         ->capture_default_str()
         ->check(CLI::IsMember({"osmesa", "egl"}));
-    c->add_option("--width", width, "image width (px)")->check(CLI::Range(16, 8192));
-    c->add_option("--height", height, "image height (px)")->check(CLI::Range(16, 8192));
+    c->add_option("--width", width, "image width (px)")->check(app::in_range(16, 8192));
+    c->add_option("--height", height, "image height (px)")->check(app::in_range(16, 8192));
     c->add_flag("--no-hud", no_hud, "no HUD overlay");
     c->add_option("--threads", threads,
                   "threads for the FEM solve (bitwise the same result for any count; default: the "
                   "scene's simulation.solver.threads, 1)")
-        ->check(CLI::Range(1, 64));
+        ->check(app::in_range(1, 64));
     c->add_flag("--no-images", no_images, "no PNG frames (with --video: the video only; else CSV/JSON only)");
     c->add_option("--video", ro.video, "also encode the frames with ffmpeg: FILE.mp4 | FILE.webm | FILE.gif");
     c->add_option("--vtk", ro.vtk, "also write the bodies and the probe as a ParaView series: DIR/series.pvd");
@@ -152,7 +153,7 @@ struct Cli {
   run->add_option("--haptic-rate", ro.haptic_rate,
                   "decoupled haptic loop: the probe's feedback force at this rate (Hz) in forces.csv, against the "
                   "latest deformation; the deformation keeps the scene's dt (per-step rows in forces_steps.csv)")
-      ->check(CLI::Range(1.0, 1e6));
+      ->check(app::in_range(1.0, 1e6));
   run->add_flag("--realtime", ro.realtime,
                 "pace the run to the wall clock: each step starts when it is due (haptic ticks too); a late step is "
                 "said at once, counted in run.json's step_ms, and the HUD shows the real-time factor");
@@ -173,18 +174,18 @@ struct Cli {
                    "anti-aliasing forgiven");
   diff->add_option("--threshold", dop.threshold, "per-pixel YIQ colour distance allowed, 0-1 (pixelmatch's)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(app::in_range(0.0, 1.0));
   diff->add_flag("--count-antialiasing", count_aa, "count pixels on anti-aliased edges too");
   diff->add_option("--max-pixels", dop.max_pixels, "pixels allowed to differ (default 0: any pixel fails)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(app::non_negative());
   diff->add_option("--max-fraction", dop.max_fraction, "fraction of pixels allowed to differ (default 0)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(app::in_range(0.0, 1.0));
   diff->add_option("--rtol", dop.rtol, "numbers (forces.csv, run.json): relative tolerance")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(app::non_negative());
   diff->add_option("--atol", dop.atol, "numbers: absolute tolerance, in the column's unit")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(app::non_negative());
 
   }
 
@@ -198,7 +199,7 @@ struct Cli {
                     "write the study's jobs into DIR (jobs.txt, one command line each; plan.json) instead of "
                     "running them; with --job: the plan to run a job of");
   study->add_option("--job", so.job, "run line K of the plan's jobs.txt into DIR/results/ (needs --plan DIR)")
-      ->check(CLI::PositiveNumber);
+      ->check(app::positive());
   study->add_option("--collect", so.collect, "write study.csv, study.md and the plot from the results in DIR");
   study->add_option("--set", so.sets,
                     "override a scene value for every configuration: /json/pointer=VALUE (repeatable)");
@@ -208,7 +209,7 @@ struct Cli {
       "share_ramp, cancel_elastic, stiffness_share (named as the scene keys they set)");
   study->add_option("--values", value_lists, "KNOB=V1,V2,… replaces a knob's values (repeatable), e.g. dt=2,1,0.5");
   study->add_option("--duration", so.duration, "simulated seconds per configuration (default: the scene's)")
-      ->check(CLI::PositiveNumber);
+      ->check(app::positive());
   study->add_option("--backend", so.backend, "off-screen GL for the plot: osmesa | egl")
       ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
@@ -222,7 +223,7 @@ struct Cli {
   study
       ->add_option("--threads", threads,
                    "threads for the FEM solve of every configuration (timings change, results do not)")
-      ->check(CLI::Range(1, 64));
+      ->check(app::in_range(1, 64));
   study->add_flag("-q,--quiet", so.quiet, "no progress output");
 
   }
@@ -236,7 +237,7 @@ struct Cli {
   hertz->add_option("--set", ho.sets, "override a scene value: /json/pointer=VALUE (repeatable)");
   hertz->add_option("--h", ho.h, "mesh spacings in m (default 0.005 0.004 0.0032 0.0025)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(app::positive());
   hertz->add_option("--backend", ho.backend, "osmesa | egl")
       ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
@@ -250,7 +251,7 @@ struct Cli {
   claims->add_option("SCENE", co.scene, "scene with a probe or a body-body pair (.json)")->required();
   claims->add_option("--out", co.out, "output folder")->capture_default_str();
   claims->add_option("--set", co.sets, "override a scene value: /json/pointer=VALUE (repeatable)");
-  claims->add_option("--duration", co.duration, "simulated seconds (default: the scene's)")->check(CLI::PositiveNumber);
+  claims->add_option("--duration", co.duration, "simulated seconds (default: the scene's)")->check(app::positive());
   claims->add_option("--backend", co.backend, "osmesa | egl")
       ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));
@@ -259,7 +260,7 @@ struct Cli {
 
   demo = app.add_subcommand("demo", "Render the kidney-probe scene (scenes/fig6_kidney_probe.json)");
   demo->add_option("--out", demo_out, "output folder")->capture_default_str();
-  demo->add_option("--frames", frames, "number of frames")->check(CLI::Range(1, 10000000));
+  demo->add_option("--frames", frames, "number of frames")->check(app::in_range(1, 10000000));
   demo->add_option("--backend", ro.backend, "osmesa | egl")
       ->capture_default_str()
       ->check(CLI::IsMember({"osmesa", "egl"}));

@@ -169,6 +169,15 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"run " + out + "/overflow.json --out " + out + "/o",
        "overflow.json:2:22: expected a number within double range, found 1e999"},
       {"run " + out + "/huge.json --out " + out + "/o", "huge.json: expected a file of at most"},
+      // claims with nothing that may collide: said up front (it aborted once, a thread left unjoined).
+      {"claims " + kScenes + "fig5_force_continuity.json --duration 0.05 --no-images -q --set /simulation/pairs=[] "
+       "--out " + out + "/o",
+       "/simulation/pairs: expected a probe pair or a body–body pair"},
+      // A body name heads CSV columns: a comma or a newline in it is refused, not quoted.
+      {"run " + kScenes + "fig4_two_tumours.json --set '/bodies/0/name=\"t,x\"' --out " + out + "/o",
+       "/bodies/0/name: expected a name of at most 64 letters, digits, '_', '-', '.' or spaces"},
+      {"run " + kScenes + "fig4_two_tumours.json --set '/bodies/0/name=\"t\\nx\"' --out " + out + "/o",
+       "found \"t\\nx\""},
       {"run " + kScenes + "fig4_two_tumours.json --set /bodies/0/material/density=0 --out " + out + "/o",
        "/bodies/0/material/density: expected a number in (0"},
       {"run " + kScenes + "fig4_two_tumours.json --set /simulation/dt=NaN --out " + out + "/o",
@@ -232,6 +241,49 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
     EXPECT_EQ(lines(r.err).size(), 1u) << c.args << "\n" << r.err;
   }
   // Bad input leaves no output folder behind (validation runs before anything is written).
+  EXPECT_FALSE(fs::exists(out + "/o"));
+}
+
+// Every numeric flag of every command refuses NaN, infinities and out-of-range values in one
+// short line that says what it expects (CLI11's own checks let NaN through a range and print an
+// open bound as 309 digits).
+TEST(Cli, EveryNumericFlagRefusesNaNAndInfinityInWords) {
+  const std::string out = tmp("numeric"), f4 = kScenes + "fig4_two_tumours.json", png = out + "/a.png";
+  fs::create_directories(out);
+  const std::vector<std::pair<std::string, std::string>> flags = {
+      {"run " + f4 + " --out " + out + "/o", "--frames"},
+      {"run " + f4 + " --out " + out + "/o", "--width"},
+      {"run " + f4 + " --out " + out + "/o", "--height"},
+      {"run " + f4 + " --out " + out + "/o", "--threads"},
+      {"run " + kScenes + "fig5_force_continuity.json --out " + out + "/o", "--haptic-rate"},
+      {"compare " + f4 + " --out " + out + "/o", "--frames"},
+      {"mesh --shape sphere", "--h"},
+      {"mesh --from x.stl --out " + out + "/m", "--max-edge"},
+      {"mesh --from x.stl --out " + out + "/m", "--quality"},
+      {"diff " + png + " " + png, "--threshold"},
+      {"diff " + png + " " + png, "--max-pixels"},
+      {"diff " + png + " " + png, "--max-fraction"},
+      {"diff " + png + " " + png, "--rtol"},
+      {"diff " + png + " " + png, "--atol"},
+      {"study --plan " + out + "/p", "--job"},
+      {"study " + f4, "--duration"},
+      {"study " + f4, "--threads"},
+      {"hertz --out " + out + "/h", "--h"},
+      {"claims " + f4 + " --out " + out + "/c", "--duration"},
+      {"demo --out " + out + "/d", "--frames"},
+  };
+  for (const auto& [cmd, flag] : flags)
+    for (const std::string v : {"nan", "inf", "-inf", "0", "1e999"}) {
+      if (v == "0" && (flag == "--max-pixels" || flag == "--max-edge" || flag == "--threshold" ||
+                       flag == "--max-fraction" || flag == "--rtol" || flag == "--atol"))
+        continue;  // 0 is a valid value of these
+      const CliResult r = cli(cmd + " " + flag + " " + v, out + "/r");
+      const std::string what = cmd + " " + flag + " " + v + "\n" + r.err;
+      EXPECT_EQ(r.code, 2) << what;
+      EXPECT_NE(r.err.find(flag + ": expected "), std::string::npos) << what;
+      EXPECT_EQ(lines(r.err).size(), 1u) << what;
+      EXPECT_LT(r.err.size(), 200u) << what;
+    }
   EXPECT_FALSE(fs::exists(out + "/o"));
 }
 

@@ -233,6 +233,13 @@ void read_body(JsonObject& b, size_t i, const std::map<std::string, int>& node_b
   BodyConfig bc;
   bc.name = b.required_string("name");
   if (bc.name.empty() || bc.name == "probe") b.fail("name", "expected a non-empty name other than \"probe\"");
+  // Body names head CSV columns (NAME_fx, …) and name files: letters, digits, '_', '-', '.' and
+  // spaces only, so that no writer has to quote them and no reader can misread them.
+  if (bc.name.size() > 64 || bc.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                                        "0123456789_-. ") != std::string::npos)
+    b.fail("name", "expected a name of at most 64 letters, digits, '_', '-', '.' or spaces (it heads CSV "
+                   "columns), found " +
+                       nlohmann::json(bc.name.substr(0, 40)).dump(-1, ' ', true, nlohmann::json::error_handler_t::replace));
   if (body_by_name.count(bc.name)) b.fail("name", "expected a unique body name, \"" + bc.name + "\" is used twice");
   int node = -1;
   const std::string node_name = b.string("node", "");
