@@ -124,6 +124,18 @@ VideoEncoder::VideoEncoder(std::string path, int width, int height, double fps)
   fd_ = sv[0];
 }
 
+long long VideoEncoder::packets_in(const std::string& file) const {
+  const std::string probe = sim::find_on_path("ffprobe");
+  if (probe.empty()) return -1;  // Debian's ffmpeg package has it; without it the exit status must do
+  const int rc = sim::run_process({probe, "-v", "error", "-select_streams", "v:0", "-count_packets", "-show_entries",
+                                   "stream=nb_read_packets", "-of", "csv=p=0", file},
+                                  ".", log_);
+  std::ifstream in(log_);
+  long long n = 0;
+  if (rc != 0 || !(in >> n)) return 0;  // unreadable: no frame
+  return n;
+}
+
 VideoEncoder::~VideoEncoder() {
   if (!done_) abort();
 }
@@ -176,6 +188,14 @@ void VideoEncoder::finish() {
   if (!ok) {
     abort();
     throw std::runtime_error("video " + path_ + ": ffmpeg failed" + (last.empty() ? "" : ": " + last));
+  }
+  // ffmpeg can exit 0 when its writes failed (a full disk: an MP4 without its index, a WebM cut
+  // short): the file is read back, and must hold every frame sent.
+  const long long in_file = packets_in(tmp_);
+  if (in_file >= 0 && in_file != frames_) {
+    abort();
+    throw std::runtime_error("video " + path_ + ": the file ffmpeg wrote holds " + std::to_string(in_file) + " of " +
+                             std::to_string(frames_) + " frames (a full disk?)");
   }
   std::error_code ec;
   fs::rename(tmp_, path_, ec);

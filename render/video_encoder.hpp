@@ -27,6 +27,7 @@ class VideoEncoder {
   long long frames() const { return frames_; }
 
  private:
+  long long packets_in(const std::string& file) const;  // video frames ffprobe counts in it (-1: no ffprobe)
   void abort();
   std::string path_, tmp_, log_;
   int width_, height_;

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `run --video` checked by ffprobe, the real reader: the frame count, size and rate of an MP4, a
 # WebM and a GIF made without PNG frames; an odd size padded to even for H.264; no partial file
-# left; a missing ffmpeg or a bad path is one line and exit 2 before any work.
+# left; a full disk is exit 1, not a broken file; a missing ffmpeg or a bad path is one line and
+# exit 2 before any work.
 # Usage: video.sh BIN_DIR SCENES_DIR
 set -euo pipefail
 bin=$(cd "$1" && pwd) scenes=$(cd "$2" && pwd)
@@ -36,6 +37,20 @@ got=$(probe "$w/d.mp4")
 [ "$got" = "162,92,30/1,3" ] || fail "odd-sized mp4: expected padding to 162x92, ffprobe says $got"
 ls -a "$w" | grep -q partial && fail "a partial video file was left"
 
+# A full disk (a file-size limit with SIGXFSZ ignored: writes fail with EFBIG). ffmpeg exits 0
+# for an MP4 or WebM it could not finish; the file is read back, so the run is exit 1 and says
+# so, and no broken video is left under the name.
+for ext in mp4 webm; do
+  set +e
+  err=$(bash -c "trap '' XFSZ; ulimit -f 60; exec '$sc' run '$scenes/fig4_two_tumours.json' --set /render/fps=120 \
+    --frames 30 --width 1920 --height 1080 --no-images --video '$w/full.$ext' --out '$w/full_$ext' -q" 2>&1)
+  code=$?
+  set -e
+  [ "$code" = 1 ] || fail "full disk, $ext: expected exit 1, got $code ($err)"
+  [[ "$err" == *"frames (a full disk?)"* || "$err" == *"ffmpeg failed"* ]] || fail "full disk, $ext: $err"
+  [ -e "$w/full.$ext" ] && fail "full disk, $ext: a broken video was left"
+done
+
 # Bad input: one line, exit 2, no output folder.
 expect2() {
   local name=$1; shift
@@ -51,4 +66,4 @@ out=$(expect2 "extension" "$sc" run "$fig6" --frames 2 --video "$w/e.avi" --out 
 [[ "$out" == *"expected a file ending in .mp4, .webm or .gif"* ]] || fail "extension: $out"
 out=$(expect2 "folder" "$sc" run "$fig6" --frames 2 --video "$w/none/e.mp4" --out "$w/e")
 [[ "$out" == *"does not exist"* ]] || fail "folder: $out"
-echo "video: mp4, webm, gif read back by ffprobe; bad input refused"
+echo "video: mp4, webm, gif read back by ffprobe; a full disk and bad input refused"
