@@ -245,7 +245,8 @@ int run_job(const StudyOptions& opt) {
       "study job " + std::to_string(opt.job) + "/" + std::to_string(n) + " (" + plan.jobs[k].what + ")";
   RunData d;
   std::string why;
-  if (read_result(file, id, d, why)) {
+  const ResultStamp stamp{id, opt.job, plan.jobs[k].what};
+  if (read_result(file, stamp, d, why)) {
     if (!opt.quiet) std::cerr << "softcontact: " << label << ": done already (" << file << ")\n";
     return 0;
   }
@@ -257,7 +258,7 @@ int run_job(const StudyOptions& opt) {
     return 1;
   }
   make_folder(fs::path(file).parent_path());
-  sim::write_file_atomic(file, result_bytes(d, id));
+  sim::write_file_atomic(file, result_bytes(d, stamp));
   if (!opt.quiet)
     std::cerr << "softcontact: " << label << ": "
               << (d.failed.empty() ? num(d.ms_mean) + " ms/step (mean)" : "diverged: " + d.failed) << ", wrote " << file
@@ -329,7 +330,8 @@ int collect(const StudyOptions& opt) {
   Scores sc(p);
   for (size_t k = 0; k < plan.jobs.size(); ++k) {
     RunData d;
-    if (read_result(result_path(opt.collect, static_cast<int>(k)), id, d, why[k]))
+    const ResultStamp stamp{id, static_cast<int>(k) + 1, plan.jobs[k].what};
+    if (read_result(result_path(opt.collect, static_cast<int>(k)), stamp, d, why[k]))
       sc.add(static_cast<int>(k), std::move(d));
   }
   ReportInfo info;

@@ -12,7 +12,17 @@ using nlohmann::json;
 
 namespace {
 constexpr const char* kFormat = "softcontact-study-result";
-constexpr int kVersion = 1;
+constexpr int kVersion = 2;
+
+// FNV-1a of the result's CBOR without its "checksum" key (nlohmann's objects are ordered maps, so
+// the bytes are the same on reading), hex.
+std::string checksum_of(json j) {
+  j.erase("checksum");
+  const std::vector<uint8_t> b = json::to_cbor(j);
+  char h[17];
+  std::snprintf(h, sizeof h, "%016llx", static_cast<unsigned long long>(sim::fnv1a(b.data(), b.size())));
+  return h;
+}
 
 template <class T>
 json blob(const T* p, size_t n) {
@@ -43,11 +53,13 @@ sim::StageTimes times_of(const json& j) {
 }
 }  // namespace
 
-std::string result_bytes(const RunData& d, const std::string& plan_id) {
+std::string result_bytes(const RunData& d, const ResultStamp& stamp) {
   json j;
   j["format"] = kFormat;
   j["version"] = kVersion;
-  j["plan"] = plan_id;
+  j["plan"] = stamp.plan;
+  j["job"] = stamp.job;
+  j["configuration"] = stamp.configuration;
   j["machine"] = d.machine;
   j["date"] = d.date;
   j["t"] = blob(d.t.data(), d.t.size());
@@ -79,11 +91,12 @@ std::string result_bytes(const RunData& d, const std::string& plan_id) {
   j["steps"] = d.steps;
   j["dt"] = d.dt;
   j["tunnelling"] = d.tunnelling;
+  j["checksum"] = checksum_of(j);
   const std::vector<uint8_t> bytes = json::to_cbor(j);
   return std::string(bytes.begin(), bytes.end());
 }
 
-bool read_result(const std::string& path, const std::string& plan_id, RunData& d, std::string& why) {
+bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, std::string& why) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
     why = "no result";
@@ -94,8 +107,17 @@ bool read_result(const std::string& path, const std::string& plan_id, RunData& d
     const json j = json::from_cbor(bytes);
     if (!j.is_object() || j.value("format", "") != kFormat || j.value("version", 0) != kVersion)
       throw std::runtime_error("not a study result");
-    if (j.at("plan").get<std::string>() != plan_id) {
+    if (!j.contains("checksum") || !j["checksum"].is_string() || j["checksum"] != checksum_of(j)) {
+      why = "damaged (its checksum does not match its contents)";
+      return false;
+    }
+    if (j.at("plan").get<std::string>() != stamp.plan) {
       why = "a result of another plan";
+      return false;
+    }
+    if (j.at("job").get<int>() != stamp.job || j.at("configuration").get<std::string>() != stamp.configuration) {
+      why = "the result of job " + std::to_string(j.at("job").get<int>()) + " (" +
+            j.at("configuration").get<std::string>() + "), not of this one (a file copied under another name?)";
       return false;
     }
     RunData r;

@@ -35,10 +35,18 @@ struct RunData {
   }
 };
 
-// The result file's bytes, stamped with the plan's id.
-std::string result_bytes(const RunData& d, const std::string& plan_id);
-// Reads a result file written for `plan_id`. False (with the reason in `why`) when the file is
-// missing, unreadable, damaged or another plan's.
-bool read_result(const std::string& path, const std::string& plan_id, RunData& d, std::string& why);
+// Which job of which plan a result is: the plan's id, the job's line in jobs.txt (1-based) and
+// its configuration (StudyJob::what).
+struct ResultStamp {
+  std::string plan;
+  int job = 0;
+  std::string configuration;
+};
+// The result file's bytes, stamped, with a checksum over all of it.
+std::string result_bytes(const RunData& d, const ResultStamp& stamp);
+// Reads a result file written for `stamp`. False (with the reason in `why`) when the file is
+// missing, unreadable, damaged (its checksum), another plan's or another job's (a file copied
+// under another name).
+bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, std::string& why);
 
 }  // namespace app

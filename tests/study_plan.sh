@@ -2,7 +2,8 @@
 # A planned study run by real engines: the one-machine study, the same plan through GNU parallel
 # and through the Slurm script (as Slurm runs it: one array task per line) give the same
 # study.csv in every column that does not measure wall time; jobs are idempotent; a job killed
-# halfway leaves no result, --collect names it and exits 1, and re-running completes the study.
+# halfway leaves no result, --collect names it and exits 1, and re-running completes the study; a
+# result copied under another job's name or with a flipped bit is refused.
 # Usage: study_plan.sh BIN_DIR SCENES_DIR SOURCE_DIR
 set -euo pipefail
 bin=$1/softcontact scenes=$2 src=$3
@@ -66,4 +67,20 @@ grep -q "no result for 1 of 4 jobs: 1 (no result)" "$work/collect.log" || fail "
 parallel -j 2 < "$work/k/jobs.txt" 2> /dev/null
 "$bin" study --collect "$work/k" --no-images -q || fail "collect after re-running the missing job"
 [ "$(wc -l < "$work/k/study.csv")" -eq 4 ] || fail "expected a header, the reference and 2 rows"
-echo "study plans: one machine, GNU parallel and the Slurm script agree; kills leave no result"
+
+# A result under another job's name, or with a flipped bit, is refused by --collect (and re-run
+# by its job), not read as that job's numbers.
+cp "$work/k/results/job-0002.cbor" "$work/k/results/job-0003.cbor"
+/usr/bin/python3 - "$work/k/results/job-0001.cbor" <<'PY'
+import sys
+p = sys.argv[1]
+b = bytearray(open(p, "rb").read())
+b[len(b) // 2] ^= 0x10  # one bit in the middle of the data
+open(p, "wb").write(bytes(b))
+PY
+if "$bin" study --collect "$work/k" --no-images -q 2> "$work/collect.log"; then fail "--collect read a copied or damaged result"; fi
+grep -q "not of this one (a file copied under another name?)" "$work/collect.log" || fail "copied: $(cat "$work/collect.log")"
+grep -q "damaged" "$work/collect.log" || fail "flipped bit: $(cat "$work/collect.log")"
+parallel -j 2 < "$work/k/jobs.txt" 2> /dev/null
+"$bin" study --collect "$work/k" --no-images -q || fail "collect after the refused jobs ran again"
+echo "study plans: one machine, GNU parallel and the Slurm script agree; kills leave no result; copied or damaged results are refused"
