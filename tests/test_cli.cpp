@@ -726,7 +726,8 @@ TEST(Cli, OwnMeshSceneMeshesOnceIntoTheCacheAndRuns) {
   ASSERT_EQ(r.code, 0) << r.err;
   std::vector<fs::path> entries;
   for (const auto& e : fs::directory_iterator(cache)) entries.push_back(e.path());
-  ASSERT_EQ(entries.size(), 2u);  // one .node, one .ele
+  ASSERT_EQ(entries.size(), 3u);  // one .node, one .ele, their .stamp
+  std::sort(entries.begin(), entries.end());
   const auto stamp = fs::last_write_time(entries[0]);
   const auto rows = lines(slurp(out + "/forces.csv"));
   ASSERT_GT(rows.size(), 900u);
@@ -742,7 +743,17 @@ TEST(Cli, OwnMeshSceneMeshesOnceIntoTheCacheAndRuns) {
   EXPECT_EQ(fs::last_write_time(entries[0]), stamp);  // read from the cache, not written again
   size_t n = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(cache)) ++n;
-  EXPECT_EQ(n, 2u);
+  EXPECT_EQ(n, 3u);
+  // A valid mesh swapped into the entry is not used: the load meshes again and restores it.
+  const std::string node = entries[1].string(), ele = entries[0].string();  // sorted: .ele, .node, .stamp
+  ASSERT_EQ(fs::path(node).extension(), ".node");
+  const std::string meshed = slurp(node);
+  ASSERT_EQ(cli("mesh --shape sphere --h 0.006 --out " + out + "_other", out + "_other").code, 0);
+  fs::copy_file(out + "_other.node", node, fs::copy_options::overwrite_existing);
+  fs::copy_file(out + "_other.ele", ele, fs::copy_options::overwrite_existing);
+  r = cli_env(env, "info " + kScenes + "own_mesh.json", out + "_swapped");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(node), meshed) << "the swapped mesh was used";
   // Read in metres, the millimetre file is a body 38 m across: the load warns.
   r = cli_env(env, "info " + kScenes + "own_mesh.json --set /bodies/0/mesh/units=\"m\" --set /bodies/0/mesh/max_edge=0",
               out + "_m");

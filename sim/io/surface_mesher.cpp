@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "sim/io/atomic_file.hpp"
 #include "sim/io/read_file.hpp"
 #include "sim/base/types.hpp"
 #include "sim/io/mesh_io.hpp"
@@ -59,12 +60,26 @@ SurfaceVolume mesh_surface_file(const std::string& path, double scale, const Vol
   SurfaceMesh s = parse_surface(bytes, path);
   s.V *= scale;
   out.surface = check_and_repair_surface(s, path);
-  if (!stem.empty() && fs::exists(stem + ".ele") && fs::exists(stem + ".node")) {
+  // An entry's stamp (written last) names its key and the hashes of its .node and .ele as
+  // written: a file swapped in, edited or cut short makes it stale, and it is meshed again.
+  auto stamp_of = [&] {
+    auto hash_of = [](const std::string& p) {
+      const std::string b = read_binary_file(p, size_t(1) << 31);
+      char x[17];
+      std::snprintf(x, sizeof x, "%016llx", static_cast<unsigned long long>(fnv1a(b.data(), b.size())));
+      return std::string(x);
+    };
+    return std::string("softcontact mesh cache entry v1\nkey ") + hex + "\nnode " + hash_of(stem + ".node") +
+           "\nele " + hash_of(stem + ".ele") + "\n";
+  };
+  if (!stem.empty() && fs::exists(stem + ".ele") && fs::exists(stem + ".node") && fs::exists(stem + ".stamp")) {
     try {
-      out.mesh = read_tetgen(stem + ".node");
-      out.from_cache = true;
-      out.cache_file = stem + ".node";
-      return out;
+      if (read_text_file(stem + ".stamp") == stamp_of()) {
+        out.mesh = read_tetgen(stem + ".node");
+        out.from_cache = true;
+        out.cache_file = stem + ".node";
+        return out;
+      }
     } catch (const InputError&) {  // a damaged cache entry: mesh again and overwrite it
     }
   }
@@ -73,7 +88,8 @@ SurfaceVolume mesh_surface_file(const std::string& path, double scale, const Vol
     std::error_code ec;
     fs::create_directories(cache_dir, ec);
     try {
-      write_tetgen(stem, out.mesh);  // .node then .ele, each atomically: an .ele means both are whole
+      write_tetgen(stem, out.mesh);  // .node then .ele, each atomically
+      write_file_atomic(stem + ".stamp", stamp_of());
       out.cache_file = stem + ".node";
     } catch (const std::exception&) {  // an unwritable cache costs a re-mesh next time, nothing else
     }

@@ -21,8 +21,8 @@ TetMesh mesh_surface(const SurfaceMesh& s, const VolumeMeshOptions& opt, const s
 
 // A surface file to a volume mesh: read, scaled by `scale` (its units to metres), checked and
 // repaired, meshed by the registered mesher, the result cached in cache_dir under a hash of the
-// file's bytes, the scale and the options (.node/.ele; "" = no cache), so a scene loaded again
-// does not mesh again.
+// file's bytes, the scale and the options (.node/.ele, and a .stamp holding the key and their
+// hashes, checked on use; "" = no cache), so a scene loaded again does not mesh again.
 struct SurfaceVolume {
   TetMesh mesh;
   SurfaceReport surface;
