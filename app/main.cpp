@@ -18,6 +18,7 @@
 #include "info_cmd.hpp"
 #include "runner.hpp"
 #include "sim/io/mesh_io.hpp"
+#include "sim/io/process.hpp"
 #include "sim/mesh/mesher.hpp"
 #include "sim/io/scene.hpp"
 #include "study.hpp"
@@ -332,6 +333,9 @@ struct Cli {
   }
 
   int dispatch(int argc, char** argv) {
+    // A signal while a child (TetGen) runs stops it, and the command, cleanly (exit 1).
+    sim::set_process_cancel(&app::interrupted);
+    if (*info || *mesh) app::install_interrupt_handler();
     if (*info) return app::run_info(file, sets);
     if (*mesh && mesh_from->count() > 0) {
       mfo.out = mesh_out;
@@ -376,6 +380,9 @@ int main(int argc, char** argv) {
   } catch (const sim::InputError& e) {
     std::cerr << "softcontact: " << e.what() << "\n";
     return 2;
+  } catch (const sim::Interrupted& e) {
+    std::cerr << "softcontact: interrupted (" << e.what() << "); nothing was written\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "softcontact: error: " << e.what() << "\n";
     return 1;

@@ -665,6 +665,29 @@ TEST(Cli, ClaimsSweepsEachMethodAndBoundsTheBaselinesStiffness) {
 
 // mesh --from: a surface file in millimetres tetrahedralized by TetGen; the volume fills the
 // surface; .node/.ele and .msh 4.1 read back by info.
+// A signal while TetGen meshes (a ~6 s mesh, interrupted after 1.5 s, in a session of its own as
+// a batch job would be): TetGen is stopped, its temporary folder removed, and the command ends
+// at once with exit 1 saying so; not exit 2 "tetgen failed" once TetGen is done, nor an orphan.
+TEST(Cli, ASignalWhileTetGenMeshesStopsItAndTheCommand) {
+  const std::string out = tmp("tetgen_signal");
+  fs::create_directories(out + "/tmp");
+  for (const char* sig : {"TERM", "INT"}) {
+    fs::remove(out + "/rc"), fs::remove(out + "/ms");
+    const std::string script = "cd '" + out + "' || exit 1; TMPDIR='" + out + "/tmp' setsid '" SOFTCONTACT_CLI "' mesh --from '" +
+                               kScenes + "meshes/lump_mm.stl' --units mm --max-edge 0.0005 --out '" + out +
+                               "/m' 2> err & pid=$!; sleep 1.5; t0=$(date +%s%N); kill -" + sig +
+                               " $pid; wait $pid; echo $? > rc; echo $(( ($(date +%s%N) - t0) / 1000000 )) > ms";
+    testutil_write(out + "/run.sh", script + "\n");
+    ASSERT_EQ(std::system(("bash '" + out + "/run.sh'").c_str()), 0) << sig;
+    EXPECT_EQ(std::stoi(slurp(out + "/rc")), 1) << sig << ": " << slurp(out + "/err");
+    EXPECT_NE(slurp(out + "/err").find("interrupted"), std::string::npos) << slurp(out + "/err");
+    EXPECT_EQ(lines(slurp(out + "/err")).size(), 1u) << slurp(out + "/err");
+    EXPECT_LT(std::stoi(slurp(out + "/ms")), 2500) << sig << ": the command waited for TetGen";
+    EXPECT_TRUE(fs::is_empty(out + "/tmp")) << sig << ": TetGen's temporary folder was left";
+    EXPECT_FALSE(fs::exists(out + "/m.node")) << sig;
+  }
+}
+
 TEST(Cli, MeshFromASurfaceFileWritesTetGenAndGmsh) {
   const std::string out = tmp("mesh_from");
   fs::create_directories(out);

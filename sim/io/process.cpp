@@ -1,15 +1,17 @@
 #include "sim/io/process.hpp"
 
 #include <fcntl.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <sstream>
-
-extern char** environ;
+#include <thread>
 
 namespace sim {
 
@@ -23,6 +25,16 @@ std::string find_on_path(const std::string& exe) {
   return {};
 }
 
+namespace {
+std::atomic<bool (*)()> g_cancelled{nullptr};
+bool cancelled() {
+  bool (*f)() = g_cancelled.load();
+  return f && f();
+}
+}  // namespace
+
+void set_process_cancel(bool (*f)()) { g_cancelled.store(f); }
+
 int run_process(const std::vector<std::string>& argv, const std::string& dir, const std::string& log) {
   const int logfd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   const int nullfd = open("/dev/null", O_RDONLY | O_CLOEXEC);
@@ -34,22 +46,42 @@ int run_process(const std::vector<std::string>& argv, const std::string& dir, co
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, nullfd, 0);
-  posix_spawn_file_actions_adddup2(&fa, logfd, 1);
-  posix_spawn_file_actions_adddup2(&fa, logfd, 2);
-  // The child works in `dir` (glibc ≥ 2.29: posix_spawn_file_actions_addchdir_np).
-  posix_spawn_file_actions_addchdir_np(&fa, dir.c_str());
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(logfd);
+    close(nullfd);
+    return -1;
+  }
+  if (pid == 0) {  // the child: async-signal-safe calls only, up to exec
+    setpgid(0, 0);
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);  // the parent died before the line above
+    signal(SIGINT, SIG_DFL), signal(SIGTERM, SIG_DFL), signal(SIGHUP, SIG_DFL);
+    if (dup2(nullfd, 0) < 0 || dup2(logfd, 1) < 0 || dup2(logfd, 2) < 0 || chdir(dir.c_str()) != 0) _exit(127);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  setpgid(pid, pid);  // also from here: no window in which a signal to the group would miss it
   close(logfd);
   close(nullfd);
-  if (rc != 0) return -1;
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return -1;
+  bool stopping = false;
+  auto since = std::chrono::steady_clock::now();
+  for (;;) {
+    const pid_t r = waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (r < 0 && errno != EINTR) return -1;
+    if (!stopping && cancelled()) {
+      kill(-pid, SIGTERM);
+      stopping = true;
+      since = std::chrono::steady_clock::now();
+    } else if (stopping && std::chrono::steady_clock::now() - since > std::chrono::seconds(1)) {
+      kill(-pid, SIGKILL);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (stopping) throw Interrupted(std::string(argv[0]) + " stopped: interrupted");
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
   return -1;
