@@ -107,6 +107,10 @@ struct Cli {
   mesh->add_option("--max-edge", mfo.mesh.max_edge,
                    "with --from: target longest edge (m, after --units); 0: TetGen's sizing")
       ->check(app::non_negative());
+  mesh->add_option("--max-tets", mfo.mesh.max_tets,
+                   "with --from: refuse, before meshing, a --max-edge expected to make more tets")
+      ->capture_default_str()
+      ->check(app::in_range(1, 2e8));
   mesh->add_option("--quality", mfo.mesh.quality, "with --from: radius-edge ratio bound (TetGen -q)")
       ->capture_default_str()
       ->check(app::in_range(1.1, 10.0));

@@ -11,7 +11,9 @@ namespace app {
 int run_mesh_from(const MeshFromOptions& o) {
   if (o.out.empty()) throw sim::InputError("mesh --from: expected --out BASE (writes BASE.node, BASE.ele)");
   // No cache here: the command is the meshing itself.
-  sim::SurfaceVolume sv = sim::mesh_surface_file(o.from, sim::unit_scale(o.units), o.mesh, "");
+  sim::VolumeMeshOptions vo = o.mesh;
+  vo.max_tets_flag = "--max-tets";
+  sim::SurfaceVolume sv = sim::mesh_surface_file(o.from, sim::unit_scale(o.units), vo, "");
   const sim::ValidationReport vr = sim::validate_mesh(sv.mesh, o.from);
   const sim::MeshStats st = sim::mesh_stats(sv.mesh);
   sim::write_tetgen(o.out, sv.mesh);

@@ -169,6 +169,12 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"run " + out + "/overflow.json --out " + out + "/o",
        "overflow.json:2:22: expected a number within double range, found 1e999"},
       {"run " + out + "/huge.json --out " + out + "/o", "huge.json: expected a file of at most"},
+      // A surface meshed far finer than anyone means: refused before TetGen starts (it grew to 10 GB).
+      {"mesh --from " + kScenes + "meshes/lump_mm.stl --units mm --max-edge 0.00005 --out " + out + "/o",
+       "lump_mm.stl: max_edge 5e-05 m would make about 1.01e+09 tets (4.98e-06 m³ enclosed), over the limit of "
+       "500000; a larger max_edge, or raise the limit with --max-tets"},
+      {"run " + kScenes + "own_mesh.json --set /bodies/0/mesh/max_edge=3e-5 --out " + out + "/o",
+       "raise the limit with /bodies/0/mesh/max_tets"},
       // claims with nothing that may collide: said up front (it aborted once, a thread left unjoined).
       {"claims " + kScenes + "fig5_force_continuity.json --duration 0.05 --no-images -q --set /simulation/pairs=[] "
        "--out " + out + "/o",
@@ -674,7 +680,7 @@ TEST(Cli, ASignalWhileTetGenMeshesStopsItAndTheCommand) {
   for (const char* sig : {"TERM", "INT"}) {
     fs::remove(out + "/rc"), fs::remove(out + "/ms");
     const std::string script = "cd '" + out + "' || exit 1; TMPDIR='" + out + "/tmp' setsid '" SOFTCONTACT_CLI "' mesh --from '" +
-                               kScenes + "meshes/lump_mm.stl' --units mm --max-edge 0.0005 --out '" + out +
+                               kScenes + "meshes/lump_mm.stl' --units mm --max-edge 0.0005 --max-tets 2000000 --out '" + out +
                                "/m' 2> err & pid=$!; sleep 1.5; t0=$(date +%s%N); kill -" + sig +
                                " $pid; wait $pid; echo $? > rc; echo $(( ($(date +%s%N) - t0) / 1000000 )) > ms";
     testutil_write(out + "/run.sh", script + "\n");

@@ -83,6 +83,8 @@ TetMesh read_body_mesh(JsonObject& m, const std::string& base_dir) {
     VolumeMeshOptions vo;
     vo.max_edge = m.number("max_edge", 0, 0, 1, "m, the longest edge inside (0: TetGen's own sizing)");
     vo.quality = m.number("quality", vo.quality, 1.1, 10, "radius-edge ratio bound");
+    vo.max_tets = m.integer("max_tets", 500000, 1, 20000000);
+    vo.max_tets_flag = m.ptr() + "/max_tets";
     try {
       return mesh_surface_file(f, scale, vo, default_mesh_cache()).mesh;
     } catch (const InputError& e) { m.fail_at(m.ptr(), e.what()); }

@@ -1,6 +1,7 @@
 #include "sim/io/surface_mesher.hpp"
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -42,6 +43,11 @@ std::string default_mesh_cache() {
   return "";
 }
 
+double expected_tets(double volume, double max_edge) {
+  if (!(max_edge > 0)) return 0;
+  return 3.0 * volume / (max_edge * max_edge * max_edge / (6.0 * std::sqrt(2.0)));
+}
+
 SurfaceVolume mesh_surface_file(const std::string& path, double scale, const VolumeMeshOptions& opt,
                                 const std::string& cache_dir) {
   namespace fs = std::filesystem;
@@ -60,6 +66,14 @@ SurfaceVolume mesh_surface_file(const std::string& path, double scale, const Vol
   SurfaceMesh s = parse_surface(bytes, path);
   s.V *= scale;
   out.surface = check_and_repair_surface(s, path);
+  if (const double n = expected_tets(out.surface.volume, opt.max_edge); n > double(opt.max_tets)) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  ": max_edge %g m would make about %.3g tets (%.3g m³ enclosed), over the limit of %lld; "
+                  "a larger max_edge, or raise the limit with %s",
+                  opt.max_edge, n, out.surface.volume, opt.max_tets, opt.max_tets_flag.c_str());
+    throw InputError(path + b);
+  }
   // An entry's stamp (written last) names its key and the hashes of its .node and .ele as
   // written: a file swapped in, edited or cut short makes it stale, and it is meshed again.
   auto stamp_of = [&] {

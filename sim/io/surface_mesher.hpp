@@ -12,7 +12,14 @@ struct VolumeMeshOptions {
   double max_edge = 0;       // m: the target longest edge inside; 0 = TetGen's own sizing from the surface
   double quality = 1.4;      // radius-edge ratio bound, >= 1.1 (TetGen -q)
   double min_dihedral = 10;  // degrees, TetGen's dihedral bound (-q ratio/angle)
+  long long max_tets = 500000;  // refuse, before meshing, a max_edge expected to make more tets
+  std::string max_tets_flag = "mesh.max_tets";  // what lifts it, for the message
 };
+// The tets a max_edge is expected to make in `volume` (m³): 3 × the volume over the largest tet
+// TetGen may make (the regular tet of that edge). The factor is measured, not derived: on the
+// shipped lump TetGen's quality bound made 3.3× and 2.5× that count (0.8 and 0.5 mm). 0 without
+// a max_edge.
+double expected_tets(double volume, double max_edge);
 
 using SurfaceMesher = TetMesh (*)(const SurfaceMesh&, const VolumeMeshOptions&, const std::string& name);
 void register_surface_mesher(SurfaceMesher m);
