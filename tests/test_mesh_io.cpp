@@ -148,6 +148,12 @@ TEST(MeshIO, MalformedInputGivesFileLineAndExpectation) {
       {"trunc.msh", g.substr(0, g.size() / 2), "trunc.msh:"},
       {"count.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n9\n1 0 0 0\n$EndNodes\n",
        "count.msh:7: expected a node tag"},
+      // One 10-node (second-order) tet and nothing linear: said so, not "no tetrahedron".
+      {"quad.msh",
+       "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n10\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n5 .5 0 0\n"
+       "6 .5 .5 0\n7 0 .5 0\n8 0 0 .5\n9 0 .5 .5\n10 .5 0 .5\n$EndNodes\n$Elements\n1\n"
+       "1 11 0 1 2 3 4 5 6 7 8 9 10\n$EndElements\n",
+       "quad.msh: expected linear tetrahedra (element type 4), found 1 second-order ones (type 11) only"},
       {"huge.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n1000000000000\n1 0 0 0\n",
        "huge.msh:5: expected the number of nodes that fits the file size"},
       {"range.msh",

@@ -213,6 +213,11 @@ TEST(Surface, MalformedFilesAreOneLineEach) {
                      SurfaceMesh s = parse_obj("v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 4\nf 1 2 3\n", "c.obj");
                      check_and_repair_surface(s, "c.obj");
                    }});
+  cases.push_back({"obj named .stl", "c.stl: byte 80: expected a binary STL of", [&] { parse_stl(to_obj(c), "c.stl"); }});
+  cases.push_back({"obj named .stl, said", "(it looks like a Wavefront OBJ: rename it .obj)",
+                   [&] { parse_stl(to_obj(c), "c.stl"); }});
+  cases.push_back({"ply named .stl", "(it looks like a PLY file: rename it .ply)",
+                   [&] { parse_stl(to_ply(c, false), "c.stl"); }});
   cases.push_back({"obj index", "c.obj:2: expected a vertex index defined above (1 to 1), found 2",
                    [&] { parse_obj("v 0 0 0\nf 1 2 5\n", "c.obj"); }});
   cases.push_back({"ply big endian", "c.ply:2: expected format ascii or binary_little_endian",

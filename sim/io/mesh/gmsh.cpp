@@ -99,7 +99,8 @@ void nodes_v4(Tokens& tk, TagMap& tags, std::vector<double>& xyz) {
 }
 
 // $Elements of format 2.x or 4.1: the tetrahedra's nodes, other elements skipped.
-void elements(Tokens& tk, bool v4, const TagMap& tags, std::vector<int>& tets) {
+// quadratic: the second-order tetrahedra seen (type 11, 10 nodes), which are skipped.
+void elements(Tokens& tk, bool v4, const TagMap& tags, std::vector<int>& tets, long long& quadratic) {
   // Node counts of the common Gmsh element types (index = type).
   static constexpr int NN[] = {0, 2, 3, 4, 4, 8, 6, 5, 3, 6, 9, 10, 27, 18, 14, 1, 8, 20, 15, 13};
   auto nodes_of = [&](long long type) -> long long {
@@ -116,6 +117,7 @@ void elements(Tokens& tk, bool v4, const TagMap& tags, std::vector<int>& tets) {
       if (ntags < 0 || ntags > 64) tk.fail("a tag count in [0, 64]");
       for (long long k = 0; k < ntags; ++k) tk.integer("an element tag value");
       long long nn = nodes_of(type);
+      quadratic += type == 11;
       for (long long k = 0; k < nn; ++k) {
         int idx = tags.get(tk.integer("a node tag"), tk);
         if (type == 4) tets.push_back(idx);
@@ -135,6 +137,7 @@ void elements(Tokens& tk, bool v4, const TagMap& tags, std::vector<int>& tets) {
       if (seen + nb > ne) tk.fail("at most " + std::to_string(ne) + " elements over all blocks");
       seen += nb;
       long long nn = nodes_of(type);
+      if (type == 11) quadratic += nb;
       for (long long i = 0; i < nb; ++i) {
         tk.integer("an element tag");
         for (long long k = 0; k < nn; ++k) {
@@ -167,6 +170,7 @@ TetMesh parse_gmsh(const std::string& text, const std::string& name) {
   std::vector<double> xyz;
   std::vector<int> tets;
   bool have_nodes = false, have_elems = false;
+  long long quadratic = 0;
   while (!tk.at_end()) {
     auto t = tk.next("a section");
     if (t == "$Nodes") {
@@ -178,7 +182,7 @@ TetMesh parse_gmsh(const std::string& text, const std::string& name) {
     } else if (t == "$Elements") {
       if (!have_nodes) tk.fail("$Nodes before $Elements");
       have_elems = true;
-      elements(tk, v4, tags, tets);
+      elements(tk, v4, tags, tets, quadratic);
       tk.expect("$EndElements");
     } else if (!t.empty() && t[0] == '$') {
       skip_section(tk, "$End" + std::string(t.substr(1)));
@@ -187,6 +191,9 @@ TetMesh parse_gmsh(const std::string& text, const std::string& name) {
     }
   }
   if (!have_nodes || !have_elems) tk.fail("$Nodes and $Elements sections");
+  if (tets.empty() && quadratic > 0)
+    throw InputError(name + ": expected linear tetrahedra (element type 4), found " + std::to_string(quadratic) +
+                     " second-order ones (type 11) only: only linear tets are read (Gmsh: -order 1)");
   return build(xyz, tets);
 }
 

@@ -3,6 +3,7 @@
 // check_and_repair_surface.
 #include <cstdint>
 #include <cstring>
+#include <sstream>
 #include <unordered_map>
 
 #include "sim/io/mesh/tokens.hpp"
@@ -70,6 +71,21 @@ SurfaceMesh parse_stl_ascii(const std::string& text, const std::string& name) {
 
 }  // namespace
 
+namespace {
+// What a file that is not an STL looks like, from its first bytes ("" when nothing is recognised).
+std::string looks_like(const std::string& b) {
+  const std::string head = b.substr(0, 4096);
+  if (head.find('\0') != std::string::npos) return "";
+  if (head.rfind("ply", 0) == 0) return " (it looks like a PLY file: rename it .ply)";
+  if (head.rfind("$MeshFormat", 0) == 0) return " (it looks like a Gmsh .msh file)";
+  if (head.rfind("# vtk", 0) == 0) return " (it looks like a legacy VTK file)";
+  std::istringstream in(head);
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("v ", 0) == 0 || line.rfind("f ", 0) == 0) return " (it looks like a Wavefront OBJ: rename it .obj)";
+  return " (it is text, not an STL)";
+}
+}  // namespace
+
 SurfaceMesh parse_stl(const std::string& b, const std::string& name) {
   if (b.size() >= 84) {
     uint32_t n = 0;
@@ -82,12 +98,12 @@ SurfaceMesh parse_stl(const std::string& b, const std::string& name) {
   if (b.size() < 84)
     throw InputError(name +
                      ": expected an ASCII STL ('solid … endsolid') or a binary STL of at least 84 bytes, found " +
-                     std::to_string(b.size()) + " bytes");
+                     std::to_string(b.size()) + " bytes" + looks_like(b));
   uint32_t n = 0;
   std::memcpy(&n, b.data() + 80, 4);
   throw InputError(name + ": byte 80: expected a binary STL of 84 + 50 × " + std::to_string(n) + " = " +
                    std::to_string(84 + 50 * static_cast<uint64_t>(n)) + " bytes (the header's triangle count), found " +
-                   std::to_string(b.size()) + " (truncated or not an STL)");
+                   std::to_string(b.size()) + " (truncated or not an STL)" + looks_like(b));
 }
 
 }  // namespace sim
