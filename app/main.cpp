@@ -102,8 +102,9 @@ struct Cli {
 
   mesh = app.add_subcommand(
       "mesh", "Mesh a procedural shape or tetrahedralize a surface file (--from), print its statistics, write it");
-  mesh->add_option("--shape", shape, "sphere | ellipsoid | kidney | box")->capture_default_str();
+  auto* mesh_shape = mesh->add_option("--shape", shape, "sphere | ellipsoid | kidney | box")->capture_default_str();
   mesh_from = mesh->add_option("--from", mfo.from, "surface file: .stl (ASCII or binary), .obj, .ply");
+  mesh_from->excludes(mesh_shape);
   mesh->add_option("--max-edge", mfo.mesh.max_edge,
                    "with --from: target longest edge (m, after --units); 0: TetGen's sizing")
       ->check(app::non_negative());

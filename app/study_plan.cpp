@@ -40,6 +40,9 @@ std::vector<Knob> chosen_knobs(const StudyOptions& opt, std::vector<Knob>& all) 
     const auto& vals = value.second;
     auto it = std::find_if(all.begin(), all.end(), [&](const Knob& k) { return k.name == name; });
     if (it == all.end()) throw sim::InputError("--values " + name + ": not a knob of this scene");
+    if (!opt.knobs.empty() && std::find(opt.knobs.begin(), opt.knobs.end(), name) == opt.knobs.end())
+      throw sim::InputError("--values " + name + ": expected a knob of --knobs (add it there, or drop --values " +
+                            name + ")");
     if (vals.empty()) throw sim::InputError("--values " + name + ": expected at least one value");
     it->values = vals;
   }

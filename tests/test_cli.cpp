@@ -156,6 +156,12 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"run " + kScenes + "fig4_two_tumours.json --set /bodies/0/material/young_modulus=-1 --out " + out,
        "/bodies/0/material/young_modulus: expected a number in (0"},
       {"run " + kScenes + "fig4_two_tumours.json --set nonsense --out " + out, "expected POINTER=VALUE"},
+      {"mesh --shape sphere --from x.stl --out " + out + "/o", "--shape excludes --from"},
+      {"study " + kScenes + "fig4_two_tumours.json --knobs dt --values mu=0.5 --out " + out + "/o",
+       "--values mu: expected a knob of --knobs"},
+      {"run " + kScenes + "fig4_two_tumours.json --set /a~2b=1 --out " + out,
+       "--set /a~2b=1: expected a JSON pointer such as /bodies/0/material/young_modulus ('/' before each key; in a "
+       "key, '~' written ~0 and '/' written ~1)"},
       {"compare " + kScenes + "fig4_two_tumours.json --methods paper,bogus --out " + out, "bogus"},
       {"run " + kScenes + "fig4_two_tumours.json --frames 0 --out " + out, "--frames"},
       {"frobnicate", "subcommand"},

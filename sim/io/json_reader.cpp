@@ -205,9 +205,15 @@ void apply_override(json& doc, const std::string& assignment) {
       return;
     }
     doc[ptr] = v;
+  } catch (const json::parse_error&) {
+    throw InputError("--set " + assignment +
+                     ": expected a JSON pointer such as /bodies/0/material/young_modulus ('/' before each key; in a "
+                     "key, '~' written ~0 and '/' written ~1)");
   } catch (const json::exception& e) {
-    throw InputError("--set " + assignment + ": expected a JSON pointer such as /bodies/0/material/young_modulus (" +
-                     std::string(e.what()) + ")");
+    std::string what = e.what();  // without nlohmann's "[json.exception.type_error.305] "
+    if (const size_t b = what.find("] "); what.rfind("[json.exception", 0) == 0 && b != std::string::npos)
+      what = what.substr(b + 2);
+    throw InputError("--set " + assignment + ": cannot set this pointer in the scene (" + what + ")");
   }
 }
 
