@@ -310,11 +310,12 @@ TEST(Scene, ExtendsMergesTheFileOverItsBase) {
   testutil::write(dir / "number.json", R"({"extends": 3})");
   testutil::write(dir / "array.json", R"({"extends": "list.json"})");
   testutil::write(dir / "list.json", "[1, 2]");
-  for (const auto& [file, expect] : std::vector<std::pair<std::string, std::string>>{
+  for (const auto& c : std::vector<std::pair<std::string, std::string>>{
            {"loop1.json", "/extends: expected at most 8 scenes extending each other (a cycle?)"},
            {"missing.json", "missing.json: /extends: " + (dir / "nowhere.json").string() + ": expected an existing file"},
            {"number.json", "number.json: /extends: expected the file name of the scene this one changes"},
            {"array.json", "list.json: expected the scene to be a JSON object, found an array"}}) {
+    const std::string &file = c.first, &expect = c.second;  // not a structured binding: clang 14 cannot capture one
     const std::string e = testutil::error_of([&] { load_scene((dir / file).string()); });
     EXPECT_NE(e.find(expect), std::string::npos) << file << ": " << e;
     EXPECT_EQ(e.find('\n'), std::string::npos) << e;
