@@ -37,6 +37,9 @@ std::vector<HapticLoop::Tick> HapticLoop::finish(double t_end) {
   cv_.notify_all();
   th_.join();
   if (error_) std::rethrow_exception(error_);
+  // A run slower than real time ends after the wall clock passed t_end: the ticks made after it
+  // belong to no step of the run.
+  while (!ticks_.empty() && ticks_.back().t > t_end + 1e-9 / rate_) ticks_.pop_back();
   return std::move(ticks_);
 }
 

@@ -33,8 +33,9 @@ class HapticLoop {
   HapticLoop& operator=(const HapticLoop&) = delete;
   // The stepping thread, after a step: the state the next ticks are evaluated against.
   void publish(const World& w);
-  // Ticks up to t_end (waits for those due), stops the thread, returns every tick in order; a
-  // tick's NumericalError is rethrown here.
+  // Ticks up to t_end (waits for those due), stops the thread, returns every tick up to t_end in
+  // order (a run slower than real time has ticked past it: those are dropped); a tick's
+  // NumericalError is rethrown here.
   std::vector<Tick> finish(double t_end);
 
  private:
