@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 #include <type_traits>
 
@@ -28,22 +29,50 @@ using softcontact_py::PyWorld;
 
 namespace {
 
+// The first value under v that JSON cannot hold (NaN, an infinity, a type json does not write),
+// as "where/pointer: what"; "" when there is none.
+std::string first_non_json(py::handle v, const std::string& where) {
+  if (v.is_none() || py::isinstance<py::bool_>(v) || py::isinstance<py::int_>(v) || py::isinstance<py::str>(v))
+    return "";
+  if (py::isinstance<py::float_>(v)) {
+    const double d = v.cast<double>();
+    return std::isfinite(d) ? "" : where + ": expected a finite number, got " + std::string(py::str(v));
+  }
+  if (py::isinstance<py::dict>(v)) {
+    for (auto [k, x] : v.cast<py::dict>()) {
+      if (!py::isinstance<py::str>(k)) return where + ": expected str keys, got a " +
+                                              std::string(py::str(k.get_type().attr("__name__")));
+      std::string key = k.cast<std::string>(), esc;  // JSON pointer escapes: ~ as ~0, / as ~1
+      for (char c : key) esc += c == '~' ? "~0" : c == '/' ? "~1" : std::string(1, c);
+      if (std::string e = first_non_json(x, where + "/" + esc); !e.empty()) return e;
+    }
+    return "";
+  }
+  if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    size_t i = 0;
+    for (auto x : v)
+      if (std::string e = first_non_json(x, where + "/" + std::to_string(i++)); !e.empty()) return e;
+    return "";
+  }
+  return where + ": expected a JSON value (None, bool, int, float, str, list, dict), got a " +
+         std::string(py::str(v.get_type().attr("__name__")));
+}
+
+// v written as JSON text; what cannot be is a ValueError naming where it is.
+std::string json_text(py::handle v, const std::string& where) {
+  if (std::string e = first_non_json(v, where); !e.empty()) throw sim::InputError(e);  // SceneError
+  return py::module_::import("json").attr("dumps")(v, "allow_nan"_a = false).cast<std::string>();
+}
+
 // {"/simulation/dt": 5e-4, "render.hud": False} or ["/simulation/dt=5e-4"] → POINTER=VALUE strings;
 // a dict's values are written as JSON (None removes the key, as --set X=null does).
 std::vector<std::string> override_list(py::handle o) {
   std::vector<std::string> out;
   if (o.is_none()) return out;
   if (py::isinstance<py::dict>(o)) {
-    const py::object dumps = py::module_::import("json").attr("dumps");
     for (auto [k, v] : o.cast<py::dict>()) {
       if (!py::isinstance<py::str>(k)) throw py::value_error("overrides: expected JSON pointers (str) as keys");
-      std::string text;
-      try {
-        text = dumps(v).cast<std::string>();
-      } catch (const py::error_already_set&) {
-        throw py::value_error("overrides[" + k.cast<std::string>() + "]: expected a JSON value");
-      }
-      out.push_back(k.cast<std::string>() + "=" + text);
+      out.push_back(k.cast<std::string>() + "=" + json_text(v, "overrides[" + k.cast<std::string>() + "]"));
     }
     return out;
   }
@@ -66,7 +95,7 @@ PyScene source_of(py::handle source, py::handle overrides, py::handle base_dir) 
     s.overrides = from.overrides;
     s.overrides.insert(s.overrides.end(), extra.begin(), extra.end());
   } else if (py::isinstance<py::dict>(source)) {
-    s.text = py::module_::import("json").attr("dumps")(source).cast<std::string>();
+    s.text = json_text(source, "source");
     // Relative mesh and path files resolve against base_dir (default: the working directory).
     const std::string base = base_dir.is_none() ? "." : py::str(py::module_::import("os").attr("fspath")(base_dir));
     s.name_for_errors = base + "/<dict>";
@@ -95,8 +124,14 @@ PyScene load(py::handle source, py::handle overrides, py::handle base_dir) {
 std::mutex g_render_m;
 std::unique_ptr<render::RenderThread> g_render;
 
+void check_backend(const std::string& backend) {
+  if (backend != "osmesa" && backend != "egl")
+    throw py::value_error("backend: expected 'osmesa' or 'egl', got '" + backend + "'");
+}
+
 py::array_t<uint8_t> render_world(const PyWorld& w, std::optional<int> width, std::optional<int> height,
                                   std::optional<bool> hud, const std::string& backend) {
+  check_backend(backend);
   const sim::Scene& sc = *w.scene().scene;
   render::RenderOptions ro;
   static_cast<sim::DrawOptions&>(ro) = sc.render;
@@ -164,6 +199,7 @@ PyRunArgs run_args(const py::kwargs& kw) {
 
 void run(py::handle source, const std::string& out, const py::kwargs& kw) {
   const PyRunArgs a = run_args(kw);
+  check_backend(a.backend);
   // Parsed once, below, with the CLI's extra settings (as the CLI loads it).
   const PyScene s = source_of(source, a.overrides, py::none());
   // The CLI's own options, as the overrides it would add (so run.json records them the same way).
@@ -279,15 +315,24 @@ void bind_probe_path(py::module_& m) {
 
 void bind_world(py::module_& m) {
   py::class_<PyWorld>(m, "World",
-                      "World(scene, method=None): the scene's bodies, probe and pairs, ready to step.\n\n"
+                      "World(scene, method=None): the scene's bodies, probe and pairs, ready to step.\n\nscene: a Scene, or what load_scene takes (a path or a dict).\n"
                       "method: 'paper', 'intersected', 'linear' or 'exponential' (default: the scene's).\n"
                       "Arrays returned are copies. Thread use: step() releases the GIL; readers wait for a "
                       "running step; set_probe() may be called from any thread at any time.")
-      .def(py::init<const PyScene&, const std::optional<std::string>&>(), "scene"_a, "method"_a = py::none())
+      .def(py::init([](py::handle scene, const std::optional<std::string>& method) {
+             // A Scene, or whatever load_scene takes (a path, a dict), loaded as it would load it.
+             if (py::isinstance<PyScene>(scene)) return std::make_unique<PyWorld>(scene.cast<const PyScene&>(), method);
+             return std::make_unique<PyWorld>(load(scene, py::none(), py::none()), method);
+           }),
+           "scene"_a, "method"_a = py::none())
+      .def("cancel", &PyWorld::cancel,
+           "cancel(): stops a running step() after its current step, from any thread, without waiting; that "
+           "step() raises Cancelled and the world can step on. With no step() running, the next one raises at once. "
+           "Ctrl-C stops step() on the main thread only: a stepping thread is stopped with cancel().")
       .def("step", &PyWorld::step, "n"_a = 1,
            "step(n=1) -> dict: n time steps with the GIL released; returns the last step's report (t, step, "
-           "probe_force, n_colliding, n_border, n_stage4, max_depth, ..., ms: stage times). Ctrl-C stops "
-           "between steps. A NumericalError stops the world: stepping it again raises the same error.")
+           "probe_force, n_colliding, n_border, n_stage4, max_depth, ..., ms: stage times). n: 1 ... 2**31 - 1 "
+           "- steps. Ctrl-C (on the main thread) or cancel() (from any) stops between steps. A NumericalError stops the world: stepping it again raises the same error.")
       .def_property_readonly("t", &PyWorld::t, "Simulated time, s.")
       .def_property_readonly("steps", &PyWorld::steps, "Steps done.")
       .def_property_readonly("dt", &PyWorld::dt, "Time step, s.")
@@ -347,6 +392,22 @@ void bind_render_and_run(py::module_& m) {
         "Raises SceneError for a bad scene, RuntimeError if the run fails.");
 }
 
+// pybind11 ignores a second __init__ on a built object (it cannot rebuild a C++ object in place):
+// World.__init__ called again raises instead of returning None and changing nothing.
+void guard_world_init(py::module_& m) {
+  py::object cls = m.attr("World");
+  py::object init = cls.attr("__init__");
+  static const std::string doc = py::str(init.attr("__doc__"));  // pybind11 keeps the pointer
+  cls.attr("__init__") = py::cpp_function(
+      [init](py::handle self, py::args args, py::kwargs kw) {
+        auto* inst = reinterpret_cast<py::detail::instance*>(self.ptr());
+        if (inst->get_value_and_holder().holder_constructed())
+          throw py::type_error("World.__init__: this World is built already; make a new World(scene)");
+        init(self, *args, **kw);
+      },
+      py::name("checked_init"), py::is_method(cls), py::doc(doc.c_str()));  // named __init__, pybind11 would skip it
+}
+
 }  // namespace
 
 PYBIND11_MODULE(softcontact, m) {
@@ -361,14 +422,18 @@ PYBIND11_MODULE(softcontact, m) {
   py::register_exception<sim::InputError>(m, "SceneError", PyExc_ValueError);
   py::register_exception<sim::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
   py::register_exception<app::OutputError>(m, "OutputError", PyExc_OSError);
+  py::register_exception<softcontact_py::Cancelled>(m, "Cancelled", PyExc_RuntimeError);
+  softcontact_py::set_main_thread(py::module_::import("threading").attr("main_thread")().attr("ident").cast<unsigned long>());
 
   bind_scene(m);
   bind_probe_path(m);
   bind_world(m);
   bind_render_and_run(m);
+  guard_world_init(m);
 
-  // The renderer's thread and GL context go before the interpreter does.
+  // Stepping threads stop, and the renderer's thread and GL context go, before the interpreter does.
   py::module_::import("atexit").attr("register")(py::cpp_function([] {
+    softcontact_py::stop_all_steps();
     py::gil_scoped_release nogil;
     std::lock_guard<std::mutex> lk(g_render_m);
     g_render.reset();

@@ -20,6 +20,9 @@ class NumericalError(RuntimeError):
 class OutputError(OSError):
     """run(): the output folder cannot be created or written."""
 
+class Cancelled(RuntimeError):
+    """step() stopped by World.cancel() (or by the interpreter's exit) between whole steps."""
+
 class Scene:
     """A validated scene (load it with load_scene)."""
     @property
@@ -62,8 +65,9 @@ class ProbePath:
 
 class World:
     """The scene's bodies, probe and pairs, ready to step. Arrays returned are copies."""
-    def __init__(self, scene: Scene, method: Optional[str] = None) -> None: ...
+    def __init__(self, scene: Union[Scene, str, PathLike[str], Mapping[str, Any]], method: Optional[str] = None) -> None: ...
     def step(self, n: int = 1) -> dict[str, Any]: ...
+    def cancel(self) -> None: ...
     @property
     def t(self) -> float: ...
     @property

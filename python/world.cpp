@@ -1,17 +1,61 @@
 #include "sim/io/path_csv.hpp"
 #include "python/world.hpp"
 
+#include <chrono>
+#include <climits>
+#include <condition_variable>
+
 #include "python/arrays.hpp"
 
 namespace softcontact_py {
 
 namespace {
 
+// Steps running now (in step()'s loop, the GIL released), and whether the interpreter is leaving.
+std::mutex g_steps_m;
+std::condition_variable g_steps_cv;
+int g_steps_running = 0;
+std::atomic<bool> g_exiting{false};
+std::atomic<unsigned long> g_main_ident{0};
+
+// Counts a step loop from its start to its end (taken and dropped without the GIL).
+struct RunningSteps {
+  RunningSteps() {
+    std::lock_guard<std::mutex> lk(g_steps_m);
+    ++g_steps_running;
+  }
+  ~RunningSteps() {
+    {
+      std::lock_guard<std::mutex> lk(g_steps_m);
+      --g_steps_running;
+    }
+    g_steps_cv.notify_all();
+  }
+  RunningSteps(const RunningSteps&) = delete;
+  RunningSteps& operator=(const RunningSteps&) = delete;
+};
+
+// n as a count of steps: a Python int in [1, the steps this world can still count].
+long long steps_arg(py::handle n, long long done) {
+  const long long most = INT_MAX - done;  // the world counts its steps in an int
+  if (!py::isinstance<py::int_>(n) || py::isinstance<py::bool_>(n))
+    throw py::type_error("n: expected an int (a number of steps), got a " +
+                         std::string(py::str(n.get_type().attr("__name__"))));
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(n.ptr(), &overflow);
+  if (overflow == 0 && v == -1 && PyErr_Occurred()) throw py::error_already_set();
+  if (overflow != 0 || v < 1 || v > most)
+    throw py::value_error("n: expected 1 ... " + std::to_string(most) + " steps (a world counts at most " +
+                          std::to_string(INT_MAX) + "; it has done " + std::to_string(done) + "), got " +
+                          std::string(py::str(n)));
+  return v;
+}
+
 std::optional<sim::Method> method_arg(const std::optional<std::string>& m) {
   if (!m) return std::nullopt;
   try {
     return sim::parse_method(*m);
-  } catch (const sim::InputError& e) { throw py::value_error(std::string("method: ") + e.what()); }
+  } catch (const sim::InputError& e) { throw py::value_error(e.what()); }  // it names "method:"
 }
 
 py::dict times_dict(const sim::StageTimes& s) {
@@ -50,8 +94,24 @@ std::unique_lock<std::mutex> PyWorld::lock() const {
   return std::unique_lock<std::mutex>(m_);
 }
 
-py::dict PyWorld::step(int n) {
-  if (n < 1) throw py::value_error("n: expected a positive number of steps, got " + std::to_string(n));
+void set_main_thread(unsigned long ident) { g_main_ident.store(ident); }
+
+void stop_all_steps() {
+  g_exiting.store(true);
+  py::gil_scoped_release nogil;  // a stepping thread may need the GIL to leave step()
+  std::unique_lock<std::mutex> lk(g_steps_m);
+  // A step is milliseconds; the bound only keeps a wedged thread from holding the exit forever.
+  g_steps_cv.wait_for(lk, std::chrono::seconds(10), [] { return g_steps_running == 0; });
+}
+
+py::dict PyWorld::step(py::handle n_arg) {
+  // Counted before the exit flag is read, both under the GIL: an exit either sees this call or
+  // is seen by it. Destroyed after the GIL is back, so the exit waits for this thread to hold it.
+  RunningSteps running;
+  if (g_exiting.load()) throw Cancelled("step(): the interpreter is exiting");
+  const long long n = steps_arg(n_arg, steps());
+  // Signals reach Python on its main thread only: there Ctrl-C is checked, elsewhere cancel().
+  const bool main_thread = PyThread_get_thread_ident() == g_main_ident.load();
   sim::StepReport rep;
   {
     py::gil_scoped_release nogil;
@@ -59,7 +119,12 @@ py::dict PyWorld::step(int n) {
     if (!failed_.empty())
       throw sim::NumericalError("this world stopped at t = " + std::to_string(world_.time()) +
                                 " s and cannot step on: " + failed_);
-    for (int i = 0; i < n; ++i) {
+    for (long long i = 0; i < n; ++i) {
+      const bool exiting = g_exiting.load();
+      if (exiting || cancel_.exchange(false))
+        throw Cancelled("step(): cancelled after " + std::to_string(i) + " of " + std::to_string(n) +
+                        " steps, at t = " + std::to_string(world_.time()) + " s" +
+                        (exiting ? ": the interpreter is exiting" : " (the world can step on)"));
       apply_drive();
       try {
         last_ = world_.step();
@@ -72,7 +137,7 @@ py::dict PyWorld::step(int n) {
         std::lock_guard<std::mutex> fl(feedback_m_);
         feedback_t_ = last_.t, feedback_f_ = last_.probe_force;
       }
-      if ((i + 1) % 64 == 0 && i + 1 < n) {  // Ctrl-C between whole steps
+      if (main_thread && (i + 1) % 64 == 0 && i + 1 < n) {  // Ctrl-C between whole steps
         py::gil_scoped_acquire gil;
         if (PyErr_CheckSignals() != 0) throw py::error_already_set();
       }

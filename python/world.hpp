@@ -7,8 +7,10 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <atomic>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 
 #include "python/arrays.hpp"
 #include "python/scene.hpp"
@@ -19,11 +21,25 @@ namespace softcontact_py {
 
 namespace py = pybind11;
 
+// step() stopped by World.cancel() or by the interpreter's exit (softcontact.Cancelled).
+struct Cancelled : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The interpreter is leaving (atexit): every running step() stops after its current step, and
+// this returns once none runs, so no stepping thread takes the GIL while the interpreter goes.
+void stop_all_steps();
+// The main thread's ident (threading.main_thread().ident): only there are signals checked.
+void set_main_thread(unsigned long ident);
+
 class PyWorld {
  public:
   PyWorld(const PyScene& scene, const std::optional<std::string>& method);
 
-  py::dict step(int n);
+  py::dict step(py::handle n);
+  // Stops a running step() after its current step (it raises Cancelled); with none running, the
+  // next step() raises at once. Callable from any thread, without waiting.
+  void cancel() { cancel_.store(true); }
   double t() const;
   int steps() const;
   double dt() const { return scene_->world.dt; }
@@ -91,6 +107,7 @@ class PyWorld {
     std::optional<sim::Vec3> v;
   };
   std::optional<Drive> drive_;
+  std::atomic<bool> cancel_{false};
 };
 
 }  // namespace softcontact_py

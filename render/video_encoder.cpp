@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -22,7 +21,6 @@
 
 #include "sim/base/types.hpp"
 
-extern char** environ;
 
 namespace render {
 
@@ -97,29 +95,16 @@ VideoEncoder::VideoEncoder(std::string path, int width, int height, double fps)
   args.push_back("-r");
   args.push_back(rate);
   args.push_back(tmp_);
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, sv[1], 0);  // dup2 clears CLOEXEC on the copy
-  posix_spawn_file_actions_adddup2(&fa, logfd, 1);
-  posix_spawn_file_actions_adddup2(&fa, logfd, 2);
-  posix_spawnattr_t at;
-  posix_spawnattr_init(&at);
-  posix_spawnattr_setflags(&at, POSIX_SPAWN_SETPGROUP);
-  posix_spawnattr_setpgroup(&at, 0);
-  const int rc = posix_spawn(&pid_, ff.c_str(), &fa, &at, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  posix_spawnattr_destroy(&at);
+  // Started from the thread that finishes it (the run's), so its parent-death signal holds.
+  pid_ = sim::start_process(args, ".", sv[1], logfd);
   close(sv[1]);
   close(logfd);
-  if (rc != 0) {
+  if (pid_ < 0) {
+    const int err = errno;
     close(sv[0]);
     pid_ = -1;
     std::remove(log_.c_str());
-    throw std::runtime_error("video: cannot start " + ff + ": " + std::strerror(rc));
+    throw std::runtime_error("video: cannot start " + ff + ": " + std::strerror(err));
   }
   fd_ = sv[0];
 }

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `run --video` checked by ffprobe, the real reader: the frame count, size and rate of an MP4, a
 # WebM and a GIF made without PNG frames; an odd size padded to even for H.264; no partial file
-# left; a full disk is exit 1, not a broken file; a missing ffmpeg or a bad path is one line and
+# left; a full disk is exit 1, not a broken file; ffmpeg dies with a SIGKILLed softcontact; a missing ffmpeg or a bad path is one line and
 # exit 2 before any work.
 # Usage: video.sh BIN_DIR SCENES_DIR
 set -euo pipefail
@@ -50,6 +50,19 @@ for ext in mp4 webm; do
   [[ "$err" == *"frames (a full disk?)"* || "$err" == *"ffmpeg failed"* ]] || fail "full disk, $ext: $err"
   [ -e "$w/full.$ext" ] && fail "full disk, $ext: a broken video was left"
 done
+
+# softcontact SIGKILLed while ffmpeg encodes: ffmpeg dies with it (its parent-death signal), not
+# finishing on EOF under init. Only its partial file may be left (SIGKILL runs no clean-up).
+"$sc" run "$scenes/fig4_two_tumours.json" --set /render/fps=120 --frames 2000 --width 640 --height 360 \
+  --no-images --video "$w/killed.mp4" --out "$w/killed" -q 2>/dev/null &
+pid=$!
+for _ in $(seq 200); do pgrep -f "partial-$pid" >/dev/null && break; sleep 0.05; done
+ff=$(pgrep -f "partial-$pid") || fail "kill -9: ffmpeg did not start"
+kill -KILL "$pid"; wait "$pid" 2>/dev/null || true
+alive() { [ -r "/proc/$1/stat" ] && [ "$(awk '{print $3}' "/proc/$1/stat" 2>/dev/null)" != Z ]; }  # a zombie is gone
+for _ in $(seq 40); do alive "$ff" || break; sleep 0.05; done
+alive "$ff" && { kill -KILL "$ff"; fail "kill -9: ffmpeg ($ff) outlived softcontact"; }
+rm -f "$w"/.killed.partial-*
 
 # Bad input: one line, exit 2, no output folder.
 expect2() {

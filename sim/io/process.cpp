@@ -35,6 +35,26 @@ bool cancelled() {
 
 void set_process_cancel(bool (*f)()) { g_cancelled.store(f); }
 
+int start_process(const std::vector<std::string>& argv, const std::string& dir, int in_fd, int out_fd) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {  // the child: async-signal-safe calls only, up to exec
+    setpgid(0, 0);
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);  // the parent died before the line above
+    signal(SIGINT, SIG_DFL), signal(SIGTERM, SIG_DFL), signal(SIGHUP, SIG_DFL), signal(SIGPIPE, SIG_DFL);
+    if (dup2(in_fd, 0) < 0 || dup2(out_fd, 1) < 0 || dup2(out_fd, 2) < 0 || chdir(dir.c_str()) != 0) _exit(127);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  setpgid(pid, pid);  // also from here: no window in which a signal to the group would miss it
+  return pid;
+}
+
 int run_process(const std::vector<std::string>& argv, const std::string& dir, const std::string& log) {
   const int logfd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   const int nullfd = open("/dev/null", O_RDONLY | O_CLOEXEC);
@@ -43,26 +63,12 @@ int run_process(const std::vector<std::string>& argv, const std::string& dir, co
     if (nullfd >= 0) close(nullfd);
     return -1;
   }
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
+  const pid_t pid = start_process(argv, dir, nullfd, logfd);
   if (pid < 0) {
     close(logfd);
     close(nullfd);
     return -1;
   }
-  if (pid == 0) {  // the child: async-signal-safe calls only, up to exec
-    setpgid(0, 0);
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);  // the parent died before the line above
-    signal(SIGINT, SIG_DFL), signal(SIGTERM, SIG_DFL), signal(SIGHUP, SIG_DFL);
-    if (dup2(nullfd, 0) < 0 || dup2(logfd, 1) < 0 || dup2(logfd, 2) < 0 || chdir(dir.c_str()) != 0) _exit(127);
-    execv(args[0], args.data());
-    _exit(127);
-  }
-  setpgid(pid, pid);  // also from here: no window in which a signal to the group would miss it
   close(logfd);
   close(nullfd);
   int status = 0;

@@ -19,10 +19,15 @@ void set_process_cancel(bool (*cancelled)());
 // The first executable `exe` on PATH (/usr/bin:/bin when unset), or "" when there is none.
 std::string find_on_path(const std::string& exe);
 
+// Starts argv (argv[0] a path) in `dir` with stdin from in_fd and stdout and stderr to out_fd; does
+// not wait. It runs in a process group of its own (its pid) with SIGKILL as its parent-death
+// signal, which Linux sends when the *thread* that started it ends: start it on the thread that
+// waits for it. Returns its pid, or -1 when it could not fork (a failed exec exits 127).
+int start_process(const std::vector<std::string>& argv, const std::string& dir, int in_fd, int out_fd);
+
 // Runs argv (argv[0] a path) in `dir` with stdin from /dev/null and stdout and stderr into
 // `log`; waits. Returns its exit status, 128 + the signal when killed, -1 when it did not start.
-// The child dies with its parent: it runs in a process group of its own with SIGKILL as its
-// parent-death signal, and when the cancel check fires it gets SIGTERM, SIGKILL a second later,
+// The child dies with its parent (start_process), and when the cancel check fires it gets SIGTERM, SIGKILL a second later,
 // and Interrupted is thrown once it is gone.
 int run_process(const std::vector<std::string>& argv, const std::string& dir, const std::string& log);
 

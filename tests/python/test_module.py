@@ -202,7 +202,14 @@ def test_load_scene_from_a_dict_and_its_errors_name_the_pointer():
         (lambda w: w.vertices("liver"), r"body: no body named 'liver'"),
         (lambda w: w.vertices(7), r"body: expected an index in \[0, 3\)"),
         (lambda w: w.vertices(1.5), r"body: expected a body's index or name"),
-        (lambda w: w.step(0), r"n: expected a positive number"),
+        (lambda w: w.step(0), r"n: expected 1 \.\.\. 2147483647 steps"),
+        (lambda w: w.step(10**12), r"n: expected 1 \.\.\. .*got 1000000000000"),
+        (lambda w: sc.render(w, 64, 48, backend="vulkan"), r"backend: expected 'osmesa' or 'egl', got 'vulkan'"),
+        (lambda w: sc.World(FIG6, method="magic"), r"^method: expected one of"),
+        (lambda w: sc.load_scene({"simulation": {"dt": float("nan")}}), r"^source/simulation/dt: expected a finite"),
+        (lambda w: sc.load_scene(FIG6, overrides={"/simulation/dt": float("inf")}),
+         r"overrides\[/simulation/dt\]: expected a finite number, got inf"),
+        (lambda w: sc.load_scene({"bodies": [{"a/b": [1, np.int64(2)]}]}), r"source/bodies/0/a~1b/1: expected a JSON"),
         (lambda w: sc.render(w, 0, 10), r"width: "),
         (lambda w: sc.World(w.scene, method="magic"), r"method: "),
         (lambda w: sc.load_scene(42), r"source: "),
@@ -214,6 +221,74 @@ def test_misuse_raises_a_value_error_naming_the_argument(call, message):
     world = sc.World(sc.load_scene(FIG6))
     with pytest.raises(ValueError, match=message):
         call(world)
+
+
+def test_step_counts_are_python_ints_and_world_takes_what_load_scene_takes():
+    world = sc.World(str(FIG6))  # a path, as run() takes
+    assert world.body_names == sc.World(sc.load_scene(FIG6)).body_names
+    with pytest.raises(TypeError, match="n: expected an int"):
+        world.step(True)
+    with pytest.raises(TypeError, match="n: expected an int"):
+        world.step(2.0)
+    with pytest.raises(TypeError, match="built already"):
+        world.__init__(sc.load_scene(FIG4))
+    assert world.scene.path == str(FIG6)  # unchanged
+
+
+def test_cancel_stops_a_step_running_on_another_thread():
+    world = sc.World(sc.load_scene(FIG4))
+    caught = {}
+
+    def stepper():
+        try:
+            world.step(2**31 - 1)
+        except sc.Cancelled as e:
+            caught["e"] = e
+
+    th = threading.Thread(target=stepper)
+    th.start()
+    time.sleep(0.2)
+    world.cancel()
+    th.join(timeout=20)
+    assert not th.is_alive(), "cancel() should stop a running step()"
+    assert "cancelled after" in str(caught["e"]) and isinstance(caught["e"], RuntimeError)
+    done = world.steps
+    assert done > 0
+    world.step(3)  # it steps on
+    assert world.steps == done + 3
+    world.cancel()  # with none running: the next step() raises at once, having done nothing
+    with pytest.raises(sc.Cancelled, match="after 0 of 5"):
+        world.step(5)
+    assert world.steps == done + 3
+    world.step()
+
+
+EXIT_WHILE_STEPPING = """
+import os, signal, sys, threading, time
+import softcontact as sc
+world = sc.World(sys.argv[1])
+threading.Thread(target=lambda: world.step(2**31 - 1), daemon=sys.argv[2] == "daemon").start()
+time.sleep(0.3)
+if sys.argv[3] == "sigint":
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5)
+    except KeyboardInterrupt:
+        sys.exit(1)
+sys.exit(1)
+"""
+
+
+@pytest.mark.parametrize("how", ["daemon-exit", "daemon-sigint"])
+def test_leaving_the_interpreter_while_another_thread_steps_exits_cleanly(tmp_path, how):
+    script = tmp_path / "exit.py"
+    script.write_text(EXIT_WHILE_STEPPING)
+    daemon, way = how.split("-")
+    for _ in range(5):  # it aborted in some runs, not all
+        r = subprocess.run(["/usr/bin/python3", script, FIG4, daemon, way], capture_output=True, text=True,
+                           timeout=60, env=os.environ)
+        assert r.returncode == 1, r.stderr
+        assert "terminate" not in r.stderr and "Fatal" not in r.stderr, r.stderr
 
 
 def test_a_scene_without_a_probe_says_so():
