@@ -201,7 +201,7 @@ TEST(Surface, MalformedFilesAreOneLineEach) {
          s.F.row(12) << 0, 1, 7;  // a third triangle on edge 0–1
          check_and_repair_surface(s, "c.stl");
        }});
-  cases.push_back({"self-intersecting", "expected a surface that does not intersect itself", [&] {
+  cases.push_back({"two shells crossing", "expected closed shells apart from each other, found shell 1 crossing shell 2", [&] {
                      SurfaceMesh a = c, s;  // two cubes overlapping, as one file
                      s.V.resize(16, 3);
                      s.V << a.V, (a.V.rowwise() + Eigen::RowVector3d(0.5, 0.3, 0.2));
@@ -248,6 +248,20 @@ TEST(Surface, SliversOfShortFirstEdgesAreCheckedInBoundedCells) {
   EXPECT_EQ(rep.components, 1);
   EXPECT_EQ(rep.flipped + rep.reversed, 0);  // as written, so the short edges stay first
   EXPECT_NEAR(rep.volume, 1e-12 / 6, 1e-16);
+}
+
+// Two closed spheres that overlap (centres 1.2 radii apart), in one file: each shell is closed and
+// manifold, but they cross each other, which TetGen cannot mesh (it aborted).
+TEST(Surface, TwoOverlappingShellsAreRefusedAsCrossing) {
+  SurfaceMesh a = icosphere(2, 0.01), s;
+  const int n = static_cast<int>(a.V.rows()), m = static_cast<int>(a.F.rows());
+  s.V.resize(2 * n, 3);
+  s.F.resize(2 * m, 3);
+  s.V << a.V, a.V.rowwise() + Eigen::RowVector3d(0.012, 0, 0);
+  s.F << a.F, a.F.array() + n;
+  const std::string e = error_of([&] { check_and_repair_surface(s, "two.stl"); });
+  EXPECT_NE(e.find("two.stl: triangle "), std::string::npos) << e;
+  EXPECT_NE(e.find("found shell 1 crossing shell 2"), std::string::npos) << e;
 }
 
 // The TetGen component on a sphere's surface (642 vertices, 1280 triangles, radius 1 cm): the

@@ -19,8 +19,12 @@ uint64_t edge_key(int a, int b) {
   return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
 }
 
-// Does the open segment p–q cross triangle abc (Möller–Trumbore, parallel segments skipped)?
+// Does segment p–q meet triangle abc, its ends and the triangle's edges included (Möller–Trumbore,
+// parallel segments skipped)? Closed, within 1e-9 of the barycentric range: two copies of one
+// symmetric mesh cross edge on edge, which an open test misses. Callers pass triangles that share
+// no corner, and such triangles of a valid surface do not touch at all.
 bool segment_crosses(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  constexpr double eps = 1e-9;
   const Vec3 d = q - p, e1 = b - a, e2 = c - a;
   const Vec3 h = d.cross(e2);
   const double det = e1.dot(h);
@@ -28,12 +32,12 @@ bool segment_crosses(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
   const double f = 1.0 / det;
   const Vec3 s = p - a;
   const double u = f * s.dot(h);
-  if (u <= 1e-9 || u >= 1 - 1e-9) return false;
+  if (u < -eps || u > 1 + eps) return false;
   const Vec3 qv = s.cross(e1);
   const double v = f * d.dot(qv);
-  if (v <= 1e-9 || u + v >= 1 - 1e-9) return false;
+  if (v < -eps || u + v > 1 + eps) return false;
   const double t = f * e2.dot(qv);
-  return t > 1e-9 && t < 1 - 1e-9;
+  return t >= -eps && t <= 1 + eps;
 }
 
 }  // namespace
@@ -211,7 +215,7 @@ std::vector<int> orient_shells(Repair& r) {
 
 // Self-intersection: triangle pairs in a grid of the mean edge (coarsened, below), not sharing a
 // corner, whose boxes overlap, tested edge against triangle both ways.
-void check_self_intersections(const Repair& r) {
+void check_self_intersections(const Repair& r, const std::vector<int>& shell) {
   const size_t nt = r.tri.size();
   const std::vector<std::array<int, 3>>& tri = r.tri;
   const std::vector<int>& orig = r.orig;
@@ -266,6 +270,13 @@ void check_self_intersections(const Repair& r) {
         cross |= segment_crosses(P(k, c), P(k, (c + 1) % 3), P(g, 0), P(g, 1), P(g, 2));
         cross |= segment_crosses(P(g, c), P(g, (c + 1) % 3), P(k, 0), P(k, 1), P(k, 2));
       }
+      if (cross && shell[k] != shell[g])  // shells numbered from 1, in the file's order
+        throw InputError(name + ": triangle " + std::to_string(std::min(orig[k], orig[g])) +
+                         ": expected closed shells apart from each other, found shell " +
+                         std::to_string(std::min(shell[k], shell[g]) + 1) + " crossing shell " +
+                         std::to_string(std::max(shell[k], shell[g]) + 1) + " at triangle " +
+                         std::to_string(std::max(orig[k], orig[g])) +
+                         " (overlapping bodies go in files of their own, one body each)");
       if (cross)
         throw InputError(name + ": triangle " + std::to_string(std::min(orig[k], orig[g])) +
                          ": expected a surface that does not intersect itself, found it crossing triangle " +
@@ -296,7 +307,7 @@ SurfaceReport check_and_repair_surface(SurfaceMesh& s, const std::string& name, 
   for (size_t k = 0; k < nt; ++k)
     if (vol[shell[k]] < 0) std::swap(tri[k][1], tri[k][2]);
   for (double v : vol) rep.reversed += v < 0, rep.volume += std::abs(v);
-  check_self_intersections(r);
+  check_self_intersections(r, shell);
   for (size_t k = 0; k < nt; ++k) rep.area += 0.5 * (P(k, 1) - P(k, 0)).cross(P(k, 2) - P(k, 0)).norm();
   const std::vector<Vec3>& pts = r.pts;
   s.V.resize(static_cast<int>(pts.size()), 3);
