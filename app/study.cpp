@@ -252,7 +252,7 @@ int run_job(const StudyOptions& opt) {
   }
   if (scene_hash(sim::read_text_file(plan.scene, size_t(64) << 20), plan.scene) != plan.scene_hash)
     throw sim::InputError(plan.scene + ": the scene changed since the plan was written; write the plan again");
-  const sim::Scene s = job_scene(plan, k);
+  const sim::Scene s = job_scene(plan, k, (fs::path(opt.plan) / "plan.json").string());
   if (!run_config(s, plan.sample_t, plan.jobs[k].fields, d)) {
     std::cerr << "softcontact: " << label << " interrupted; no result written (run it again)\n";
     return 1;

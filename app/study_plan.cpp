@@ -8,6 +8,7 @@
 
 #include "app/run_support.hpp"
 #include "report.hpp"
+#include "sim/io/json_reader.hpp"
 #include "sim/io/read_file.hpp"
 #include "study_knobs.hpp"
 
@@ -160,46 +161,116 @@ std::string StudyPlan::id() const {
   return hex64(sim::fnv1a(s.data(), s.size()));
 }
 
+namespace {
+// A field of plan.json, read with the pointer it sits at: a missing key or a wrong type is one
+// line naming both (the plan is the tool's own file, so this means it was edited or cut short).
+struct PlanReader {
+  const std::string& file;
+  [[noreturn]] void fail(const std::string& ptr, const std::string& what) const {
+    throw sim::InputError(file + ": " + ptr + ": " + what + " (a plan `study --plan` wrote was edited or cut short?)");
+  }
+  const json& at(const json& o, const std::string& ptr, const char* key) const {
+    if (!o.is_object()) fail(ptr, "expected an object, found " + sim::json_type_name(o));
+    auto it = o.find(key);
+    if (it == o.end()) fail(ptr + "/" + key, "expected a value, found none");
+    return *it;
+  }
+  template <class T>
+  T get(const json& o, const std::string& ptr, const char* key, const char* what) const {
+    const json& v = at(o, ptr, key);
+    try {
+      return v.get<T>();
+    } catch (const json::exception&) { fail(ptr + "/" + key, std::string("expected ") + what + ", found " + sim::json_type_name(v)); }
+  }
+  const json& list(const json& o, const std::string& ptr, const char* key) const {
+    const json& v = at(o, ptr, key);
+    if (!v.is_array()) fail(ptr + "/" + key, "expected a list, found " + sim::json_type_name(v));
+    return v;
+  }
+};
+}  // namespace
+
 StudyPlan read_plan(const std::string& dir) {
   const std::string file = (fs::path(dir) / "plan.json").string();
   if (!fs::exists(file))
     throw sim::InputError(file +
                           ": no study plan here (expected the folder `softcontact study SCENE --plan DIR` wrote)");
+  const json j = sim::parse_json_text(sim::read_text_file(file), file);  // syntax: file:line:column
+  const PlanReader r{file};
+  if (!j.is_object() || !j.contains("format") || j["format"] != kFormat)
+    throw sim::InputError(file + ": expected a softcontact study plan (\"format\": \"" + kFormat + "\"), found " +
+                          (j.is_object() && j.contains("format") ? j["format"].dump() : "no format"));
+  if (!j.contains("version") || j["version"] != kVersion)
+    throw sim::InputError(file + ": a study plan of version " + (j.contains("version") ? j["version"].dump() : "none") +
+                          "; this softcontact reads version " + std::to_string(kVersion) +
+                          " (make the plan again with study --plan)");
   StudyPlan p;
-  try {
-    const json j = json::parse(sim::read_text_file(file));
-    if (!j.is_object() || j.value("format", "") != kFormat || j.value("version", 0) != kVersion)
-      throw std::runtime_error("not a softcontact study plan of version " + std::to_string(kVersion));
-    p.scene = j.at("scene").get<std::string>();
-    p.scene_as_given = j.at("scene_as_given").get<std::string>();
-    p.scene_hash = j.at("scene_hash").get<std::string>();
-    p.base_sets = j.at("sets").get<std::vector<std::string>>();
-    for (const json& k : j.at("knobs"))
-      p.knobs.push_back({k.at("name").get<std::string>(), k.at("what").get<std::string>(),
-                         k.at("values").get<std::vector<std::string>>(), k.at("scene_value").get<std::string>()});
-    p.ref_desc = j.at("reference").get<std::string>();
-    p.error = j.at("error").get<std::string>();
-    p.sample_t = j.at("samples_s").get<std::vector<double>>();
-    for (const json& jb : j.at("jobs"))
-      p.jobs.push_back({jb.at("what").get<std::string>(), jb.at("sets").get<std::vector<std::string>>(),
-                        jb.at("fields").get<bool>()});
-    const int n = static_cast<int>(p.jobs.size());
-    for (const json& r : j.at("rows")) {
-      p.rows.push_back({r.at("knob").get<std::string>(), r.at("value").get<std::string>(),
-                        r.at("scene_value").get<bool>(), r.at("job").get<int>() - 1});
-      if (p.rows.back().job < 0 || p.rows.back().job >= n) throw std::runtime_error("a row names a job out of range");
-    }
-    p.repeat = j.at("repeat_job").is_null() ? -1 : j.at("repeat_job").get<int>() - 1;
-    if (n == 0 || p.repeat >= n || p.repeat < -1) throw std::runtime_error("a job list that does not fit its rows");
-    p.name = j.at("name").get<std::string>();
-    p.force_of = j.at("force_of").get<std::string>();
-    p.duration = j.at("duration_s").get<double>();
-  } catch (const sim::InputError&) { throw; } catch (const std::exception& e) {
-    throw sim::InputError(file + ": not a study plan this version can read (" + e.what() + ")");
+  using strings = std::vector<std::string>;
+  p.scene = r.get<std::string>(j, "", "scene", "a path");
+  p.scene_as_given = r.get<std::string>(j, "", "scene_as_given", "a path");
+  p.scene_hash = r.get<std::string>(j, "", "scene_hash", "a hash");
+  p.base_sets = r.get<strings>(j, "", "sets", "a list of POINTER=VALUE strings");
+  const json& knobs = r.list(j, "", "knobs");
+  for (size_t i = 0; i < knobs.size(); ++i) {
+    const std::string at = "/knobs/" + std::to_string(i);
+    p.knobs.push_back({r.get<std::string>(knobs[i], at, "name", "a knob's name"),
+                       r.get<std::string>(knobs[i], at, "what", "a string"),
+                       r.get<strings>(knobs[i], at, "values", "a list of strings"),
+                       r.get<std::string>(knobs[i], at, "scene_value", "a string")});
   }
+  p.ref_desc = r.get<std::string>(j, "", "reference", "a string");
+  p.error = r.get<std::string>(j, "", "error", "force or displacement");
+  p.sample_t = r.get<std::vector<double>>(j, "", "samples_s", "a list of times (s)");
+  const json& jobs = r.list(j, "", "jobs");
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const std::string at = "/jobs/" + std::to_string(i);
+    p.jobs.push_back({r.get<std::string>(jobs[i], at, "what", "a string"),
+                      r.get<strings>(jobs[i], at, "sets", "a list of POINTER=VALUE strings"),
+                      r.get<bool>(jobs[i], at, "fields", "true or false")});
+  }
+  const int n = static_cast<int>(p.jobs.size());
+  if (n == 0) r.fail("/jobs", "expected at least one job, found none");
+  const json& rows = r.list(j, "", "rows");
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const std::string at = "/rows/" + std::to_string(i);
+    p.rows.push_back({r.get<std::string>(rows[i], at, "knob", "a knob's name"),
+                      r.get<std::string>(rows[i], at, "value", "a string"),
+                      r.get<bool>(rows[i], at, "scene_value", "true or false"),
+                      r.get<int>(rows[i], at, "job", "a job number") - 1});
+    if (p.rows.back().job < 0 || p.rows.back().job >= n)
+      r.fail(at + "/job", "expected a job in 1 ... " + std::to_string(n) + ", found " + std::to_string(p.rows.back().job + 1));
+  }
+  const json& rep = r.at(j, "", "repeat_job");
+  p.repeat = rep.is_null() ? -1 : r.get<int>(j, "", "repeat_job", "a job number or null") - 1;
+  if (p.repeat >= n || p.repeat < -1)
+    r.fail("/repeat_job", "expected a job in 1 ... " + std::to_string(n) + " or null, found " + rep.dump());
+  p.name = r.get<std::string>(j, "", "name", "a string");
+  p.force_of = r.get<std::string>(j, "", "force_of", "a string");
+  p.duration = r.get<double>(j, "", "duration_s", "a duration (s)");
   return p;
 }
 
-sim::Scene job_scene(const StudyPlan& p, int k) { return sim::load_scene(p.scene, with(p.base_sets, p.jobs[k].sets)); }
+sim::Scene job_scene(const StudyPlan& p, int k, const std::string& plan_file) {
+  const std::vector<std::string> sets = with(p.base_sets, p.jobs[k].sets);
+  try {
+    return sim::load_scene(p.scene, sets);
+  } catch (const sim::InputError& e) {
+    // The scene matches its hash (the caller checked), so a refused value came from the plan: name
+    // the plan's setting whose pointer the message names, else the job's settings.
+    const std::string msg = e.what(), prefix = p.scene + ": ";
+    std::string where = "/jobs/" + std::to_string(k) + "/sets";
+    if (msg.rfind(prefix, 0) == 0) {
+      const std::string ptr = msg.substr(prefix.size(), msg.find(": ", prefix.size()) - prefix.size());
+      for (size_t i = 0; i < sets.size(); ++i) {
+        const std::string key = sets[i].substr(0, sets[i].find('='));
+        if (!key.empty() && (ptr == key || ptr.rfind(key + "/", 0) == 0))
+          where = i < p.base_sets.size() ? "/sets/" + std::to_string(i)
+                                         : "/jobs/" + std::to_string(k) + "/sets/" + std::to_string(i - p.base_sets.size());
+      }
+    }
+    throw sim::InputError(plan_file + ": " + where + ": the scene refuses this plan's setting (was the plan edited?): " +
+                          msg);
+  }
+}
 
 }  // namespace app

@@ -55,8 +55,9 @@ struct StudyPlan {
 StudyPlan make_plan(const StudyOptions& opt, std::vector<sim::Scene>* scenes = nullptr);
 // A plan read back from DIR/plan.json; throws sim::InputError naming the file when it is not one.
 StudyPlan read_plan(const std::string& dir);
-// The scene of job k (parsed, meshed).
-sim::Scene job_scene(const StudyPlan& p, int k);
+// The scene of job k (parsed, meshed). A setting the scene refuses is blamed on the plan's file,
+// at the pointer of that setting (the caller has checked that the scene is the plan's).
+sim::Scene job_scene(const StudyPlan& p, int k, const std::string& plan_file);
 // FNV-1a of the scene's document (its JSON with what it extends, sim::scene_document), hex: a
 // job refuses a plan whose scene or base scene changed since.
 std::string scene_hash(const std::string& bytes, const std::string& path);

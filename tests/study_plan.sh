@@ -3,7 +3,7 @@
 # and through the Slurm script (as Slurm runs it: one array task per line) give the same
 # study.csv in every column that does not measure wall time; jobs are idempotent; a job killed
 # halfway leaves no result, --collect names it and exits 1, and re-running completes the study; a
-# result copied under another job's name or with a flipped bit is refused.
+# result copied under another job's name or with a flipped bit is refused, and so is a damaged plan.json.
 # Usage: study_plan.sh BIN_DIR SCENES_DIR SOURCE_DIR
 set -euo pipefail
 bin=$1/softcontact scenes=$2 src=$3
@@ -83,4 +83,34 @@ grep -q "not of this one (a file copied under another name?)" "$work/collect.log
 grep -q "damaged" "$work/collect.log" || fail "flipped bit: $(cat "$work/collect.log")"
 parallel -j 2 < "$work/k/jobs.txt" 2> /dev/null
 "$bin" study --collect "$work/k" --no-images -q || fail "collect after the refused jobs ran again"
-echo "study plans: one machine, GNU parallel and the Slurm script agree; kills leave no result; copied or damaged results are refused"
+# A damaged plan.json is one line naming what is wrong, exit 2: cut short (where it ends), another
+# version, a field missing (its pointer), a setting the scene refuses (the plan's pointer, not
+# the scene file's).
+cp "$work/k/plan.json" "$work/plan.good"
+expect_plan() {  # NAME EXPECTED: run job 2 of the damaged plan
+  set +e; "$bin" study --plan "$work/k" --job 2 -q 2> "$work/plan.log"; code=$?; set -e
+  [ "$code" = 2 ] || fail "$1: expected exit 2, got $code: $(cat "$work/plan.log")"
+  [ "$(wc -l < "$work/plan.log")" -eq 1 ] || fail "$1: expected one line: $(cat "$work/plan.log")"
+  grep -qF -- "$2" "$work/plan.log" || fail "$1: expected '$2' in: $(cat "$work/plan.log")"
+}
+head -c 300 "$work/plan.good" > "$work/k/plan.json"
+expect_plan "cut short" "the text ends there, cut short?"
+sed 's/"version": 1/"version": 9/' "$work/plan.good" > "$work/k/plan.json"
+expect_plan "version" "a study plan of version 9; this softcontact reads version 1"
+/usr/bin/python3 - "$work/plan.good" "$work/k/plan.json" fields <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+del j["jobs"][1]["fields"]
+json.dump(j, open(sys.argv[2], "w"))
+PY
+expect_plan "missing field" "plan.json: /jobs/1/fields: expected a value, found none"
+/usr/bin/python3 - "$work/plan.good" "$work/k/plan.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["jobs"][1]["sets"] = ["/simulation/dt=-0.001"] + j["jobs"][1]["sets"]  # a bad dt edited in
+json.dump(j, open(sys.argv[2], "w"))
+PY
+rm -f "$work/k/results/job-0002.cbor"
+expect_plan "bad dt" "plan.json: /jobs/1/sets/0: the scene refuses this plan's setting"
+cp "$work/plan.good" "$work/k/plan.json"
+echo "study plans: one machine, GNU parallel and the Slurm script agree; kills leave no result; copied or damaged results and damaged plans are refused"

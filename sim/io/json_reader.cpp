@@ -118,8 +118,11 @@ class DuplicateKeys {
   }
   std::string what = e.what();
   const auto p = what.find("syntax error");
+  // An error at the last byte: the text stops inside a value (a file cut short, an unfinished edit).
+  const bool at_end = e.byte >= text.size();
   throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": expected valid JSON (" +
-                   (p == std::string::npos ? what : what.substr(p)) + ")");
+                   (p == std::string::npos ? what : what.substr(p)) + ")" +
+                   (at_end && !text.empty() ? ": the text ends there, cut short?" : ""));
 }
 
 // A number out of double range ("1e999"): name it and where it first occurs.
