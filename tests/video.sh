@@ -63,6 +63,20 @@ alive() { [ -r "/proc/$1/stat" ] && [ "$(awk '{print $3}' "/proc/$1/stat" 2>/dev
 for _ in $(seq 40); do alive "$ff" || break; sleep 0.05; done
 alive "$ff" && { kill -KILL "$ff"; fail "kill -9: ffmpeg ($ff) outlived softcontact"; }
 rm -f "$w"/.killed.partial-*
+# The same with an encoder that does not stop on EOF (a stand-in on PATH that sleeps): only the
+# parent-death signal can end it, so this one tells the two apart.
+mkdir -p "$w/fakebin"
+printf '#!/bin/sh\necho $$ > "%s/fake.pid"\nexec sleep 30\n' "$w" > "$w/fakebin/ffmpeg"
+chmod +x "$w/fakebin/ffmpeg"
+PATH="$w/fakebin:$PATH" "$sc" run "$fig6" --frames 100 --no-images --video "$w/fake.mp4" --out "$w/fake" -q 2>/dev/null &
+pid=$!
+for _ in $(seq 200); do [ -s "$w/fake.pid" ] && break; sleep 0.05; done
+[ -s "$w/fake.pid" ] || fail "kill -9: the stand-in encoder did not start"
+ff=$(cat "$w/fake.pid")
+kill -KILL "$pid"; wait "$pid" 2>/dev/null || true
+for _ in $(seq 40); do alive "$ff" || break; sleep 0.05; done
+alive "$ff" && { kill -KILL "$ff"; fail "kill -9: the encoder ($ff) outlived softcontact"; }
+rm -f "$w"/.fake.partial-*
 
 # Bad input: one line, exit 2, no output folder.
 expect2() {
