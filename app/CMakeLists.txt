@@ -12,7 +12,7 @@ add_custom_target(softcontact_version
   BYPRODUCTS ${VERSION_HEADER} VERBATIM)
 
 # The commands as a library: the CLI (main.cpp) and the Python module's run() are two faces of it.
-add_library(cli STATIC version.cpp diff.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp
+add_library(cli STATIC version.cpp diff.cpp csv_table.cpp runner.cpp run_support.cpp study.cpp study_knobs.cpp study_plan.cpp
   study_result.cpp info_cmd.cpp study_report.cpp claims_run.cpp claims_report.cpp run_output.cpp hertz.cpp claims.cpp report.cpp mesh_cmd.cpp writers/vtk_series.cpp
   writers/step_report.cpp writers/step_times.cpp scene_load.cpp)
 target_link_libraries(cli PUBLIC sim_io analysis PRIVATE softcontact_warnings)

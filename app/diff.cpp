@@ -13,6 +13,7 @@
 #include "sim/io/read_file.hpp"
 #include "sim/base/types.hpp"
 #include "sim/io/json_reader.hpp"
+#include "app/csv_table.hpp"
 #include "study_knobs.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
 #include "render/image_diff.hpp"
@@ -84,41 +85,28 @@ std::string limits(const DiffCliOptions& o) {
 #endif
 
 // --- forces.csv -------------------------------------------------------------------------------
-struct Csv {
-  std::vector<std::string> head;
-  std::vector<std::vector<std::string>> rows;
-};
+using Csv = CsvTable;
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> v;
-  std::stringstream ss(line);
-  for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
-  if (!line.empty() && line.back() == ',') v.emplace_back();
-  return v;
-}
+Csv read_csv(const std::string& path) { return parse_csv_table(sim::read_text_file(path), path); }
 
-Csv read_csv(const std::string& path) {
-  std::stringstream in(sim::read_text_file(path));
-  Csv c;
-  std::string line;
-  if (!std::getline(in, line) || line.empty()) throw sim::InputError(path + ":1: expected a header line of columns");
-  c.head = split(line);
-  for (int n = 2; std::getline(in, line); ++n) {
-    if (line.empty()) continue;
-    c.rows.push_back(split(line));
-    if (c.rows.back().size() != c.head.size())
-      throw sim::InputError(path + ":" + std::to_string(n) + ": expected " + std::to_string(c.head.size()) +
-                            " columns, found " + std::to_string(c.rows.back().size()));
-  }
-  return c;
+// The first column the two headers disagree on, as a line: by position, with both names.
+std::string header_difference(const Csv& A, const Csv& B, const std::string& a, const std::string& b) {
+  const size_t n = std::min(A.head.size(), B.head.size());
+  for (size_t c = 0; c < n; ++c)
+    if (A.head[c] != B.head[c])
+      return "columns differ at column " + std::to_string(c + 1) + ": '" + A.head[c] + "' in " + a + ", '" + B.head[c] +
+             "' in " + b + " (" + std::to_string(A.head.size()) + " and " + std::to_string(B.head.size()) + " columns)";
+  const bool a_longer = A.head.size() > B.head.size();
+  return "columns differ: " + std::to_string(A.head.size()) + " in " + a + ", " + std::to_string(B.head.size()) +
+         " in " + b + "; column " + std::to_string(n + 1) + " '" + (a_longer ? A.head[n] : B.head[n]) + "' only in " +
+         (a_longer ? a : b);
 }
 
 // Returns whether they match; `line` names the first difference and the largest one.
 bool compare_csv(const std::string& a, const std::string& b, const DiffCliOptions& o, std::string& line) {
   const Csv A = read_csv(a), B = read_csv(b);
   if (A.head != B.head) {
-    line = "columns differ (" + a + ": " + std::to_string(A.head.size()) + ", " + b + ": " +
-           std::to_string(B.head.size()) + ")";
+    line = header_difference(A, B, a, b);
     return false;
   }
   long long bad_rows = 0;
@@ -137,7 +125,7 @@ bool compare_csv(const std::string& a, const std::string& b, const DiffCliOption
       if (excess > worst) worst = excess, worst_d = std::abs(dx - dy), worst_col = A.head[c];
       if (same) continue;
       if (first.empty())
-        first = "first at line " + std::to_string(r + 2) + " (" + A.head[0] + " = " + A.rows[r][0] + "), column " +
+        first = "first at line " + std::to_string(A.row_line[r]) + " (" + A.head[0] + " = " + A.rows[r][0] + "), column " +
                 A.head[c] + ": " + x + " against " + y;
       bad = true;
     }
@@ -197,7 +185,13 @@ void compare_json(const json& a, const json& b, const std::string& ptr, const Di
 
 bool compare_run_json(const std::string& a, const std::string& b, const DiffCliOptions& o, std::string& line) {
   // The scene reader's parser: line and column of a syntax error, duplicate keys refused.
-  auto load = [](const std::string& f) { return sim::parse_json_text(sim::read_text_file(f), f); };
+  auto load = [](const std::string& f) {
+    json j = sim::parse_json_text(sim::read_text_file(f), f);
+    if (!j.is_object() || !j.contains("state_hash"))
+      throw sim::InputError(f + ": expected a run's run.json (an object with its state_hash), found " +
+                            (j.is_object() ? std::string("an object without one") : sim::json_type_name(j)));
+    return j;
+  };
   std::vector<std::string> d;
   compare_json(load(a), load(b), "", o, d);
   if (d.empty()) {

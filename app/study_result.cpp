@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sim/io/read_file.hpp"
+#include "sim/io/scene.hpp"
 
 namespace app {
 using nlohmann::json;
@@ -19,9 +20,7 @@ constexpr int kVersion = 2;
 std::string checksum_of(json j) {
   j.erase("checksum");
   const std::vector<uint8_t> b = json::to_cbor(j);
-  char h[17];
-  std::snprintf(h, sizeof h, "%016llx", static_cast<unsigned long long>(sim::fnv1a(b.data(), b.size())));
-  return h;
+  return sim::hash_hex(sim::fnv1a(b.data(), b.size()));
 }
 
 template <class T>
@@ -37,6 +36,16 @@ void unblob(const json& j, T* p, size_t n) {
   const auto& b = j.get_binary();
   if (b.size() != n * sizeof(T)) throw std::runtime_error("an array of the wrong size");
   if (n) std::memcpy(p, b.data(), b.size());
+}
+
+// How many values of `per`·T a blob holds: checked before anything is sized by a count the file
+// states, so a damaged count cannot ask for more memory than the file's own bytes.
+template <class T>
+size_t blob_count(const json& j, size_t per) {
+  if (!j.is_binary()) throw std::runtime_error("expected binary data");
+  const size_t bytes = j.get_binary().size();
+  if (bytes % (per * sizeof(T)) != 0) throw std::runtime_error("an array of the wrong size");
+  return bytes / (per * sizeof(T));
 }
 
 json times(const sim::StageTimes& s) {
@@ -102,8 +111,20 @@ bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, 
     why = "no result";
     return false;
   }
+  std::string bytes;
   try {
-    const std::string bytes = sim::read_binary_file(path);
+    bytes = sim::read_binary_file(path);
+  } catch (const std::exception& e) {
+    why = std::string("unreadable (") + e.what() + ")";
+    return false;
+  }
+  return parse_result(bytes, stamp, d, why);
+}
+
+std::string result_checksum(const json& j) { return checksum_of(j); }
+
+bool parse_result(const std::string& bytes, const ResultStamp& stamp, RunData& d, std::string& why) {
+  try {
     const json j = json::from_cbor(bytes);
     if (!j.is_object() || j.value("format", "") != kFormat || j.value("version", 0) != kVersion)
       throw std::runtime_error("not a study result");
@@ -123,15 +144,25 @@ bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, 
     RunData r;
     r.machine = j.at("machine").get<std::string>();
     r.date = j.at("date").get<std::string>();
-    r.t.resize(j.at("t").get_binary().size() / sizeof(double));
+    r.t.resize(blob_count<double>(j.at("t"), 1));
     unblob(j.at("t"), r.t.data(), r.t.size());
     r.F.resize(r.t.size());
     unblob(j.at("F"), r.F.empty() ? nullptr : r.F[0].data(), 3 * r.F.size());
     const size_t samples = j.at("samples").get<size_t>();
+    if (samples > bytes.size()) throw std::runtime_error("more samples than the file has bytes");
+    const json& bodies = j.at("bodies");
+    if (!bodies.is_array()) throw std::runtime_error("bodies: expected a list");
+    for (const json& jb : bodies)
+      if (jb.at("x").size() != samples) throw std::runtime_error("a sample count that disagrees");
     r.x.assign(samples, {});
-    for (const json& jb : j.at("bodies")) {
+    for (const json& jb : bodies) {
       const auto nv = jb.at("vertices").get<Eigen::Index>(), nt = jb.at("tets").get<Eigen::Index>();
       if (nv < 0 || nt < 0) throw std::runtime_error("a negative size");
+      if (blob_count<double>(jb.at("V"), 3) != static_cast<size_t>(nv) ||
+          blob_count<int32_t>(jb.at("T"), 4) != static_cast<size_t>(nt))
+        throw std::runtime_error("a body whose counts disagree with its arrays");
+      for (const json& xs : jb.at("x"))
+        if (blob_count<double>(xs, 3) != static_cast<size_t>(nv)) throw std::runtime_error("a sample of the wrong size");
       sim::MatX3 V(nv, 3);
       sim::MatX4i T(nt, 4);
       unblob(jb.at("V"), V.data(), V.size());

@@ -3,6 +3,7 @@
 // Arrays are stored as raw little-endian doubles inside CBOR, so every number reads back bit for
 // bit; each file names the plan it belongs to.
 #pragma once
+#include <nlohmann/json.hpp>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -48,5 +49,9 @@ std::string result_bytes(const RunData& d, const ResultStamp& stamp);
 // missing, unreadable, damaged (its checksum), another plan's or another job's (a file copied
 // under another name).
 bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, std::string& why);
+// The same from the file's bytes (read_result's reader; a fuzz target's entry). Never throws.
+bool parse_result(const std::string& bytes, const ResultStamp& stamp, RunData& d, std::string& why);
+// The checksum a result's CBOR document carries (over everything but the "checksum" key).
+std::string result_checksum(const nlohmann::json& j);
 
 }  // namespace app

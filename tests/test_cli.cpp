@@ -145,6 +145,48 @@ TEST(Cli, DiffExitCodes) {
 }
 #endif
 
+// diff of CSVs and run.jsons as users have them: CRLF line ends (a spreadsheet's save) are the same
+// table; a renamed or extra column is named; quoted fields are fields; a run.json against a file
+// that is not one is bad input (exit 2, one line), not a difference.
+TEST(Cli, DiffNamesTheColumnAndTakesCrlfAndQuotes) {
+  const std::string out = tmp("diff_csv");
+  fs::create_directories(out);
+  auto put = [&](const std::string& name, const std::string& text) {
+    std::ofstream(out + "/" + name, std::ios::binary) << text;
+    return out + "/" + name;
+  };
+  const std::string lf = put("lf.csv", "t,fx,fz\n0.001,1.5,2\n0.002,1.25,3\n");
+  const std::string crlf = put("crlf.csv", "t,fx,fz\r\n0.001,1.5,2\r\n0.002,1.25,3\r\n");
+  const std::string quoted = put("quoted.csv", "\"t\",\"fx\",fz\n0.001,\"1.5\",2\n0.002,1.25,\"3\"");
+  const std::string renamed = put("renamed.csv", "t,f_x,fz\n0.001,1.5,2\n0.002,1.25,3\n");
+  const std::string extra = put("extra.csv", "t,fx,fz,late_ms\n0.001,1.5,2,0\n0.002,1.25,3,0\n");
+  const std::string open_quote = put("open.csv", "t,fx,fz\n0.001,\"1.5,2\n");
+  EXPECT_EQ(cli("diff " + lf + " " + crlf, out + "/a").code, 0) << cli("diff " + lf + " " + crlf, out + "/a").out;
+  EXPECT_EQ(cli("diff " + lf + " " + quoted, out + "/b").code, 0);
+  CliResult r = cli("diff " + lf + " " + renamed, out + "/c");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("columns differ at column 2: 'fx' in " + lf + ", 'f_x' in " + renamed), std::string::npos)
+      << r.out;
+  r = cli("diff " + lf + " " + extra, out + "/d");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("column 4 'late_ms' only in " + extra), std::string::npos) << r.out;
+  r = cli("diff " + lf + " " + open_quote, out + "/e");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("open.csv:2: expected a closing quote"), std::string::npos) << r.err;
+  // run.json against [] (and against an object that is not a run's).
+  const std::string run = out + "/run";
+  ASSERT_EQ(cli("run " + kScenes + "fig4_two_tumours.json --no-images -q --frames 1 --out " + run, run + "_r").code, 0);
+  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{{"list.json", "[]"},
+                                                                                   {"other.json", "{\"a\": 1}"}}) {
+    const std::string f = put(name, text);
+    r = cli("diff " + run + "/run.json " + f, out + "/f");
+    EXPECT_EQ(r.code, 2) << name << ": " << r.out << r.err;
+    EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(name + ": expected a run's run.json"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << "the run.json was echoed: " << r.out.substr(0, 200);
+  }
+}
+
 TEST(Cli, BadInputIsOneLineAndExitCode2) {
   const std::string out = tmp("bad");
   fs::create_directories(out);

@@ -1,4 +1,5 @@
 #include "sim/io/surface_mesher.hpp"
+#include "sim/io/scene.hpp"
 
 #include <atomic>
 #include <cmath>
@@ -79,9 +80,7 @@ SurfaceVolume mesh_surface_file(const std::string& path, double scale, const Vol
   auto stamp_of = [&] {
     auto hash_of = [](const std::string& p) {
       const std::string b = read_binary_file(p, size_t(1) << 31);
-      char x[17];
-      std::snprintf(x, sizeof x, "%016llx", static_cast<unsigned long long>(fnv1a(b.data(), b.size())));
-      return std::string(x);
+      return hash_hex(fnv1a(b.data(), b.size()));
     };
     return std::string("softcontact mesh cache entry v1\nkey ") + hex + "\nnode " + hash_of(stem + ".node") +
            "\nele " + hash_of(stem + ".ele") + "\n";

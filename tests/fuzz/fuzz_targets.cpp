@@ -1,5 +1,5 @@
-// libFuzzer targets for every parser a user's file reaches: the JSON scene loader and each mesh
-// reader. Built by the `fuzz` preset (clang, -fsanitize=fuzzer,address,undefined); run by
+// libFuzzer targets for every parser a user's file reaches: the JSON scene loader, each mesh
+// reader, diff's CSV reader and the study's result reader (a file the tool reads back). Built by the `fuzz` preset (clang, -fsanitize=fuzzer,address,undefined); run by
 // tests/fuzz/run.sh, a bounded time each, seeded from tests/fuzz/corpus/<target>/.
 // A target may reject its input only with sim::InputError (the one-line bad-input error); any
 // other exception, a crash, a leak or undefined behaviour is a finding.
@@ -9,9 +9,13 @@
 #include "sim/io/mesh_io.hpp"
 #include "sim/io/surface.hpp"
 #include "sim/io/scene.hpp"
+#ifdef FUZZ_CLI
+#include "app/csv_table.hpp"
+#include "app/study_result.hpp"
+#endif
 
 #ifndef FUZZ_TARGET
-#error "define FUZZ_TARGET as scene, gmsh, vtk, tetgen or surface"
+#error "define FUZZ_TARGET as scene, gmsh, vtk, tetgen, surface, csv or result"
 #endif
 #define STR2(x) #x
 #define STR(x) STR2(x)
@@ -38,6 +42,30 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                             : k == 'P' ? sim::parse_ply(body, "fuzz.ply")
                                        : sim::parse_stl(body, "fuzz.stl");
       (void)sim::check_and_repair_surface(sm, "fuzz");
+#ifdef FUZZ_CLI
+    } else if (target == "csv") {
+      (void)app::parse_csv_table(in, "fuzz.csv");
+    } else if (target == "result") {
+      // A result is refused unless its checksum and stamp match: the first byte 'R' re-stamps a
+      // CBOR document with its own checksum and stamp first, so the fuzzer reaches the fields
+      // behind them. parse_result never throws: anything thrown is a finding.
+      std::string bytes = in.empty() ? in : in.substr(1);
+      app::ResultStamp stamp{"plan", 1, "configuration"};
+      if (!in.empty() && in[0] == 'R') {
+        nlohmann::json j = nlohmann::json::from_cbor(bytes, true, false);
+        if (j.is_object()) {
+          if (j.contains("plan") && j["plan"].is_string()) stamp.plan = j["plan"];
+          if (j.contains("job") && j["job"].is_number_integer()) stamp.job = j["job"].get<int>();
+          if (j.contains("configuration") && j["configuration"].is_string()) stamp.configuration = j["configuration"];
+          j["checksum"] = app::result_checksum(j);
+          const std::vector<uint8_t> b = nlohmann::json::to_cbor(j);
+          bytes.assign(b.begin(), b.end());
+        }
+      }
+      app::RunData d;
+      std::string why;
+      (void)app::parse_result(bytes, stamp, d, why);
+#endif
     } else if (target == "vtk") {
       validated(sim::parse_vtk(in, "fuzz.vtk"), "fuzz.vtk");
     } else {

@@ -11,7 +11,7 @@ SECONDS_EACH=${1:-60}
 BUILD=build-asan
 JOBS=$(nproc 2>/dev/null || echo 2)
 cmake --preset asan >/dev/null
-cmake --build "$BUILD" -j "$JOBS" --target fuzz_scene fuzz_gmsh fuzz_vtk fuzz_tetgen fuzz_surface >/dev/null
+cmake --build "$BUILD" -j "$JOBS" --target fuzz_scene fuzz_gmsh fuzz_vtk fuzz_tetgen fuzz_surface fuzz_csv fuzz_result >/dev/null
 summary="$BUILD/fuzz_summary.txt"
 : >"$summary"
 
@@ -35,7 +35,7 @@ fuzz_one() {  # target → its summary line; exit 1 on a finding
 
 status=0
 pids=()
-targets=(scene gmsh vtk tetgen surface)
+targets=(scene gmsh vtk tetgen surface csv result)
 for t in "${targets[@]}"; do
   fuzz_one "$t" >"$BUILD/fuzz_$t.line" &
   pids+=($!)
