@@ -123,9 +123,37 @@ bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, 
 
 std::string result_checksum(const json& j) { return checksum_of(j); }
 
+namespace {
+// nlohmann's DOM builder with the nesting bounded: a result is 4 levels deep, and a damaged file
+// nested thousands deep would overflow the stack in the recursive CBOR reader.
+class BoundedDom : public nlohmann::detail::json_sax_dom_parser<json> {
+ public:
+  explicit BoundedDom(json& j) : json_sax_dom_parser<json>(j, true) {}
+  bool start_object(std::size_t n) { return ++depth_ <= kMaxDepth && json_sax_dom_parser<json>::start_object(n); }
+  bool end_object() { return --depth_, json_sax_dom_parser<json>::end_object(); }
+  bool start_array(std::size_t n) { return ++depth_ <= kMaxDepth && json_sax_dom_parser<json>::start_array(n); }
+  bool end_array() { return --depth_, json_sax_dom_parser<json>::end_array(); }
+  bool too_deep() const { return depth_ > kMaxDepth; }
+
+ private:
+  static constexpr int kMaxDepth = 16;
+  int depth_ = 0;
+};
+
+}  // namespace
+
+json result_document(const std::string& bytes) {
+  json j;
+  BoundedDom sax(j);
+  const bool ok = json::sax_parse(bytes, &sax, json::input_format_t::cbor);
+  if (sax.too_deep()) throw std::runtime_error("nested deeper than a result is");
+  if (!ok) throw std::runtime_error("not CBOR");
+  return j;
+}
+
 bool parse_result(const std::string& bytes, const ResultStamp& stamp, RunData& d, std::string& why) {
   try {
-    const json j = json::from_cbor(bytes);
+    const json j = result_document(bytes);
     if (!j.is_object() || j.value("format", "") != kFormat || j.value("version", 0) != kVersion)
       throw std::runtime_error("not a study result");
     if (!j.contains("checksum") || !j["checksum"].is_string() || j["checksum"] != checksum_of(j)) {

@@ -51,6 +51,8 @@ std::string result_bytes(const RunData& d, const ResultStamp& stamp);
 bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, std::string& why);
 // The same from the file's bytes (read_result's reader; a fuzz target's entry). Never throws.
 bool parse_result(const std::string& bytes, const ResultStamp& stamp, RunData& d, std::string& why);
+// A result file's CBOR as a document, its nesting bounded; throws std::runtime_error.
+nlohmann::json result_document(const std::string& bytes);
 // The checksum a result's CBOR document carries (over everything but the "checksum" key).
 std::string result_checksum(const nlohmann::json& j);
 

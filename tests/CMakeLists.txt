@@ -1,5 +1,5 @@
 add_executable(sim_tests test_main.cpp test_hard_cases.cpp test_mesh.cpp test_mesh_io.cpp test_mesher.cpp test_deformable.cpp test_corotational.cpp
-  test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp
+  test_spatial_hash.cpp test_penetration.cpp test_penalty.cpp test_redistribute.cpp test_probe.cpp test_world.cpp test_world_stage_inputs.cpp
   test_scene.cpp test_analysis.cpp test_rotation.cpp test_parallel.cpp test_atomic_file.cpp test_snapshot.cpp
   test_fem_kernel.cpp test_block_matrix.cpp test_block_pcg.cpp test_json_reader.cpp test_attachments.cpp test_world_threads.cpp test_surface.cpp)
 target_link_libraries(sim_tests PRIVATE sim_io analysis GTest::gtest softcontact_warnings)

@@ -18,6 +18,7 @@ constexpr int kProbe = -1;  // the "other body" of a contact with the probe
 // A body's contact output of its last step (what a frame shows).
 struct BodyContact {
   std::vector<int> colliding, border, stage4;  // vertex lists: colliding, border ascending; stage4 as visited
+  std::vector<int> roots;                      // stage 3's roots: each connected colliding region's deepest point
   std::vector<double> depth;                   // per colliding point (m)
   MatX3 response;                              // #V×3 total response force (N)
 };
@@ -95,7 +96,6 @@ struct ContactState {
   std::vector<DepthResult> depths;
   DepthScratch depth_scratch;
   RedistScratch redistribution;
-  std::vector<int> roots;
   PenaltyForces penalty;
   StandingForces standing;
   void add_body(int n_vertices);

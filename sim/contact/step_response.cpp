@@ -181,6 +181,7 @@ void redistribute_colliding(const ContactInputs& in, ContactState& cs, StepRepor
     s.force_before = s.torque_before = Vec3::Zero();
     s.magnitude_before = 0;
     c.border.clear();
+    c.roots.clear();
     if (c.colliding.empty()) continue;
     MatX3& F = s.own_force;
     for (int v : c.colliding) {
@@ -191,7 +192,7 @@ void redistribute_colliding(const ContactInputs& in, ContactState& cs, StepRepor
     if (rp.stage3())
       stage3({A.state.x, A.rest.adj, c.colliding, c.depth, rp.attenuation, A.rest.mean_edge,
               rp.share_ramp * A.rest.mean_edge},
-             F, cs.redistribution, cs.roots);
+             F, cs.redistribution, c.roots);
     border_points(A.rest.adj, c.colliding, cs.redistribution, c.border);
     rep.ms.stage3 += ms_between(t0);
   }

@@ -52,7 +52,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       std::string bytes = in.empty() ? in : in.substr(1);
       app::ResultStamp stamp{"plan", 1, "configuration"};
       if (!in.empty() && in[0] == 'R') {
-        nlohmann::json j = nlohmann::json::from_cbor(bytes, true, false);
+        nlohmann::json j;
+        try {
+          j = app::result_document(bytes);  // the reader's own bounded parse
+        } catch (const std::exception&) {}  // not a document: the bytes go in as they are
         if (j.is_object()) {
           if (j.contains("plan") && j["plan"].is_string()) stamp.plan = j["plan"];
           if (j.contains("job") && j["job"].is_number_integer()) stamp.job = j["job"].get<int>();
