@@ -28,6 +28,10 @@ TEST(Penalty, MomentumForceHandComputed) {
   in.friction_i = 100;
   F = momentum_penalty(in, p);
   EXPECT_NEAR(F.x(), -10.0, 1e-12);
+  // Without the cap, the term as printed: λ_iλ_j·|v_t| = 300 · 0.05 = 15 N, past the 10 N that stops the slide.
+  p.friction_cap = false;
+  EXPECT_NEAR(momentum_penalty(in, p).x(), -15.0, 1e-12);
+  p.friction_cap = true;
   // Friction off (an effect the scene can drop).
   p.friction = false;
   EXPECT_NEAR(momentum_penalty(in, p).x(), 0.0, 1e-15);

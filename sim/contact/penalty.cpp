@@ -50,7 +50,7 @@ Vec3 momentum_penalty(const PenaltyInputs& in, const ResponseParams& p) {
     const double c = in.friction_i * in.friction_j;
     const double vt_len = vt.norm();
     if (c > 0 && vt_len > 0) {
-      const double mag = std::min(c * vt_len, mp * vt_len / in.dt);
+      const double mag = p.friction_cap ? std::min(c * vt_len, mp * vt_len / in.dt) : c * vt_len;
       F -= mag * (vt / vt_len);
     }
   }

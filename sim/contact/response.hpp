@@ -40,6 +40,9 @@ struct ResponseParams {
   // in over a depth of cancel_ramp × the mean edge, so a point joining the set at depth 0 brings no
   // force with it (0 = in full at once: fig5's force chatters).
   bool cancel_elastic = false;
+  // Eq. (2)'s friction capped at |f| <= m|v_t|/Δt (the bare reduced mass): one step never reverses
+  // the sliding. Off: −λ_iλ_j·v_t as printed, whatever λ_iλ_j (explicit; unstable above 2m/Δt).
+  bool friction_cap = true;
   double cancel_ramp = 0.1;  // [0, 1], a fraction of the body's mean edge
   // Stages 3–4 variant: a least-squares correction of the redistributed forces that keeps their
   // sum and restores their moment to stage 2's (sim/METHOD.md, "The moment"). false = as printed.

@@ -44,6 +44,7 @@ void read_response(JsonObject& sim, ResponseParams& rp) {
   rp.stiffness_share = r.number("stiffness_share", rp.stiffness_share, 0, 1, "θ of the effective mass m + θΔt²k");
   rp.share_ramp = r.number("share_ramp", rp.share_ramp, 0, 1, "stage 3's share ramp, a fraction of the mean edge");
   rp.cancel_elastic = r.boolean("cancel_elastic", rp.cancel_elastic);
+  rp.friction_cap = r.boolean("friction_cap", rp.friction_cap);
   rp.cancel_ramp = r.number("cancel_ramp", rp.cancel_ramp, 0, 1, "cancel_elastic's ramp, a fraction of the mean edge");
   rp.torque_correction = r.boolean("torque_correction", rp.torque_correction);
   r.finish();
