@@ -74,6 +74,10 @@ void run_reference(const ClaimsOptions& opt, const sim::Scene& base, const std::
   if (!opt.quiet) std::cerr << "softcontact claims: the fine reference (Δt / " << ref.stride << ")\n";
   r.ro = run_one(opt.scene, sets, nullptr, &ref.f);
   if (r.ro.diverged) throw sim::NumericalError("claims: the fine reference diverged: " + r.ro.why);
+  // Every claim is about contact: a window without any would report smoothness 0 and depth 0.
+  if (r.ro.contact_steps == 0)
+    throw sim::InputError(opt.scene + ": nothing collides in the " + num(base.duration) +
+                          " s claims measures; claims needs contact (a longer --duration, or a scene whose bodies meet)");
 }
 
 // Every configuration, two at a time (each run is single-threaded and deterministic; the results

@@ -119,6 +119,7 @@ Outcome run_one(const std::string& file, const std::vector<std::string>& sets, c
       o.force.push_back(probe ? r.probe_force : pair.empty() ? sim::Vec3::Zero() : net_response(w, pair[0]));
       depth.push_back(r.max_depth);
       if (r.n_colliding > 0) tsum += r.torque_error, ++tn, o.torque_max = std::max(o.torque_max, r.torque_error);
+      o.contact_steps += r.n_colliding > 0;
       if (body < 0) continue;
       colliding_points(w, pair, pts);
       o.t.push_back(r.t);

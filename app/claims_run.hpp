@@ -27,6 +27,7 @@ struct Outcome {
   double mean_force = 0;                   // N
   double interface_rms_mm = 0;  // body–body: the colliding points' RMS distance from their best plane at the end
   int end_colliding = 0;
+  int contact_steps = 0;  // steps with a colliding point
   double force_error = NAN;  // RMS |F − F_ref| / RMS |F_ref| over the measured window (NAN: no reference)
   analysis::StepTimeStats step_ms;  // each step's wall time against Δt (as run.json's step_ms)
   // Per step: the contact surface (body–body: the pair's first body; probe: the probed body).

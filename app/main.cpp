@@ -213,7 +213,11 @@ struct Cli {
       "--knobs", knobs_list,
       "comma-separated subset of: resolution, dt, solver, preconditioner, stiffness_reuse, model, depth, attenuation, mu, "
       "share_ramp, cancel_elastic, stiffness_share (named as the scene keys they set)");
-  study->add_option("--values", value_lists, "KNOB=V1,V2,… replaces a knob's values (repeatable), e.g. dt=2,1,0.5");
+  study->add_option("--values", value_lists,
+                    "KNOB=V1,V2,… replaces a knob's values (repeatable). resolution and dt take multipliers of the "
+                    "scene's mesh spacing and time step (dt=2,1,0.5: 2Δt, Δt, Δt/2); solver TOL/MAXITER (1e-4/60); "
+                    "attenuation, mu, share_ramp, stiffness_share fractions in [0, 1]; stiffness_reuse an angle (rad); "
+                    "preconditioner, model, depth, cancel_elastic one of their names");
   study->add_option("--duration", so.duration, "simulated seconds per configuration (default: the scene's)")
       ->check(app::positive());
   study->add_option("--backend", so.backend, "off-screen GL for the plot: osmesa | egl")

@@ -40,7 +40,20 @@ std::string csv_text(const std::vector<Row>& rows) {
 // setting within 5 % of the reference — or that none is.
 namespace {
 
-std::string plain_answer(const std::vector<Row>& rows, bool by_disp) {
+// "×1.25 the time", said to be inside the run's noise when the scene's settings run twice differed
+// by more than that (noise: |repeat / first − 1|, NaN when not measured).
+std::string cost_text(double ratio, double noise) {
+  char b[160];
+  std::snprintf(b, sizeof b, "×%.2f the time", ratio);
+  std::string o = b;
+  if (std::isfinite(noise) && std::abs(ratio - 1.0) <= noise) {
+    std::snprintf(b, sizeof b, " (inside this run's noise of ±%.0f %%: not a measured cost)", 100.0 * noise);
+    o += b;
+  }
+  return o;
+}
+
+std::string plain_answer(const std::vector<Row>& rows, bool by_disp, double noise) {
   const std::string err = by_disp ? "displacement error" : "force error";
   const Row* base = nullptr;
   for (const auto& r : rows)
@@ -59,18 +72,19 @@ std::string plain_answer(const std::vector<Row>& rows, bool by_disp) {
   char b[512];
   std::string o = "**The answer.** ";
   if (half) {
-    std::snprintf(b, sizeof b, "Halving the %s of the scene's settings (%.3g) costs ×%.2f the time: %s, at %.3g. ",
-                  err.c_str(), e0, half->cost() / c0, name(*half).c_str(), half->error(by_disp));
+    std::snprintf(b, sizeof b, "Halving the %s of the scene's settings (%.3g) costs %s: %s, at %.3g. ",
+                  err.c_str(), e0, cost_text(half->cost() / c0, noise).c_str(), name(*half).c_str(),
+                  half->error(by_disp));
   } else {
     std::snprintf(b, sizeof b,
                   "No single knob halves the %s of the scene's settings (%.3g); the most accurate row, %s, reaches "
-                  "%.3g at ×%.2f the time. ",
-                  err.c_str(), e0, name(*best).c_str(), best->error(by_disp), best->cost() / c0);
+                  "%.3g at %s. ",
+                  err.c_str(), e0, name(*best).c_str(), best->error(by_disp), cost_text(best->cost() / c0, noise).c_str());
   }
   o += b;
   if (close) {
-    std::snprintf(b, sizeof b, "The cheapest setting within 5 %% of the reference is %s (%.3g, ×%.2f the time).",
-                  name(*close).c_str(), close->error(by_disp), close->cost() / c0);
+    std::snprintf(b, sizeof b, "The cheapest setting within 5 %% of the reference is %s (%.3g, %s).",
+                  name(*close).c_str(), close->error(by_disp), cost_text(close->cost() / c0, noise).c_str());
   } else {
     std::snprintf(b, sizeof b, "No setting comes within 5 %% of the reference (the closest: %s, %.3g).",
                   name(*best).c_str(), best->error(by_disp));
@@ -191,10 +205,27 @@ std::string study_md(const StudyPlan& plan, const std::vector<Row>& rows, const 
     for (size_t i = 0; i < info.missing.size(); ++i) md << (i ? ", " : "") << "job " << info.missing[i];
     md << "); their rows are left out" << (ref ? "" : " and, without the reference, no row has an error") << ".\n\n";
   }
-  md << plain_answer(rows, by_disp) << realtime_answer(rows, by_disp);
+  const double noise = std::isfinite(info.repeat_cost) && info.first_cost > 0
+                          ? std::abs(info.repeat_cost / info.first_cost - 1.0)
+                          : NAN;
+  md << plain_answer(rows, by_disp, noise) << realtime_answer(rows, by_disp);
   md << "Reference: the finest setting of every knob (" << plan.ref_desc << ")";
   if (ref) md << ": " << ref->d.tets << " tets, " << num(ref->d.ms_mean) << " ms per step (mean)";
   md << ". ";
+  // Knobs the reference sets finer but the study did not sweep: every row's error includes theirs.
+  std::string unswept;
+  std::stringstream refs(plan.ref_desc);
+  for (std::string item; std::getline(refs, item, ',');) {
+    const std::string knob = item.substr(item.find_first_not_of(' '), item.find(' ', item.find_first_not_of(' ')) -
+                                                                         item.find_first_not_of(' '));
+    bool swept = false;
+    for (const auto& k : plan.knobs) swept |= k.name == knob;
+    if (!swept && !knob.empty()) unswept += (unswept.empty() ? "`" : ", `") + knob + "`";
+  }
+  if (!unswept.empty())
+    md << "**Error floor:** the reference takes every knob at its finest, and this study does not sweep " << unswept
+       << ": where their finest is not the scene's value, their share of the error is in every row, and no row "
+          "can go below it. ";
   write_legend(md, plan, info, by_disp);
   write_table(md, rows);
   if (std::isfinite(info.repeat_cost) && info.first_cost > 0) {

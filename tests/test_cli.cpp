@@ -227,6 +227,9 @@ TEST(Cli, BadInputIsOneLineAndExitCode2) {
       {"claims " + kScenes + "fig5_force_continuity.json --duration 0.05 --no-images -q --set /simulation/pairs=[] "
        "--out " + out + "/o",
        "/simulation/pairs: expected a probe pair or a body–body pair"},
+      // claims over a window in which nothing touches: refused, not "smooth, no penetration".
+      {"claims " + kScenes + "fig5_force_continuity.json --duration 0.1 --no-images -q --out " + out + "/o",
+       "nothing collides in the 0.1 s claims measures; claims needs contact"},
       // A body name heads CSV columns: a comma or a newline in it is refused, not quoted.
       {"run " + kScenes + "fig4_two_tumours.json --set '/bodies/0/name=\"t,x\"' --out " + out + "/o",
        "/bodies/0/name: expected a name of at most 64 letters, digits, '_', '-', '.' or spaces"},
@@ -569,6 +572,23 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
   const size_t again = md.find("run again after every row: ");
   ASSERT_NE(again, std::string::npos);
   EXPECT_GT(std::stod(md.substr(again + 27)), 0.0);
+  // Two knobs swept of many: the error floor of the unswept ones is said (resolution among them),
+  // and each cost ratio the answer states inside the run's noise is marked so.
+  const size_t floor_at = md.find("**Error floor:** the reference takes every knob at its finest, and this study does not sweep `resolution`");
+  EXPECT_NE(floor_at, std::string::npos) << md.substr(0, 2000);
+  EXPECT_EQ(md.find("`dt`", floor_at) > md.find(": where their finest", floor_at), true) << "dt was swept";
+  {
+    const double first = std::stod(md.substr(md.find(" against ", again) + 9));
+    const double noise = std::abs(std::stod(md.substr(again + 27)) / first - 1);
+    const std::string answer = md.substr(md.find("**The answer.** "), md.find("\n", md.find("**The answer.** ")) - md.find("**The answer.** "));
+    for (size_t x = answer.find(" the time"); x != std::string::npos; x = answer.find(" the time", x + 1)) {
+      const size_t times = answer.rfind("×", x);
+      const double ratio = std::stod(answer.substr(times + std::string("×").size()));
+      const bool marked = answer.compare(x, 21, " the time (inside thi") == 0;
+      if (std::abs(std::abs(ratio - 1) - noise) > 0.01)  // both printed rounded: no verdict at the edge
+        EXPECT_EQ(marked, std::abs(ratio - 1) <= noise) << "ratio " << ratio << ", noise " << noise << ": " << answer;
+    }
+  }
 #ifdef SOFTCONTACT_HAVE_RENDER
   EXPECT_GT(fs::file_size(out + "/accuracy_vs_time.png"), 1000u);
 #endif

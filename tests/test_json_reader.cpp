@@ -63,14 +63,24 @@ TEST(JsonReader, AccessorsFillDefaultsCheckRangesAndNameThePointer) {
   EXPECT_EQ(json_pointer_escape("w/k~"), "w~1k~0");
 }
 
-TEST(JsonReader, UnknownKeysAreRefusedNamingTheKnownOnes) {
+// An unknown key lists every key the object accepts, the optional ones read only when present
+// (has()) too, and names the nearest when it is a likely typo.
+TEST(JsonReader, UnknownKeysAreRefusedNamingEveryKnownOneAndTheNearest) {
   const std::string file = "t.json";
-  const json doc = json::parse(R"({"known": 1, "typo": 2})");
+  const json doc = json::parse(R"({"known": 1, "colr": 2})");
   json out;
   JsonObject o(&doc, "", &out, &file);
   o.number("known", 0, 0, 10, "");
+  EXPECT_FALSE(o.has("color"));  // optional, absent: still a key of this object
   const std::string e = error_of([&] { o.finish(); });
-  EXPECT_NE(e.find("t.json: /typo: unknown key (expected one of: known)"), std::string::npos) << e;
+  EXPECT_NE(e.find("t.json: /colr: unknown key (did you mean \"color\"?); expected one of: color, known"),
+            std::string::npos)
+      << e;
+  const json far = json::parse(R"({"known": 1, "zzzzzz": 2})");
+  JsonObject f(&far, "", &out, &file);
+  f.number("known", 0, 0, 10, "");
+  const std::string e2 = error_of([&] { f.finish(); });
+  EXPECT_NE(e2.find("/zzzzzz: unknown key; expected one of: known"), std::string::npos) << e2;
 }
 
 TEST(JsonReader, NullRemovesAKey) {

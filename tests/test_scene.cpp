@@ -138,6 +138,9 @@ TEST(Scene, EachValidationErrorNamesFileAndPointer) {
       {"/bodies/0/material/young_modulus", "\"soft\"", "/bodies/0/material/young_modulus: expected a number"},
       {"/bodies/0/material/poisson_ratio", "0.5", "/bodies/0/material/poisson_ratio: expected a number in [0, 0.49]"},
       {"/bodies/0/material/hardness", "1", "/bodies/0/material/hardness: unknown key"},
+      // Every key a body takes is listed, the optional ones too, and the nearest named.
+      {"/bodies/0/colr", "[1, 0, 0]", "/bodies/0/colr: unknown key (did you mean \"color\"?); expected one of: attach, color,"},
+      {"/render/camra", "{}", "/render/camra: unknown key (did you mean \"camera\"?)"},
       {"/simulation/dt", "0", "/simulation/dt: expected a number in (0"},
       {"/bodies/1/mesh/mesher", "\"marching\"", "/bodies/1/mesh/mesher: expected one of"},
       {"/simulation/method", "\"magic\"", "/simulation/method: expected one of"},

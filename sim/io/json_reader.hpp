@@ -46,7 +46,11 @@ class JsonObject {
   [[noreturn]] void fail(const std::string& key, const std::string& what) const { fail_at(at(key), what); }
   std::string at(const std::string& key) const { return ptr_ + "/" + json_pointer_escape(key); }
   const std::string& ptr() const { return ptr_; }
-  bool has(const std::string& key) const { return j_->contains(key); }
+  // Also marks key as one this object accepts (an optional key read only when present).
+  bool has(const std::string& key) const {
+    known_.insert(key);
+    return j_->contains(key);
+  }
   const json* raw(const std::string& key) {
     used_.insert(key);
     auto it = j_->find(key);
@@ -156,12 +160,22 @@ class JsonObject {
     return JsonObject(&arr[i], at(key) + "/" + std::to_string(i), &slot[i], file_);
   }
   void put(const std::string& key, json v) { (*out_)[key] = std::move(v); }
+  // Refuses a key nothing read, listing every key the object accepts and the nearest one.
   void finish() const {
     for (auto it = j_->begin(); it != j_->end(); ++it)
-      if (!used_.count(it.key())) {
-        std::string known;
-        for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
-        fail_at(at(it.key()), "unknown key (expected one of: " + known + ")");
+      if (!used_.count(it.key()) && !known_.count(it.key())) {
+        std::set<std::string> all = used_;
+        all.insert(known_.begin(), known_.end());
+        std::string list, nearest;
+        size_t best = std::string::npos;
+        for (const auto& k : all) {
+          list += (list.empty() ? "" : ", ") + k;
+          const size_t d = edit_distance(it.key(), k);
+          if (d < best) best = d, nearest = k;
+        }
+        const bool close = !nearest.empty() && best <= std::max<size_t>(2, nearest.size() / 3);
+        fail_at(at(it.key()), "unknown key" + (close ? " (did you mean \"" + nearest + "\"?)" : std::string()) +
+                                  "; expected one of: " + list);
       }
   }
   const std::string& file() const { return *file_; }
@@ -179,6 +193,22 @@ class JsonObject {
   json* out_;
   const std::string* file_;
   std::set<std::string> used_;
+  mutable std::set<std::string> known_;  // optional keys looked for with has()
+  // Levenshtein distance, for the nearest key.
+  static size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+      size_t diag = row[0];
+      row[0] = i;
+      for (size_t j = 1; j <= b.size(); ++j) {
+        const size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+        diag = up;
+      }
+    }
+    return row[b.size()];
+  }
 };
 
 }  // namespace sim
