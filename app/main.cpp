@@ -122,7 +122,7 @@ struct Cli {
   mesh->add_option("--h", h, "lattice spacing (m)")->capture_default_str()->check(app::positive());
   mesh->add_option("--mesher", mesher, "lattice | stuffing (default: stuffing, a box: lattice)")
       ->check(CLI::IsMember({"lattice", "stuffing"}));
-  mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele");
+  mesh->add_option("--out", mesh_out, "write TetGen files BASE.node / BASE.ele (without it: the mesh's figures only)");
 
   }
 

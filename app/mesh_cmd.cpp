@@ -9,14 +9,15 @@
 namespace app {
 
 int run_mesh_from(const MeshFromOptions& o) {
-  if (o.out.empty()) throw sim::InputError("mesh --from: expected --out BASE (writes BASE.node, BASE.ele)");
+  if (o.out.empty() && o.msh) throw sim::InputError("mesh --msh: expected --out BASE (writes BASE.msh)");
   // No cache here: the command is the meshing itself.
   sim::VolumeMeshOptions vo = o.mesh;
   vo.max_tets_flag = "--max-tets";
   sim::SurfaceVolume sv = sim::mesh_surface_file(o.from, sim::unit_scale(o.units), vo, "");
   const sim::ValidationReport vr = sim::validate_mesh(sv.mesh, o.from);
   const sim::MeshStats st = sim::mesh_stats(sv.mesh);
-  sim::write_tetgen(o.out, sv.mesh);
+  // Without --out, as with --shape: the mesh's figures only, no file.
+  if (!o.out.empty()) sim::write_tetgen(o.out, sv.mesh);
   if (o.msh) sim::write_file_atomic(o.out + ".msh", sim::to_gmsh41(sv.mesh));
   auto v3 = [](const sim::Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
   nlohmann::json j = {{"file", o.from},
@@ -42,8 +43,9 @@ int run_mesh_from(const MeshFromOptions& o) {
                       {"max_dihedral_deg", st.max_dihedral_deg},
                       {"mean_edge_length", st.mean_edge_length},
                       {"reoriented_tets", vr.reoriented_tets},
-                      {"written", o.msh ? nlohmann::json::array({o.out + ".node", o.out + ".ele", o.out + ".msh"})
-                                        : nlohmann::json::array({o.out + ".node", o.out + ".ele"})}};
+                      {"written", o.out.empty() ? nlohmann::json::array()
+                                  : o.msh           ? nlohmann::json::array({o.out + ".node", o.out + ".ele", o.out + ".msh"})
+                                                    : nlohmann::json::array({o.out + ".node", o.out + ".ele"})}};
   std::cout << j.dump(2) << "\n";
   return 0;
 }

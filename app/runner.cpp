@@ -53,6 +53,8 @@ int Run::execute() {
   if (resume_from > 0 && !opt.quiet)
     std::cerr << "softcontact: resuming: re-simulating the " << resume_from << " frames kept, then frames "
               << resume_from + 1 << "–" << frames << "\n";
+  // The ParaView series starts from the state at t = 0 (as loaded), before the first frame's steps.
+  for (size_t i = 0; i < vtk.size(); ++i) vtk[i]->write_frame(-1, sim::make_snapshot(tracks[i]->world, tracks[i]->last));
   t_start = Clock::now();
   try {
     for (int f = 0; f < frames && !stopped; ++f) {

@@ -779,6 +779,15 @@ TEST(Cli, MeshFromASurfaceFileWritesTetGenAndGmsh) {
     ASSERT_EQ(i.code, 0) << ext << i.err;
     EXPECT_EQ(json::parse(i.out)["tets"], j["tets"]) << ext;
   }
+  // Without --out, as --shape: the same figures, no file written.
+  const std::string dry = tmp("mesh_from_dry");
+  fs::create_directories(dry);
+  const CliResult d =
+      cli_env("cd '" + dry + "' && ", "mesh --from " + kScenes + "meshes/lump_mm.stl --units mm --max-edge 0.004", dry + "_run");
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_EQ(json::parse(d.out)["tets"], j["tets"]);
+  EXPECT_TRUE(json::parse(d.out)["written"].empty());
+  EXPECT_TRUE(fs::is_empty(dry));
 }
 
 // Malformed surface files: one line naming the file (and line, byte or triangle), exit 2, and

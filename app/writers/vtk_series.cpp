@@ -155,9 +155,10 @@ void VtkSeries::write_frame(int frame, sim::FrameSnapshot snap) {
 
 void VtkSeries::write_now(int frame, const sim::FrameSnapshot& snap) {
   char num[16];
-  std::snprintf(num, sizeof num, "%05d", frame);
+  if (frame < 0) std::snprintf(num, sizeof num, "start");  // t = 0, before the first frame
+  else std::snprintf(num, sizeof num, "%05d", frame);
   char ts[32];
-  std::snprintf(ts, sizeof ts, "%.17g", snap.t);
+  std::snprintf(ts, sizeof ts, "%.12g", snap.t);  // 0.033, not the sum of steps' 0.033000000000000022
   for (size_t i = 0; i < snap.bodies.size() && i < rest_.size(); ++i) {
     const auto& b = snap.bodies[i];
     const sim::MatX3 u = b.x - rest_[i].V;

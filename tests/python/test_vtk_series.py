@@ -33,15 +33,18 @@ def test_the_series_is_the_run_frame_by_frame(tmp_path):
     steps = {}
     for d in root.iter("DataSet"):
         steps.setdefault(d.get("timestep"), []).append(d)
-    assert len(steps) == frames
+    assert len(steps) == frames + 1  # the state at t = 0, then each frame
+    assert list(steps)[0] == "0" and all(d.get("file").endswith("_start.vtu") for d in steps["0"])
 
     scene = sc.load_scene(FIG6, overrides={"/render/frames": frames})
     world = sc.World(scene)
     names = scene.body_names
     contact_frames = 0
-    for t, sets in steps.items():
-        world.step(scene.steps_per_frame)
-        assert float(t) == world.t
+    for k, (t, sets) in enumerate(steps.items()):
+        if k > 0:
+            world.step(scene.steps_per_frame)
+        assert t == f"{world.t:.12g}"  # written as 0.033, not the steps' sum 0.033000000000000022
+        assert len(t) <= 14, t
         assert [d.get("name") for d in sets] == names + ["probe"]
         for d in sets:
             g = read(pvd.parent / d.get("file"))
@@ -79,6 +82,6 @@ def test_a_frame_that_cannot_be_written_fails_the_run_and_leaves_a_readable_seri
     assert "output: " in p.stderr and "kidney_00003.vtu" in p.stderr, p.stderr
     root = ET.parse(vtk_dir / "series.pvd").getroot()  # the frames before it, each one complete
     stamps = sorted({float(d.get("timestep")) for d in root.iter("DataSet")})
-    assert len(stamps) == 3
+    assert len(stamps) == 1 + 3  # t = 0 and frames 0-2
     for d in root.iter("DataSet"):
         read(vtk_dir / d.get("file"))
