@@ -779,6 +779,18 @@ TEST(Cli, MeshFromASurfaceFileWritesTetGenAndGmsh) {
     ASSERT_EQ(i.code, 0) << ext << i.err;
     EXPECT_EQ(json::parse(i.out)["tets"], j["tets"]) << ext;
   }
+  // info on the surface itself: what the check found, its volume in the file's units (mm³), and
+  // its summary in the first lines (README: `info FILE | head -5`).
+  const CliResult si = cli("info " + kScenes + "meshes/lump_mm.stl", out + "_surface_info");
+  ASSERT_EQ(si.code, 0) << si.err;
+  const json sj = json::parse(si.out);
+  EXPECT_EQ(sj["triangles"], 1280);
+  EXPECT_EQ(sj["shells"], 1);
+  EXPECT_NEAR(sj["volume"].get<double>(), j["surface"]["volume"].get<double>() * 1e9, 1e-6 * 5e3);
+  const auto first = lines(si.out);
+  ASSERT_GE(first.size(), 5u);
+  EXPECT_NE(first[2].find("\"triangles\""), std::string::npos) << si.out;
+  EXPECT_NE(first[4].find("\"volume\""), std::string::npos) << si.out;
   // Without --out, as --shape: the same figures, no file written.
   const std::string dry = tmp("mesh_from_dry");
   fs::create_directories(dry);

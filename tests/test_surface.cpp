@@ -107,10 +107,17 @@ std::string to_ply(const SurfaceMesh& s, bool binary) {
 
 }  // namespace
 
+std::string end_solid(std::string t) {
+  const size_t at = t.rfind("endsolid");
+  return t.replace(at, 8, "end solid");
+}
+
 TEST(Surface, EachFormatReadsTheCubeAndItsVolume) {
   const SurfaceMesh c = cube();
   const std::vector<std::pair<std::string, SurfaceMesh>> read = {{"stl binary", parse_stl(to_stl_binary(c), "c.stl")},
                                                                  {"stl ascii", parse_stl(to_stl_ascii(c), "c.stl")},
+                                                                 // "end solid", as some writers end it
+                                                                 {"stl ascii, end solid", parse_stl(end_solid(to_stl_ascii(c)), "c.stl")},
                                                                  {"obj", parse_obj(to_obj(c), "c.obj")},
                                                                  {"ply ascii", parse_ply(to_ply(c, false), "c.ply")},
                                                                  {"ply binary", parse_ply(to_ply(c, true), "c.ply")}};

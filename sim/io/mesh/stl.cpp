@@ -42,7 +42,11 @@ SurfaceMesh parse_stl_ascii(const std::string& text, const std::string& name) {
   tk.expect("solid");
   tk.skip_line();  // the solid's name, any words
   while (true) {
-    const std::string_view w = tk.next("'facet' or 'endsolid'");
+    std::string_view w = tk.next("'facet' or 'endsolid'");
+    if (w == "end") {  // "end solid", as some writers spell it (other readers take it too)
+      tk.expect("solid");
+      w = "endsolid";
+    }
     if (w == "endsolid") {
       tk.skip_line();
       if (tk.at_end()) break;
