@@ -581,9 +581,12 @@ TEST(Cli, StudySweepsKnobsAgainstAFinestReference) {
     const double first = std::stod(md.substr(md.find(" against ", again) + 9));
     const double noise = std::abs(std::stod(md.substr(again + 27)) / first - 1);
     const std::string answer = md.substr(md.find("**The answer.** "), md.find("\n", md.find("**The answer.** ")) - md.find("**The answer.** "));
-    for (size_t x = answer.find(" the time"); x != std::string::npos; x = answer.find(" the time", x + 1)) {
-      const size_t times = answer.rfind("×", x);
-      const double ratio = std::stod(answer.substr(times + std::string("×").size()));
+    const std::string mul = "×";
+    for (size_t times = answer.find(mul); times != std::string::npos; times = answer.find(mul, times + 1)) {
+      size_t used = 0;
+      const double ratio = std::stod(answer.substr(times + mul.size()), &used);
+      const size_t x = times + mul.size() + used;  // just after the number: " the time", then the mark or not
+      ASSERT_EQ(answer.compare(x, 9, " the time"), 0) << answer;
       const bool marked = answer.compare(x, 21, " the time (inside thi") == 0;
       if (std::abs(std::abs(ratio - 1) - noise) > 0.01)  // both printed rounded: no verdict at the edge
         EXPECT_EQ(marked, std::abs(ratio - 1) <= noise) << "ratio " << ratio << ", noise " << noise << ": " << answer;
