@@ -197,6 +197,10 @@ TEST(MeshIO, MalformedInputGivesFileLineAndExpectation) {
        }(),
        "expected point index in [0, 8) in cell 0, found 42"},
       {"empty.vtk", "", "empty.vtk:1: expected '# vtk DataFile"},
+      // VTK XML under a .vtk name (as the Bunny.vtk of some data sets): said what it is.
+      {"xml.vtk",
+       "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\">\n</VTKFile>\n",
+       "xml.vtk:1: expected legacy VTK ('# vtk DataFile Version x.x'), found VTK XML (<VTKFile …>)"},
       {"binary.msh", std::string("$MeshFormat\n\0\x01\x02", 16), "binary.msh:1: expected a text file"},
       {"bin41.msh", "$MeshFormat\n4.1 1 8\n", "bin41.msh:2: expected an ASCII file"},
       {"notet.msh",
