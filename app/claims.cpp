@@ -87,6 +87,7 @@ std::vector<Outcome> run_sweep(const ClaimsOptions& opt, const std::vector<Confi
   std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
   std::mutex io;
+  size_t done = 0;  // under io: runs finished, for the progress lines (two run at once, so out of order)
   // A configuration that throws (bad input, an output error) stops both loops; the thread is
   // joined before its error, or the caller's, is rethrown.
   auto worker = [&](std::exception_ptr& error) {
@@ -95,7 +96,8 @@ std::vector<Outcome> run_sweep(const ClaimsOptions& opt, const std::vector<Confi
         res[i] = run_one(opt.scene, cfgs[i].sets, &ref);
         if (!opt.quiet) {
           std::lock_guard<std::mutex> lk(io);
-          std::cerr << "softcontact claims: " << cfgs[i].method << " " << cfgs[i].knob << " = " << cfgs[i].value
+          std::cerr << "softcontact claims: [" << ++done << "/" << cfgs.size() << "] run " << i + 1 << ": "
+                    << cfgs[i].method << " " << cfgs[i].knob << " = " << cfgs[i].value
                     << (res[i].diverged ? ": diverged" : "") << "\n";
         }
       }
@@ -143,6 +145,9 @@ std::vector<Limit> find_limits(const ClaimsOptions& opt, const std::vector<std::
         const Outcome o = run_one(opt.scene, sets);
         if (chatters(o)) k_hi = k;
         else L.k = k, L.at = o;
+        if (!opt.quiet)
+          std::cerr << "softcontact claims: " << m << "'s stable k, bisection " << it + 1 << "/3: " << sig2(k)
+                    << " N/m " << (chatters(o) ? "chatters" : "stable") << "\n";
       }
     }
     limits.push_back(L);

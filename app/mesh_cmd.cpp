@@ -1,5 +1,7 @@
 #include "mesh_cmd.hpp"
 
+#include <unistd.h>
+
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -13,6 +15,12 @@ int run_mesh_from(const MeshFromOptions& o) {
   // No cache here: the command is the meshing itself.
   sim::VolumeMeshOptions vo = o.mesh;
   vo.max_tets_flag = "--max-tets";
+  // On a terminal, a line while TetGen works (seconds to minutes); stdout keeps the JSON alone, and
+  // a log or a pipe gets only the errors.
+  if (isatty(STDERR_FILENO))
+    std::cerr << "softcontact mesh: " << o.from << " → TetGen, "
+              << (vo.max_edge > 0 ? "max edge " + std::to_string(vo.max_edge) + " m" : std::string("TetGen's own sizing"))
+              << " …\n";
   sim::SurfaceVolume sv = sim::mesh_surface_file(o.from, sim::unit_scale(o.units), vo, "");
   const sim::ValidationReport vr = sim::validate_mesh(sv.mesh, o.from);
   const sim::MeshStats st = sim::mesh_stats(sv.mesh);

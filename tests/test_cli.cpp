@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <set>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -684,9 +685,23 @@ TEST(Cli, HapticRateWritesTheFeedbackForceAtThatRate) {
 TEST(Cli, ClaimsSweepsEachMethodAndBoundsTheBaselinesStiffness) {
   const std::string out = tmp("claims");
   const CliResult r =
-      cli("claims " + kScenes + "fig5_force_continuity.json --duration 0.4 --no-images -q --out " + out, out);
+      cli("claims " + kScenes + "fig5_force_continuity.json --duration 0.4 --no-images --out " + out, out);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto rows = lines(slurp(out + "/claims.csv"));
+  // Progress (not -q): every sweep run once, counted [1/N] … [N/N] as they finish, each naming its run.
+  {
+    std::set<int> counts, runs;
+    int total = 0;
+    for (const auto& l : lines(r.err)) {
+      int k = 0, n = 0, i = 0;
+      if (std::sscanf(l.c_str(), "softcontact claims: [%d/%d] run %d:", &k, &n, &i) == 3)
+        counts.insert(k), runs.insert(i), total = n;
+    }
+    EXPECT_GT(total, 20) << r.err;
+    EXPECT_EQ(static_cast<int>(counts.size()), total) << r.err;
+    EXPECT_EQ(static_cast<int>(runs.size()), total) << r.err;
+    if (!counts.empty()) EXPECT_EQ(*counts.rbegin(), total);
+  }
   // The header, 6 + 6 k, 4 n_s, 3 + 3 + 3 of the paper's parameters, 3 + 3 + 3 of the variants, 7
   // methods at the scene's settings.
   ASSERT_EQ(rows.size(), 42u);
