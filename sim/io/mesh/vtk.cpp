@@ -11,16 +11,22 @@ namespace sim {
 
 using namespace mesh_io;
 
-TetMesh parse_vtk(const std::string& text, const std::string& name) {
-  Tokens tk(text, name);
-  // Header: version line, title line, ASCII, DATASET UNSTRUCTURED_GRID.
-  // VTK's XML formats (VTK 9 and ParaView write them, sometimes under a .vtk name): named as such.
+namespace {
+// VTK's XML formats (VTK 9 and ParaView write them, sometimes under a .vtk name): named as such.
+void refuse_vtk_xml(const std::string& text, const std::string& name) {
   const size_t first = text.find_first_not_of(" \t\r\n\xEF\xBB\xBF");
   if (first != std::string::npos && text.compare(first, 1, "<") == 0)
     throw InputError(name + ":1: expected legacy VTK ('# vtk DataFile Version x.x'), found VTK XML (" +
                      (text.find("<VTKFile") != std::string::npos ? "<VTKFile …>" : "an XML document") +
                      "), which this version does not read: save it as legacy ASCII VTK (ParaView: File › Save Data, "
                      "'VTK Legacy', ASCII), or as Gmsh .msh");
+}
+}  // namespace
+
+// Header: version line, title line, ASCII, DATASET UNSTRUCTURED_GRID.
+TetMesh parse_vtk(const std::string& text, const std::string& name) {
+  Tokens tk(text, name);
+  refuse_vtk_xml(text, name);
   if (text.rfind("# vtk DataFile", 0) != 0) tk.fail("'# vtk DataFile Version x.x' on the first line");
   size_t l1 = text.find('\n');
   size_t l2 = l1 == std::string::npos ? l1 : text.find('\n', l1 + 1);
