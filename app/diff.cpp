@@ -13,6 +13,7 @@
 #include "sim/io/read_file.hpp"
 #include "sim/base/types.hpp"
 #include "sim/io/json_reader.hpp"
+#include "sim/io/scene.hpp"
 #include "app/csv_table.hpp"
 #include "study_knobs.hpp"
 #ifdef SOFTCONTACT_HAVE_RENDER
@@ -187,9 +188,9 @@ bool compare_run_json(const std::string& a, const std::string& b, const DiffCliO
   // The scene reader's parser: line and column of a syntax error, duplicate keys refused.
   auto load = [](const std::string& f) {
     json j = sim::parse_json_text(sim::read_text_file(f), f);
-    if (!j.is_object() || !j.contains("state_hash"))
-      throw sim::InputError(f + ": expected a run's run.json (an object with its state_hash), found " +
-                            (j.is_object() ? std::string("an object without one") : sim::json_type_name(j)));
+    if (!j.is_object() || !j.contains("format") || j["format"] != sim::kRunFormat)
+      throw sim::InputError(f + ": expected a run's run.json (\"format\": \"" + sim::kRunFormat + "\"), found " +
+                            (j.is_object() ? std::string("an object without it") : sim::json_type_name(j)));
     return j;
   };
   std::vector<std::string> d;
