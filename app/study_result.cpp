@@ -124,31 +124,51 @@ bool read_result(const std::string& path, const ResultStamp& stamp, RunData& d, 
 std::string result_checksum(const json& j) { return checksum_of(j); }
 
 namespace {
-// nlohmann's DOM builder with the nesting bounded: a result is 4 levels deep, and a damaged file
-// nested thousands deep would overflow the stack in the recursive CBOR reader.
-class BoundedDom : public nlohmann::detail::json_sax_dom_parser<json> {
- public:
-  explicit BoundedDom(json& j) : json_sax_dom_parser<json>(j, true) {}
-  bool start_object(std::size_t n) { return ++depth_ <= kMaxDepth && json_sax_dom_parser<json>::start_object(n); }
-  bool end_object() { return --depth_, json_sax_dom_parser<json>::end_object(); }
-  bool start_array(std::size_t n) { return ++depth_ <= kMaxDepth && json_sax_dom_parser<json>::start_array(n); }
-  bool end_array() { return --depth_, json_sax_dom_parser<json>::end_array(); }
-  bool too_deep() const { return depth_ > kMaxDepth; }
-
- private:
-  static constexpr int kMaxDepth = 16;
-  int depth_ = 0;
-};
-
+// nlohmann's CBOR reader recurses into arrays, maps and the chunks of indefinite-length strings,
+// so a damaged file nested thousands deep overflows the stack. The bytes are walked first,
+// without recursion: at most kMaxDepth open arrays or maps, and none of what the tool never writes
+// (indefinite lengths, tags). A result is 4 levels deep.
+void check_cbor_shape(const std::string& b) {
+  constexpr size_t kMaxDepth = 16;
+  std::vector<uint64_t> open;  // items still to come in each open array or map
+  size_t i = 0;
+  auto arg = [&](int ai) -> uint64_t {  // the argument that follows an initial byte
+    if (ai < 24) return static_cast<uint64_t>(ai);
+    if (ai > 27) throw std::runtime_error("an indefinite length or a reserved byte (not written by softcontact)");
+    const size_t n = size_t(1) << (ai - 24);
+    if (b.size() - i < n) throw std::runtime_error("cut short");
+    uint64_t v = 0;
+    for (size_t k = 0; k < n; ++k) v = v << 8 | static_cast<unsigned char>(b[i++]);
+    return v;
+  };
+  do {
+    if (i >= b.size()) throw std::runtime_error("cut short");
+    const unsigned char c = static_cast<unsigned char>(b[i++]);
+    const int major = c >> 5, ai = c & 31;
+    uint64_t items = 0;  // the array's or map's items, which the loop below counts down
+    if (major == 6) throw std::runtime_error("a tag (not written by softcontact)");
+    const uint64_t v = major == 7 && ai < 24 ? 0 : arg(ai);
+    if (major == 2 || major == 3) {
+      if (v > b.size() - i) throw std::runtime_error("a string longer than the file");
+      i += static_cast<size_t>(v);
+    } else if (major == 4 || major == 5) {
+      if (v > b.size()) throw std::runtime_error("more items than the file has bytes");
+      items = major == 5 ? 2 * v : v;
+    }
+    if (items > 0) {
+      if (open.size() == kMaxDepth) throw std::runtime_error("nested deeper than a result is");
+      open.push_back(items);
+      continue;
+    }
+    while (!open.empty() && --open.back() == 0) open.pop_back();  // this item completes its parents
+  } while (!open.empty());
+  if (i != b.size()) throw std::runtime_error("bytes after the document");
+}
 }  // namespace
 
 json result_document(const std::string& bytes) {
-  json j;
-  BoundedDom sax(j);
-  const bool ok = json::sax_parse(bytes, &sax, json::input_format_t::cbor);
-  if (sax.too_deep()) throw std::runtime_error("nested deeper than a result is");
-  if (!ok) throw std::runtime_error("not CBOR");
-  return j;
+  check_cbor_shape(bytes);
+  return json::from_cbor(bytes);
 }
 
 bool parse_result(const std::string& bytes, const ResultStamp& stamp, RunData& d, std::string& why) {
